@@ -1,0 +1,351 @@
+//! The bridge's TOML configuration (`murmur-bridge run --config FILE`). Every section has a
+//! default, so an empty file (or none) is a working local setup: listen on
+//! tcp/127.0.0.1:7447, multicast scouting off, bridge every `/robomaster_<i>` on DDS domain 0.
+
+use std::{collections::BTreeMap, path::PathBuf, time::Duration};
+
+use murmur_robot_model::Arena;
+use serde::{Deserialize, Serialize};
+
+use crate::core::{ControlMode, GateConfig, Limits};
+use crate::names::{NameError, RobotFilter, RobotId};
+
+/// Why a configuration was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read bridge config {path}: {source}")]
+    Read { path: PathBuf, source: std::io::Error },
+    /// The TOML does not match the schema (unknown key, wrong type...).
+    #[error("bridge config {path} is invalid: {source}")]
+    Parse { path: PathBuf, source: Box<toml::de::Error> },
+    /// A value is out of range.
+    #[error("bridge config: `{key}` {why}")]
+    Invalid { key: String, why: String },
+    /// A robot name or the namespace pattern is wrong.
+    #[error("bridge config: {0}")]
+    Name(#[from] NameError),
+}
+
+/// The whole file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct BridgeConfig {
+    /// The ROS 2 (DDS) side.
+    pub ros: RosConfig,
+    /// The Zenoh side.
+    pub zenoh: ZenohConfig,
+    /// Commands, deadman and republishing.
+    pub command: CommandConfig,
+    /// Speed limits and geofence.
+    pub limits: LimitsConfig,
+    /// Status output.
+    pub status: StatusConfig,
+}
+
+/// `[ros]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RosConfig {
+    /// DDS domain id (ROS_DOMAIN_ID).
+    pub domain_id: u16,
+    /// ROS 2 distribution of the robots; must be the one this build was compiled for.
+    pub distro: String,
+    /// Regular expression a namespace must match to be bridged (anchored).
+    pub namespace_pattern: String,
+    /// Discover robots from the ROS graph (topics `/<ns>/current_state`).
+    pub discover: bool,
+    /// Robots bridged from the start, discovered or not.
+    pub robots: Vec<String>,
+    /// If not empty, only these robots are bridged (discovered, listed or commanded).
+    pub allow: Vec<String>,
+    /// History depth of the bridge's current_state readers. Depth is local to the reader and
+    /// does not affect matching with Freyja's depth-1 writer; more than 1 absorbs bursts.
+    pub state_depth: usize,
+    /// Seconds between graph discovery scans.
+    pub discovery_interval: f64,
+}
+
+impl Default for RosConfig {
+    fn default() -> Self {
+        Self {
+            domain_id: 0,
+            distro: "humble".into(),
+            namespace_pattern: r"robomaster_\d+".into(),
+            discover: true,
+            robots: Vec::new(),
+            allow: Vec::new(),
+            state_depth: 8,
+            discovery_interval: 0.5,
+        }
+    }
+}
+
+/// Zenoh session mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ZenohMode {
+    /// Peer (default): others connect to us, or we connect to them.
+    #[default]
+    Peer,
+    /// Client of a router (zenohd).
+    Client,
+}
+
+/// `[zenoh]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ZenohConfig {
+    /// A zenoh JSON5 config file (TLS, access control, ...). Its values are the base; `mode`,
+    /// `listen`, `connect` and `multicast_scouting` below are applied on top.
+    pub config_file: Option<PathBuf>,
+    /// Session mode; unset = the config file's, else `peer`.
+    pub mode: Option<ZenohMode>,
+    /// Endpoints to listen on; unset = the config file's, else `["tcp/127.0.0.1:7447"]`.
+    pub listen: Option<Vec<String>>,
+    /// Endpoints to connect to; unset = the config file's, else none.
+    pub connect: Option<Vec<String>>,
+    /// UDP multicast scouting (off: it would announce the bridge on every interface).
+    pub multicast_scouting: bool,
+    /// Liveliness key expression console sessions declare; a token that disappears is a lost
+    /// link. Empty disables this check (the command deadman still applies).
+    pub console_liveliness: String,
+}
+
+impl Default for ZenohConfig {
+    fn default() -> Self {
+        Self {
+            config_file: None,
+            mode: None,
+            listen: None,
+            connect: None,
+            multicast_scouting: false,
+            console_liveliness: crate::fleet::CONSOLE_LIVELINESS_KEYEXPR.into(),
+        }
+    }
+}
+
+/// `[command]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CommandConfig {
+    /// `vel-only` or `pos-vel` (Freyja's controller on the robots).
+    pub mode: ControlMode,
+    /// Republish rate of the current command, Hz.
+    pub rate_hz: f64,
+    /// Deadman: seconds without a new command before one zero reference.
+    pub command_timeout: f64,
+    /// Seconds without robot state before one zero reference.
+    pub state_timeout: f64,
+    /// Seconds to wait after the shutdown zeros before exiting (reliable delivery).
+    pub shutdown_grace: f64,
+}
+
+impl Default for CommandConfig {
+    fn default() -> Self {
+        Self {
+            mode: ControlMode::VelOnly,
+            rate_hz: 10.0,
+            command_timeout: 1.5,
+            state_timeout: 0.5,
+            shutdown_grace: 0.3,
+        }
+    }
+}
+
+/// `[limits]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LimitsConfig {
+    /// Speed limit for every robot, m/s.
+    pub max_speed: f64,
+    /// Per-robot speed limits, m/s, overriding `max_speed`.
+    pub per_robot: BTreeMap<String, f64>,
+    /// Arena side, metres (square, centred on the origin).
+    pub arena_size: f64,
+    /// Robot body radius, metres.
+    pub radius: f64,
+    /// Geofence look-ahead, seconds.
+    pub lookahead: f64,
+}
+
+impl Default for LimitsConfig {
+    fn default() -> Self {
+        Self {
+            max_speed: 0.5,
+            per_robot: BTreeMap::new(),
+            arena_size: Arena::default().size,
+            radius: 0.25,
+            lookahead: 0.5,
+        }
+    }
+}
+
+/// `[status]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StatusConfig {
+    /// Seconds between status lines on stderr (0 = off).
+    pub interval: f64,
+}
+
+impl Default for StatusConfig {
+    fn default() -> Self {
+        Self { interval: 2.0 }
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid { key: key.into(), why: format!("= {v} must be > 0") })
+    }
+}
+
+impl BridgeConfig {
+    /// Read and validate a file.
+    pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Read { path: path.into(), source })?;
+        let cfg: Self = toml::from_str(&text)
+            .map_err(|e| ConfigError::Parse { path: path.into(), source: Box::new(e) })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Check every value; the first problem is reported by its key.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let compiled = ros2_client::COMPILED_ROS_DISTRO.as_str();
+        if self.ros.distro != compiled {
+            return Err(ConfigError::Invalid {
+                key: "ros.distro".into(),
+                why: format!(
+                    "= {:?}, but this build speaks ROS 2 {compiled}; set distro = \"{compiled}\" \
+                     or rebuild ros2-client with the `{}` feature",
+                    self.ros.distro, self.ros.distro
+                ),
+            });
+        }
+        if self.ros.domain_id > 232 {
+            return Err(ConfigError::Invalid {
+                key: "ros.domain_id".into(),
+                why: format!("= {} must be 0..=232 (DDS port mapping)", self.ros.domain_id),
+            });
+        }
+        if self.ros.state_depth == 0 {
+            return Err(ConfigError::Invalid {
+                key: "ros.state_depth".into(),
+                why: "must be at least 1".into(),
+            });
+        }
+        positive("ros.discovery_interval", self.ros.discovery_interval)?;
+        positive("command.rate_hz", self.command.rate_hz)?;
+        positive("command.command_timeout", self.command.command_timeout)?;
+        positive("command.state_timeout", self.command.state_timeout)?;
+        positive("limits.max_speed", self.limits.max_speed)?;
+        positive("limits.arena_size", self.limits.arena_size)?;
+        positive("limits.lookahead", self.limits.lookahead)?;
+        if !(self.command.shutdown_grace.is_finite() && self.command.shutdown_grace >= 0.0) {
+            return Err(ConfigError::Invalid {
+                key: "command.shutdown_grace".into(),
+                why: "must be zero or positive".into(),
+            });
+        }
+        if !(self.status.interval.is_finite() && self.status.interval >= 0.0) {
+            return Err(ConfigError::Invalid {
+                key: "status.interval".into(),
+                why: "must be zero (off) or positive".into(),
+            });
+        }
+        if !(self.limits.radius >= 0.0 && 2.0 * self.limits.radius < self.limits.arena_size) {
+            return Err(ConfigError::Invalid {
+                key: "limits.radius".into(),
+                why: "must be >= 0 and fit inside the arena".into(),
+            });
+        }
+        for (name, v) in &self.limits.per_robot {
+            RobotId::new(name)?;
+            positive(&format!("limits.per_robot.{name}"), *v)?;
+        }
+        self.robot_filter()?;
+        Ok(())
+    }
+
+    /// The namespace filter (pattern + allow-list).
+    pub fn robot_filter(&self) -> Result<RobotFilter, ConfigError> {
+        let allow = self.ros.allow.iter().map(|s| RobotId::new(s)).collect::<Result<_, _>>()?;
+        Ok(RobotFilter::new(&self.ros.namespace_pattern, allow)?.with_listed(self.listed_robots()?))
+    }
+
+    /// Robots named in `ros.robots`.
+    pub fn listed_robots(&self) -> Result<Vec<RobotId>, ConfigError> {
+        Ok(self.ros.robots.iter().map(|s| RobotId::new(s)).collect::<Result<_, _>>()?)
+    }
+
+    /// The gate settings for one robot (its own speed limit if it has one).
+    pub fn gate_for(&self, id: &RobotId) -> GateConfig {
+        let max_speed =
+            self.limits.per_robot.get(id.as_str()).copied().unwrap_or(self.limits.max_speed);
+        GateConfig {
+            mode: self.command.mode,
+            command_timeout: Duration::from_secs_f64(self.command.command_timeout),
+            state_timeout: Duration::from_secs_f64(self.command.state_timeout),
+            period: self.command_period(),
+            limits: Limits {
+                max_speed,
+                arena: Arena { size: self.limits.arena_size },
+                radius: self.limits.radius,
+                lookahead: self.limits.lookahead,
+            },
+        }
+    }
+
+    /// 1 / rate.
+    pub fn command_period(&self) -> Duration {
+        Duration::from_secs_f64(1.0 / self.command.rate_hz)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_is_the_default_and_valid() {
+        let c: BridgeConfig = toml::from_str("").unwrap();
+        assert_eq!(c, BridgeConfig::default());
+        c.validate().unwrap();
+        assert!(!c.zenoh.multicast_scouting);
+        assert_eq!(c.ros.domain_id, 0);
+    }
+
+    #[test]
+    fn the_shipped_default_file_is_the_default() {
+        let text = include_str!("../../configs/bridge.toml");
+        let c: BridgeConfig = toml::from_str(text).unwrap();
+        assert_eq!(c, BridgeConfig::default());
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_refused_by_name() {
+        let e = toml::from_str::<BridgeConfig>("[command]\ncomand_timeout = 1.0").unwrap_err();
+        assert!(e.to_string().contains("comand_timeout"), "{e}");
+        let bad = |t: &str| toml::from_str::<BridgeConfig>(t).unwrap().validate().unwrap_err();
+        assert!(bad("[command]\nrate_hz = 0").to_string().contains("command.rate_hz"));
+        assert!(bad("[ros]\ndistro = \"jazzy\"").to_string().contains("ros.distro"));
+        assert!(bad("[ros]\nrobots = [\"1x\"]").to_string().contains("1x"));
+        assert!(bad("[ros]\nnamespace_pattern = \"(\"").to_string().contains("namespace_pattern"));
+        assert!(bad("[limits.per_robot]\nrobomaster_1 = -1").to_string().contains("robomaster_1"));
+        let mode: BridgeConfig = toml::from_str("[command]\nmode = \"pos-vel\"").unwrap();
+        assert_eq!(mode.command.mode, ControlMode::PosVel);
+    }
+
+    #[test]
+    fn per_robot_speed_limits_override() {
+        let c: BridgeConfig = toml::from_str("[limits.per_robot]\nrobomaster_2 = 0.2").unwrap();
+        let id = |s| RobotId::new(s).unwrap();
+        assert_eq!(c.gate_for(&id("robomaster_2")).limits.max_speed, 0.2);
+        assert_eq!(c.gate_for(&id("robomaster_1")).limits.max_speed, 0.5);
+    }
+}

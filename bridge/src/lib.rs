@@ -1,0 +1,21 @@
+//! murmur-bridge: Freyja robots over ROS 2 (ros2-client, RustDDS) relayed to Zenoh with the
+//! key and payload conventions of zenoh-bridge-ros2dds, a per-robot deadman, speed limit and
+//! geofence, a console-side fleet API, and simulated Freyja robots. See `docs/bridge.md`.
+
+pub mod bridge;
+pub mod config;
+pub mod core;
+pub mod fleet;
+pub mod frames;
+pub mod msg;
+pub mod names;
+pub mod netguard;
+pub mod ros;
+pub mod sim;
+pub mod status;
+pub mod zsession;
+
+pub use bridge::{Bridge, BridgeError, BridgeHandle, Source};
+pub use config::BridgeConfig;
+pub use fleet::{Fleet, FleetConfig, RobotLink, RobotSample};
+pub use names::RobotId;

@@ -1,0 +1,5 @@
+//! murmur's console library: plugin registry, task catalogue, data, training, evaluation and
+//! the operator UI, shared by the `murmur` binary and the end-to-end tests.
+
+pub mod commands;
+pub mod plugins;

@@ -1,0 +1,7 @@
+//! The `mean-q` objective as a loadable plugin (the math is in `murmur-objectives`).
+
+murmur_policy_api::export_objective!(
+    murmur_objectives::MeanQ,
+    name = "mean-q",
+    description = "Expected SARSA with the uniform data policy: V = mean Q",
+);

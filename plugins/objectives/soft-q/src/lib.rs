@@ -1,0 +1,7 @@
+//! The `soft-q` objective as a loadable plugin (the math is in `murmur-objectives`).
+
+murmur_policy_api::export_objective!(
+    murmur_objectives::SoftQ,
+    name = "soft-q",
+    description = "Expected SARSA with a Boltzmann policy: V = sum softmax(Q/tau) Q (config: tau, default 1.0)",
+);

@@ -1,0 +1,73 @@
+//! The plugin search path and what is found on it.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::{LoadError, PluginLibrary};
+
+/// Colon-separated directories searched before the defaults.
+pub const PLUGIN_PATH_ENV: &str = "MURMUR_PLUGIN_PATH";
+
+/// One library file found on the search path: open and checked, or why not.
+#[derive(Debug)]
+pub struct Discovered {
+    /// The file.
+    pub path: PathBuf,
+    /// The checked library, or the reason it was refused.
+    pub result: Result<Arc<PluginLibrary>, LoadError>,
+}
+
+/// The search path: `extra` (from config) first, then `$MURMUR_PLUGIN_PATH`, then the
+/// directory of the running executable and its `../lib/murmur/plugins` (where `cargo build`
+/// and an install put them). Duplicates removed, order kept.
+pub fn search_path(extra: &[PathBuf]) -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = extra.to_vec();
+    if let Some(env) = std::env::var_os(PLUGIN_PATH_ENV) {
+        dirs.extend(std::env::split_paths(&env).filter(|p| !p.as_os_str().is_empty()));
+    }
+    if let Some(exe_dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) {
+        dirs.push(exe_dir.join("../lib/murmur/plugins"));
+        // Test binaries live in target/<profile>/deps; plugins one level up.
+        if exe_dir.ends_with("deps") {
+            if let Some(up) = exe_dir.parent() {
+                dirs.push(up.to_path_buf());
+            }
+        }
+        dirs.push(exe_dir);
+    }
+    let mut seen = Vec::new();
+    dirs.retain(|d| {
+        let key = d.canonicalize().unwrap_or_else(|_| d.clone());
+        if seen.contains(&key) {
+            false
+        } else {
+            seen.push(key);
+            true
+        }
+    });
+    dirs
+}
+
+/// Every shared library in `dirs` (not recursive), opened and checked.
+pub fn discover(dirs: &[PathBuf]) -> Vec<Discovered> {
+    let mut found = Vec::new();
+    for dir in dirs {
+        let Ok(entries) = std::fs::read_dir(dir) else { continue };
+        let mut paths: Vec<PathBuf> = entries
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| is_shared_library(p))
+            .collect();
+        paths.sort();
+        for path in paths {
+            let result = PluginLibrary::open(&path);
+            found.push(Discovered { path, result });
+        }
+    }
+    found
+}
+
+fn is_shared_library(p: &Path) -> bool {
+    let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
+    p.is_file() && matches!(ext, "so" | "dylib" | "dll")
+}
