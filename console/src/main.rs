@@ -21,6 +21,19 @@ struct Cli {
 enum Command {
     /// List the plugins on the search path: name, kind, versions, path, or why refused.
     Plugins(commands::plugins::Args),
+    /// Print sentence embeddings.
+    Embed(commands::embed::Args),
+    /// Train and score the latent-space probe (task vector -> goal).
+    Probe(commands::probe::Args),
+    /// Record random-driving transitions from a robot (simulated or real).
+    Collect(commands::collect::Args),
+    /// Train a policy offline from a dataset.
+    Train(commands::train::Args),
+    /// Evaluate a checkpoint on train/test tasks in simulation.
+    Eval(commands::eval::Args),
+    /// Benchmarks that print numbers.
+    #[command(subcommand)]
+    Bench(commands::bench::Bench),
 }
 
 fn main() -> std::process::ExitCode {
@@ -38,5 +51,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     let registry = || Registry::scan(&cli.plugin_path);
     match &cli.command {
         Command::Plugins(a) => commands::plugins::run(a, &registry(), &mut std::io::stdout().lock()),
+        Command::Embed(a) => commands::embed::run(a, &registry()),
+        Command::Probe(a) => commands::probe::run(a, &registry()),
+        Command::Collect(a) => commands::collect::run(a, &registry()),
+        Command::Train(a) => commands::train::run(a, &registry()),
+        Command::Eval(a) => commands::eval::run(a, &registry()),
+        Command::Bench(b) => commands::bench::run(b, &registry()),
     }
 }

@@ -1,3 +1,9 @@
 //! The headless commands, one module each.
 
+pub mod bench;
+pub mod collect;
+pub mod embed;
+pub mod eval;
 pub mod plugins;
+pub mod probe;
+pub mod train;
