@@ -1,10 +1,17 @@
 //! The encoder plugin kind: a sentence encoder loaded from a local model directory, turning a
 //! batch of UTF-8 strings into `dim`-wide f32 vectors (row-major `[count, dim]`).
+//!
+//! An encoder plugin may also carry a [`Probe`]: a small regression network from vectors to
+//! low-dimensional targets (the latent-space probe: task vector -> 2-D goal), trained and run
+//! inside the plugin so the host never links a tensor library. Plugins without one export
+//! [`NoProbe`], whose entries return an error.
 
 use std::ffi::c_void;
 
 use crate::abi::{StrRef, StrSink};
-use crate::shim::{drop_handle, extent, guard, guard_quiet, handle_ref, into_handle, slice, slice_mut, text};
+use crate::shim::{
+    drop_handle, extent, guard, guard_quiet, handle_ref, into_handle, slice, slice_mut, text,
+};
 use crate::PluginError;
 
 /// What an encoder plugin implements.
@@ -18,6 +25,175 @@ pub trait Encoder: Sized + Send + 'static {
     fn describe(&self) -> String;
     /// Encode `texts` into `out` (`texts.len() * dim` values).
     fn encode(&mut self, texts: &[&str], out: &mut [f32]) -> Result<(), PluginError>;
+}
+
+/// Training data for [`Probe::fit`]: `rows` inputs of width `in_dim` with targets of width
+/// `out_dim`, and optional validation rows (`val_rows` may be 0) scored during training.
+#[derive(Debug, Clone, Copy)]
+pub struct ProbeDataView<'a> {
+    /// Input width.
+    pub in_dim: usize,
+    /// Target width.
+    pub out_dim: usize,
+    /// `[rows, in_dim]`.
+    pub x: &'a [f32],
+    /// `[rows, out_dim]`.
+    pub y: &'a [f32],
+    /// `[val_rows, in_dim]`.
+    pub val_x: &'a [f32],
+    /// `[val_rows, out_dim]`.
+    pub val_y: &'a [f32],
+}
+
+impl ProbeDataView<'_> {
+    /// Training rows.
+    pub fn rows(&self) -> usize {
+        self.x.len() / self.in_dim.max(1)
+    }
+
+    /// Validation rows.
+    pub fn val_rows(&self) -> usize {
+        self.val_x.len() / self.in_dim.max(1)
+    }
+
+    /// Check that the buffers agree with the widths.
+    pub fn validate(&self) -> Result<(), PluginError> {
+        if self.in_dim == 0 || self.out_dim == 0 {
+            return Err(PluginError(format!(
+                "probe data: widths {} -> {} must be positive",
+                self.in_dim, self.out_dim
+            )));
+        }
+        let pairs = [("x", self.x, self.y, "y"), ("val_x", self.val_x, self.val_y, "val_y")];
+        for (xn, x, y, yn) in pairs {
+            if x.len() % self.in_dim != 0 || y.len() != x.len() / self.in_dim * self.out_dim {
+                return Err(PluginError(format!(
+                    "probe data: {xn} has {} values and {yn} {}; widths are {} -> {}",
+                    x.len(),
+                    y.len(),
+                    self.in_dim,
+                    self.out_dim
+                )));
+            }
+        }
+        if self.x.is_empty() {
+            return Err(PluginError("probe data: no training rows".into()));
+        }
+        Ok(())
+    }
+}
+
+/// The wire form of [`ProbeDataView`].
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct ProbeData {
+    /// Input width.
+    pub in_dim: usize,
+    /// Target width.
+    pub out_dim: usize,
+    /// Training inputs and their length.
+    pub x: *const f32,
+    /// Length of `x`.
+    pub x_len: usize,
+    /// Training targets.
+    pub y: *const f32,
+    /// Length of `y`.
+    pub y_len: usize,
+    /// Validation inputs (may be empty).
+    pub val_x: *const f32,
+    /// Length of `val_x`.
+    pub val_x_len: usize,
+    /// Validation targets.
+    pub val_y: *const f32,
+    /// Length of `val_y`.
+    pub val_y_len: usize,
+}
+
+impl<'a> ProbeDataView<'a> {
+    /// The wire form, borrowing these slices (for the host).
+    pub fn to_raw(&self) -> ProbeData {
+        ProbeData {
+            in_dim: self.in_dim,
+            out_dim: self.out_dim,
+            x: self.x.as_ptr(),
+            x_len: self.x.len(),
+            y: self.y.as_ptr(),
+            y_len: self.y.len(),
+            val_x: self.val_x.as_ptr(),
+            val_x_len: self.val_x.len(),
+            val_y: self.val_y.as_ptr(),
+            val_y_len: self.val_y.len(),
+        }
+    }
+
+    /// Slices from the wire form, checked.
+    ///
+    /// # Safety
+    /// Every pointer must cover its stated length, alive for `'a`.
+    pub unsafe fn from_raw(d: &ProbeData) -> Result<Self, PluginError> {
+        // SAFETY: forwarded contract.
+        let view = unsafe {
+            Self {
+                in_dim: d.in_dim,
+                out_dim: d.out_dim,
+                x: slice(d.x, d.x_len, "probe x")?,
+                y: slice(d.y, d.y_len, "probe y")?,
+                val_x: slice(d.val_x, d.val_x_len, "probe val_x")?,
+                val_y: slice(d.val_y, d.val_y_len, "probe val_y")?,
+            }
+        };
+        view.validate()?;
+        Ok(view)
+    }
+}
+
+/// What a probe (a trained regression network inside an encoder plugin) implements.
+pub trait Probe: Sized + Send + 'static {
+    /// Train on `data` with a TOML config (empty for defaults). Returns the probe and a JSON
+    /// training report (e.g. loss and validation error per evaluation epoch).
+    fn fit(config: &str, data: &ProbeDataView<'_>) -> Result<(Self, String), PluginError>;
+    /// Input width.
+    fn in_dim(&self) -> usize;
+    /// Output width.
+    fn out_dim(&self) -> usize;
+    /// Predict `x.len() / in_dim` rows into `out` (`rows * out_dim` values).
+    fn predict(&mut self, x: &[f32], out: &mut [f32]) -> Result<(), PluginError>;
+    /// A JSON description (resolved config, widths).
+    fn describe(&self) -> String;
+    /// Save into directory `dir` (created if needed; written atomically).
+    fn save(&self, dir: &str) -> Result<(), PluginError>;
+    /// Load what [`Probe::save`] wrote.
+    fn load(dir: &str) -> Result<Self, PluginError>;
+}
+
+/// The probe of an encoder plugin that has none: every entry says so.
+#[derive(Debug)]
+pub enum NoProbe {}
+
+const NO_PROBE: &str = "this encoder plugin has no probe (it exports `NoProbe`)";
+
+impl Probe for NoProbe {
+    fn fit(_config: &str, _data: &ProbeDataView<'_>) -> Result<(Self, String), PluginError> {
+        Err(NO_PROBE.into())
+    }
+    fn in_dim(&self) -> usize {
+        match *self {}
+    }
+    fn out_dim(&self) -> usize {
+        match *self {}
+    }
+    fn predict(&mut self, _x: &[f32], _out: &mut [f32]) -> Result<(), PluginError> {
+        match *self {}
+    }
+    fn describe(&self) -> String {
+        match *self {}
+    }
+    fn save(&self, _dir: &str) -> Result<(), PluginError> {
+        match *self {}
+    }
+    fn load(_dir: &str) -> Result<Self, PluginError> {
+        Err(NO_PROBE.into())
+    }
 }
 
 /// The encoder table, contract v1. Entries are only ever appended.
@@ -46,16 +222,52 @@ pub struct EncoderVTable {
         out_len: usize,
         err: StrSink,
     ) -> i32,
+    // ---- appended: the probe (hosts that need only encoding check the size up to here) ----
+    /// Train a probe; its handle into `out`, the JSON training report into `report`.
+    pub probe_fit: unsafe extern "C" fn(
+        config: StrRef,
+        data: *const ProbeData,
+        out: *mut *mut c_void,
+        report: StrSink,
+        err: StrSink,
+    ) -> i32,
+    /// Load a saved probe from a directory.
+    pub probe_load: unsafe extern "C" fn(dir: StrRef, out: *mut *mut c_void, err: StrSink) -> i32,
+    /// Destroy a probe.
+    pub probe_destroy: unsafe extern "C" fn(probe: *mut c_void),
+    /// `[in_dim, out_dim]` into `dims` (zeros for a null handle).
+    pub probe_dims: unsafe extern "C" fn(probe: *mut c_void, dims: *mut usize),
+    /// Predict `x_len / in_dim` rows into `out` (`out_len` = rows * out_dim).
+    pub probe_predict: unsafe extern "C" fn(
+        probe: *mut c_void,
+        x: *const f32,
+        x_len: usize,
+        out: *mut f32,
+        out_len: usize,
+        err: StrSink,
+    ) -> i32,
+    /// JSON description into `out`.
+    pub probe_describe: unsafe extern "C" fn(probe: *mut c_void, out: StrSink) -> i32,
+    /// Save into a directory.
+    pub probe_save: unsafe extern "C" fn(probe: *mut c_void, dir: StrRef, err: StrSink) -> i32,
 }
 
-/// The table for `T`, used by [`export_encoder!`].
-pub const fn vtable<T: Encoder>() -> EncoderVTable {
+/// The table for encoder `T` with probe `P` ([`NoProbe`] for none), used by
+/// [`export_encoder!`].
+pub const fn vtable<T: Encoder, P: Probe>() -> EncoderVTable {
     EncoderVTable {
         create: create::<T>,
         destroy: destroy::<T>,
         dim: dim::<T>,
         describe: describe::<T>,
         encode: encode::<T>,
+        probe_fit: probe_fit::<P>,
+        probe_load: probe_load::<P>,
+        probe_destroy: probe_destroy::<P>,
+        probe_dims: probe_dims::<P>,
+        probe_predict: probe_predict::<P>,
+        probe_describe: probe_describe::<P>,
+        probe_save: probe_save::<P>,
     }
 }
 
@@ -127,14 +339,112 @@ unsafe extern "C" fn encode<T: Encoder>(
     }
 }
 
-/// Export an [`Encoder`] implementation as this library's plugin.
+unsafe extern "C" fn probe_fit<P: Probe>(
+    config: StrRef,
+    data: *const ProbeData,
+    out: *mut *mut c_void,
+    report: StrSink,
+    err: StrSink,
+) -> i32 {
+    // SAFETY: the host passes a valid config, data whose buffers cover their lengths, a
+    // writable handle slot and live sinks.
+    unsafe {
+        guard(err, || {
+            let raw = slice(data, 1, "probe data")?.first().ok_or("no probe data")?;
+            let view = ProbeDataView::from_raw(raw)?;
+            let (probe, rep) = P::fit(text(config, "probe config")?, &view)?;
+            *slice_mut(out, 1, "probe handle")?.first_mut().ok_or("no handle slot")? =
+                into_handle(probe);
+            report.push(&rep);
+            Ok(())
+        })
+    }
+}
+
+unsafe extern "C" fn probe_load<P: Probe>(dir: StrRef, out: *mut *mut c_void, err: StrSink) -> i32 {
+    // SAFETY: valid string, writable slot and live sink from the host.
+    unsafe {
+        guard(err, || {
+            let probe = P::load(text(dir, "probe dir")?)?;
+            *slice_mut(out, 1, "probe handle")?.first_mut().ok_or("no handle slot")? =
+                into_handle(probe);
+            Ok(())
+        })
+    }
+}
+
+unsafe extern "C" fn probe_destroy<P: Probe>(probe: *mut c_void) {
+    // SAFETY: the host passes a handle made by `probe_fit::<P>` or `probe_load::<P>`, once.
+    unsafe { drop_handle::<P>(probe) }
+}
+
+unsafe extern "C" fn probe_dims<P: Probe>(probe: *mut c_void, dims: *mut usize) {
+    // SAFETY: live handle (or null) and two writable values from the host.
+    guard_quiet((), || unsafe {
+        let d = handle_ref::<P>(probe).map_or([0, 0], |p| [p.in_dim(), p.out_dim()]);
+        if let Ok(out) = slice_mut(dims, 2, "probe dims") {
+            out.copy_from_slice(&d);
+        }
+    })
+}
+
+unsafe extern "C" fn probe_predict<P: Probe>(
+    probe: *mut c_void,
+    x: *const f32,
+    x_len: usize,
+    out: *mut f32,
+    out_len: usize,
+    err: StrSink,
+) -> i32 {
+    // SAFETY: live handle, `x_len` readable and `out_len` writable floats from the host.
+    unsafe {
+        guard(err, || {
+            let p = handle_ref::<P>(probe)?;
+            let (i, o) = (p.in_dim(), p.out_dim());
+            if i == 0 || x_len % i != 0 || extent(&[x_len / i, o], "probe output")? != out_len {
+                return Err(PluginError(format!(
+                    "probe predict: {x_len} inputs and {out_len} outputs do not fit widths {i} -> {o}"
+                )));
+            }
+            p.predict(slice(x, x_len, "probe x")?, slice_mut(out, out_len, "probe output")?)
+        })
+    }
+}
+
+unsafe extern "C" fn probe_describe<P: Probe>(probe: *mut c_void, out: StrSink) -> i32 {
+    // SAFETY: live handle and sink from the host.
+    unsafe {
+        guard(out, || {
+            let s = handle_ref::<P>(probe)?.describe();
+            out.push(&s);
+            Ok(())
+        })
+    }
+}
+
+unsafe extern "C" fn probe_save<P: Probe>(probe: *mut c_void, dir: StrRef, err: StrSink) -> i32 {
+    // SAFETY: live handle, valid string and sink from the host.
+    unsafe { guard(err, || handle_ref::<P>(probe)?.save(text(dir, "probe dir")?)) }
+}
+
+/// Export an [`Encoder`] implementation (and optionally its [`Probe`]) as this library's
+/// plugin: `export_encoder!(MyEncoder, name = "x", description = "...")` or
+/// `export_encoder!(MyEncoder, probe = MyProbe, name = "x", description = "...")`.
 #[macro_export]
 macro_rules! export_encoder {
     ($ty:ty, name = $name:expr, description = $desc:expr $(,)?) => {
+        $crate::export_encoder!(
+            $ty,
+            probe = $crate::encoder::NoProbe,
+            name = $name,
+            description = $desc
+        );
+    };
+    ($ty:ty, probe = $probe:ty, name = $name:expr, description = $desc:expr $(,)?) => {
         $crate::__export_plugin!(
             $crate::PluginKind::Encoder,
             $crate::encoder::EncoderVTable,
-            $crate::encoder::vtable::<$ty>(),
+            $crate::encoder::vtable::<$ty, $probe>(),
             $name,
             $desc
         );

@@ -1,7 +1,9 @@
 //! Plugin-side glue used by the export macros: run a closure with panics caught and errors
 //! written to the host's sink, and turn raw buffers into slices with their lengths checked.
 
+use std::cell::RefCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Once;
 
 use crate::abi::{StrSink, STATUS_ERROR, STATUS_OK, STATUS_PANIC};
 use crate::PluginError;
@@ -11,6 +13,7 @@ use crate::PluginError;
 /// # Safety
 /// `err` must be a live sink from the host.
 pub unsafe fn guard(err: StrSink, f: impl FnOnce() -> Result<(), PluginError>) -> i32 {
+    install_quiet_hook();
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(())) => STATUS_OK,
         Ok(Err(e)) => {
@@ -19,7 +22,8 @@ pub unsafe fn guard(err: StrSink, f: impl FnOnce() -> Result<(), PluginError>) -
             STATUS_ERROR
         }
         Err(panic) => {
-            let what = panic_message(&panic);
+            let at = LAST_PANIC_AT.with(|l| l.borrow_mut().take()).unwrap_or_default();
+            let what = format!("{}{at}", panic_message(&panic));
             // SAFETY: as above.
             unsafe { err.push(&format!("plugin panicked: {what}")) };
             STATUS_PANIC
@@ -27,9 +31,31 @@ pub unsafe fn guard(err: StrSink, f: impl FnOnce() -> Result<(), PluginError>) -
     }
 }
 
+thread_local! {
+    static LAST_PANIC_AT: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+/// A plugin has its own copy of std and so its own panic hook. The default one prints to
+/// stderr, which would tear the operator's terminal UI; this one records where the panic
+/// happened so the host gets it in the error message. Set `MURMUR_PLUGIN_BACKTRACE=1` to keep
+/// the default printing (for plugin authors debugging).
+fn install_quiet_hook() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("MURMUR_PLUGIN_BACKTRACE").is_some() {
+            return;
+        }
+        std::panic::set_hook(Box::new(|info| {
+            let at = info.location().map(|l| format!(" (at {}:{})", l.file(), l.line()));
+            LAST_PANIC_AT.with(|l| *l.borrow_mut() = at);
+        }));
+    });
+}
+
 /// Run an infallible entry (a drop, a getter) with panics swallowed: nothing may unwind
 /// into the host.
 pub fn guard_quiet<R>(fallback: R, f: impl FnOnce() -> R) -> R {
+    install_quiet_hook();
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(fallback)
 }
 

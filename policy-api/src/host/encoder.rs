@@ -1,11 +1,15 @@
-//! A live encoder instance, called safely from the host.
+//! A live encoder instance and its probes, called safely from the host.
 
 use std::ffi::c_void;
 use std::sync::Arc;
 
 use super::{call, CallError, InstanceError, PluginLibrary};
 use crate::abi::{PluginKind, StrRef, StrSink};
-use crate::encoder::EncoderVTable;
+use crate::encoder::{EncoderVTable, ProbeDataView};
+
+/// The size of the encoder table before the probe entries were appended: an encoder-only
+/// host accepts plugins built before them.
+const ENCODE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, probe_fit);
 
 /// An encoder loaded from a model directory; destroyed (on its side) when dropped.
 #[derive(Debug)]
@@ -26,10 +30,9 @@ impl EncoderInstance {
         model_dir: &str,
         config: &str,
     ) -> Result<Self, InstanceError> {
-        let vtable =
-            lib.table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?.cast::<EncoderVTable>();
+        let vtable = lib.table(PluginKind::Encoder, ENCODE_TABLE_SIZE)?.cast::<EncoderVTable>();
         let mut handle = std::ptr::null_mut();
-        // SAFETY: the table was checked for kind and size.
+        // SAFETY: the table was checked for kind and for the size of the entries used here.
         call(&lib.info().name, |err| unsafe {
             ((*vtable).create)(StrRef::new(model_dir), StrRef::new(config), &mut handle, err)
         })?;
@@ -48,7 +51,9 @@ impl EncoderInstance {
         let mut out = String::new();
         let sink = StrSink::collect(&mut out);
         // SAFETY: live handle; the sink outlives the call.
-        call(&self.lib.info().name, |_err| unsafe { ((*self.vtable).describe)(self.handle, sink) })?;
+        call(&self.lib.info().name, |_err| unsafe {
+            ((*self.vtable).describe)(self.handle, sink)
+        })?;
         Ok(out)
     }
 
@@ -58,7 +63,14 @@ impl EncoderInstance {
         let mut out = vec![0.0; texts.len() * self.dim];
         // SAFETY: live handle; `refs` borrow `texts` for the call; `out` has the stated length.
         call(&self.lib.info().name, |err| unsafe {
-            ((*self.vtable).encode)(self.handle, refs.as_ptr(), refs.len(), out.as_mut_ptr(), out.len(), err)
+            ((*self.vtable).encode)(
+                self.handle,
+                refs.as_ptr(),
+                refs.len(),
+                out.as_mut_ptr(),
+                out.len(),
+                err,
+            )
         })?;
         Ok(out)
     }
@@ -68,5 +80,119 @@ impl Drop for EncoderInstance {
     fn drop(&mut self) {
         // SAFETY: the handle was made by this table's `create` and is destroyed once.
         unsafe { ((*self.vtable).destroy)(self.handle) }
+    }
+}
+
+/// A trained probe (vectors -> targets, e.g. task vector -> goal) living in an encoder plugin;
+/// destroyed (on its side) when dropped.
+#[derive(Debug)]
+pub struct ProbeInstance {
+    lib: Arc<PluginLibrary>,
+    vtable: *const EncoderVTable,
+    handle: *mut c_void,
+    dims: [usize; 2],
+}
+
+// SAFETY: `Probe: Send`, and every call takes `&mut self` or `&self` on one thread.
+unsafe impl Send for ProbeInstance {}
+
+impl ProbeInstance {
+    fn table(lib: &Arc<PluginLibrary>) -> Result<*const EncoderVTable, InstanceError> {
+        Ok(lib
+            .table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?
+            .cast::<EncoderVTable>())
+    }
+
+    fn wrap(lib: &Arc<PluginLibrary>, vtable: *const EncoderVTable, handle: *mut c_void) -> Self {
+        let mut dims = [0usize; 2];
+        // SAFETY: live handle from the same table; `dims` has room for two values.
+        unsafe { ((*vtable).probe_dims)(handle, dims.as_mut_ptr()) };
+        Self { lib: lib.clone(), vtable, handle, dims }
+    }
+
+    /// Train a probe with a TOML config; returns it and the plugin's JSON training report.
+    pub fn fit(
+        lib: &Arc<PluginLibrary>,
+        config: &str,
+        data: &ProbeDataView<'_>,
+    ) -> Result<(Self, String), InstanceError> {
+        let name = &lib.info().name;
+        data.validate().map_err(|e| CallError { plugin: name.clone(), message: e.0 })?;
+        let vtable = Self::table(lib)?;
+        let raw = data.to_raw();
+        let mut handle = std::ptr::null_mut();
+        let mut report = String::new();
+        let rsink = StrSink::collect(&mut report);
+        // SAFETY: the table was checked for kind and full size; the data buffers were
+        // validated against their widths and outlive the call.
+        call(name, |err| unsafe {
+            ((*vtable).probe_fit)(StrRef::new(config), &raw, &mut handle, rsink, err)
+        })?;
+        Ok((Self::wrap(lib, vtable, handle), report))
+    }
+
+    /// Load a probe saved with [`ProbeInstance::save`].
+    pub fn load(lib: &Arc<PluginLibrary>, dir: &str) -> Result<Self, InstanceError> {
+        let vtable = Self::table(lib)?;
+        let mut handle = std::ptr::null_mut();
+        // SAFETY: checked table; valid string and handle slot.
+        call(&lib.info().name, |err| unsafe {
+            ((*vtable).probe_load)(StrRef::new(dir), &mut handle, err)
+        })?;
+        Ok(Self::wrap(lib, vtable, handle))
+    }
+
+    /// Input width.
+    pub fn in_dim(&self) -> usize {
+        self.dims[0]
+    }
+
+    /// Output width.
+    pub fn out_dim(&self) -> usize {
+        self.dims[1]
+    }
+
+    /// Predict for `x` (`rows * in_dim` values); returns `rows * out_dim` values.
+    pub fn predict(&mut self, x: &[f32]) -> Result<Vec<f32>, CallError> {
+        let rows = x.len() / self.in_dim().max(1);
+        let mut out = vec![0.0; rows * self.out_dim()];
+        // SAFETY: live handle; both buffers' lengths are passed and checked by the plugin.
+        call(&self.lib.info().name, |err| unsafe {
+            ((*self.vtable).probe_predict)(
+                self.handle,
+                x.as_ptr(),
+                x.len(),
+                out.as_mut_ptr(),
+                out.len(),
+                err,
+            )
+        })?;
+        Ok(out)
+    }
+
+    /// The probe's JSON description.
+    pub fn describe(&self) -> Result<String, CallError> {
+        let mut out = String::new();
+        let sink = StrSink::collect(&mut out);
+        // SAFETY: live handle; the sink outlives the call.
+        call(&self.lib.info().name, |_err| unsafe {
+            ((*self.vtable).probe_describe)(self.handle, sink)
+        })?;
+        Ok(out)
+    }
+
+    /// Save into directory `dir`.
+    pub fn save(&self, dir: &str) -> Result<(), CallError> {
+        // SAFETY: live handle and string.
+        call(&self.lib.info().name, |err| unsafe {
+            ((*self.vtable).probe_save)(self.handle, StrRef::new(dir), err)
+        })
+    }
+}
+
+impl Drop for ProbeInstance {
+    fn drop(&mut self) {
+        // SAFETY: the handle was made by this table's `probe_fit`/`probe_load`, destroyed once.
+        unsafe { ((*self.vtable).probe_destroy)(self.handle) }
     }
 }

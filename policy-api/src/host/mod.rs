@@ -9,7 +9,7 @@ mod model;
 mod objective;
 
 pub use discover::{discover, search_path, Discovered, PLUGIN_PATH_ENV};
-pub use encoder::EncoderInstance;
+pub use encoder::{EncoderInstance, ProbeInstance};
 pub use error::{CallError, LoadError, Mismatch};
 pub use objective::InstanceError;
 pub use library::{PluginInfo, PluginLibrary};
