@@ -3,3 +3,5 @@
 
 pub mod commands;
 pub mod plugins;
+pub mod embedding;
+pub mod tasks;

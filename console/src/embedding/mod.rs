@@ -1,0 +1,190 @@
+//! Sentences to vectors, through the encoder plugin (`bert` by default) and an on-disk cache
+//! keyed by the encoder's content hash and the sentence, so each sentence is encoded once
+//! across runs. [`TaskEmbedder`] is what training, evaluation, the probe and the console use.
+
+mod cache;
+mod error;
+mod info;
+mod paths;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use murmur_policy_api::host::EncoderInstance;
+use murmur_policy_api::PluginKind;
+
+use crate::plugins::Registry;
+
+pub use cache::EmbeddingCache;
+pub use error::EmbedError;
+pub use info::EncoderInfo;
+pub use paths::{
+    cache_root, default_embedding_cache, default_model_dir, resolve_model_dir, CACHE_ENV,
+    DEFAULT_MODEL, MODEL_DIR_ENV,
+};
+
+/// The encoder plugin used unless told otherwise.
+pub const DEFAULT_ENCODER_PLUGIN: &str = "bert";
+/// Sentences per call into the plugin (bounds padding waste and peak memory).
+const BATCH: usize = 64;
+
+/// How to open a [`TaskEmbedder`]; `Default` = the default model, plugin and cache.
+#[derive(Debug, Clone, Default)]
+pub struct EmbedderOptions {
+    /// Model directory (`None`: `$MURMUR_MODEL_DIR` or the one `scripts/setup` installs).
+    pub model_dir: Option<PathBuf>,
+    /// Encoder plugin name (`None`: `bert`).
+    pub plugin: Option<String>,
+    /// TOML passed to the encoder plugin (empty: its defaults).
+    pub encoder_config: String,
+    /// Embedding cache root (`None`: `$MURMUR_CACHE/embeddings`).
+    pub cache_dir: Option<PathBuf>,
+    /// Do not read or write the on-disk cache (benchmarks).
+    pub no_cache: bool,
+}
+
+/// Cache hit and miss counts since the embedder was opened.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CacheStats {
+    /// Served from memory or disk.
+    pub hits: usize,
+    /// Encoded by the plugin.
+    pub misses: usize,
+}
+
+/// A sentence encoder with a cache in front of it.
+#[derive(Debug)]
+pub struct TaskEmbedder {
+    encoder: EncoderInstance,
+    info: EncoderInfo,
+    model_dir: PathBuf,
+    cache: Option<EmbeddingCache>,
+    memo: HashMap<String, Vec<f32>>,
+    stats: CacheStats,
+    warnings: Vec<String>,
+}
+
+impl TaskEmbedder {
+    /// The `bert` encoder on `model_dir` (or the default model) with the default cache.
+    pub fn open(registry: &Registry, model_dir: Option<&Path>) -> anyhow::Result<Self> {
+        let opts =
+            EmbedderOptions { model_dir: model_dir.map(Path::to_path_buf), ..Default::default() };
+        Ok(Self::open_with(registry, &opts)?)
+    }
+
+    /// Open with every option spelled out.
+    pub fn open_with(registry: &Registry, opts: &EmbedderOptions) -> Result<Self, EmbedError> {
+        let model_dir = resolve_model_dir(opts.model_dir.as_deref())?;
+        let plugin = opts.plugin.as_deref().unwrap_or(DEFAULT_ENCODER_PLUGIN);
+        let lib = registry
+            .load(PluginKind::Encoder, plugin)
+            .map_err(|e| EmbedError::Plugin(e.to_string()))?;
+        let dir_str = model_dir.to_str().ok_or_else(|| EmbedError::ModelDir {
+            dir: model_dir.clone(),
+            hint: "the path is not valid UTF-8".into(),
+        })?;
+        let encoder = EncoderInstance::create(&lib, dir_str, &opts.encoder_config)
+            .map_err(|e| EmbedError::Encode(e.to_string()))?;
+        let info = EncoderInfo::from_instance(&encoder, plugin)?;
+        let cache = (!opts.no_cache).then(|| {
+            let root = opts.cache_dir.clone().unwrap_or_else(default_embedding_cache);
+            EmbeddingCache::open(&root, &info.cache_key, info.dim, &info.json)
+        });
+        let mut me = Self {
+            encoder,
+            info,
+            model_dir,
+            cache,
+            memo: HashMap::new(),
+            stats: CacheStats::default(),
+            warnings: Vec::new(),
+        };
+        me.collect_warnings();
+        Ok(me)
+    }
+
+    /// Vector width.
+    pub fn dim(&self) -> usize {
+        self.info.dim
+    }
+
+    /// The encoder's content hash (weights + config).
+    pub fn model_id(&self) -> &str {
+        &self.info.model_id
+    }
+
+    /// What the encoder said about itself.
+    pub fn info(&self) -> &EncoderInfo {
+        &self.info
+    }
+
+    /// The model directory in use.
+    pub fn model_dir(&self) -> &Path {
+        &self.model_dir
+    }
+
+    /// Hits and misses so far.
+    pub fn stats(&self) -> CacheStats {
+        self.stats
+    }
+
+    /// One vector per text, in order; cached ones are not re-encoded.
+    pub fn embed(&mut self, texts: &[&str]) -> anyhow::Result<Vec<Vec<f32>>> {
+        Ok(self.embed_checked(texts)?)
+    }
+
+    /// [`TaskEmbedder::embed`] with the library's own error type.
+    pub fn embed_checked(&mut self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
+        let mut missing: Vec<&str> = Vec::new();
+        for t in texts {
+            if self.memo.contains_key(*t) || missing.contains(t) {
+                continue;
+            }
+            match self.cache.as_mut().and_then(|c| c.get(t)) {
+                Some(v) => {
+                    self.memo.insert((*t).to_string(), v);
+                }
+                None => missing.push(t),
+            }
+        }
+        for chunk in missing.chunks(BATCH) {
+            let vectors = self.encode_uncached(chunk)?;
+            for (t, v) in chunk.iter().zip(vectors) {
+                if let Some(c) = self.cache.as_mut() {
+                    c.put(t, &v);
+                }
+                self.memo.insert((*t).to_string(), v);
+            }
+        }
+        self.stats.misses += missing.len();
+        self.stats.hits += texts.len() - missing.len();
+        self.collect_warnings();
+        texts
+            .iter()
+            .map(|t| {
+                self.memo
+                    .get(*t)
+                    .cloned()
+                    .ok_or_else(|| EmbedError::Encode(format!("no vector for `{t}`")))
+            })
+            .collect()
+    }
+
+    /// Encode with the plugin directly, bypassing every cache (for benchmarks).
+    pub fn encode_uncached(&mut self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
+        let flat = self.encoder.encode(texts).map_err(|e| EmbedError::Encode(e.to_string()))?;
+        Ok(flat.chunks_exact(self.info.dim.max(1)).map(<[f32]>::to_vec).collect())
+    }
+
+    fn collect_warnings(&mut self) {
+        if let Some(c) = self.cache.as_mut() {
+            self.warnings.extend(c.take_warnings());
+        }
+    }
+
+    /// Cache warnings (corrupt or unwritable files) since the last call; they never stop
+    /// embedding. Commands print them; the TUI shows them.
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
+    }
+}
