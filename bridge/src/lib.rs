@@ -2,6 +2,7 @@
 //! key and payload conventions of zenoh-bridge-ros2dds, a per-robot deadman, speed limit and
 //! geofence, a console-side fleet API, and simulated Freyja robots. See `docs/bridge.md`.
 
+pub mod bench;
 pub mod bridge;
 pub mod config;
 pub mod core;

@@ -1,1 +1,189 @@
-fn main() {}
+//! `murmur-bridge`: run the Freyja <-> Zenoh bridge, simulated Freyja robots, or the load
+//! benchmark.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context as _, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use murmur_bridge::bench::{self, BenchConfig};
+use murmur_bridge::core::ControlMode;
+use murmur_bridge::netguard;
+use murmur_bridge::sim::{Sim, SimConfig};
+use murmur_bridge::{Bridge, BridgeConfig};
+
+#[derive(Parser)]
+#[command(name = "murmur-bridge", version, about = "Freyja robots over ROS 2 <-> Zenoh")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Mode {
+    VelOnly,
+    PosVel,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run the bridge (defaults: listen tcp/127.0.0.1:7447, every /robomaster_<i>, domain 0).
+    Run {
+        /// TOML config (see configs/bridge.toml); without it the defaults are used.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// Simulated Freyja robots /robomaster_<i> over real DDS (run inside scripts/netns-run).
+    Sim {
+        /// Number of robots.
+        #[arg(long, default_value_t = 1)]
+        robots: usize,
+        /// Index of the first robot.
+        #[arg(long, default_value_t = 1)]
+        first_index: usize,
+        /// DDS domain id.
+        #[arg(long, default_value_t = 0)]
+        domain: u16,
+        /// CurrentState rate, Hz.
+        #[arg(long, default_value_t = 50.0)]
+        rate: f64,
+        /// Freyja controller the robots run.
+        #[arg(long, value_enum, default_value = "vel-only")]
+        mode: Mode,
+        /// Noise seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Stop after this many seconds (default: until Ctrl-C).
+        #[arg(long)]
+        seconds: Option<f64>,
+        /// Open DDS even though a non-loopback interface is up.
+        #[arg(long)]
+        allow_network: bool,
+    },
+    /// Load benchmark: sim robots -> DDS -> bridge -> Zenoh subscriber (inside netns-run).
+    Bench {
+        /// Simulated robots.
+        #[arg(long, default_value_t = 50)]
+        robots: usize,
+        /// State rate per robot, Hz.
+        #[arg(long, default_value_t = 50.0)]
+        rate: f64,
+        /// Measurement window, seconds.
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f64,
+        /// Zenoh port on 127.0.0.1.
+        #[arg(long, default_value_t = 17447)]
+        port: u16,
+        /// DDS domain id.
+        #[arg(long, default_value_t = 0)]
+        domain: u16,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Open DDS even though a non-loopback interface is up.
+        #[arg(long)]
+        allow_network: bool,
+    },
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")?;
+    rt.block_on(async {
+        match cli.cmd {
+            Cmd::Run { config } => run(config).await,
+            Cmd::Sim { robots, first_index, domain, rate, mode, seed, seconds, allow_network } => {
+                guard(allow_network)?;
+                let mode = match mode {
+                    Mode::VelOnly => ControlMode::VelOnly,
+                    Mode::PosVel => ControlMode::PosVel,
+                };
+                let cfg = SimConfig {
+                    robots,
+                    first_index,
+                    domain_id: domain,
+                    rate_hz: rate,
+                    mode,
+                    seed,
+                    ..SimConfig::default()
+                };
+                sim(cfg, seconds).await
+            }
+            Cmd::Bench { robots, rate, seconds, port, domain, json, allow_network } => {
+                guard(allow_network)?;
+                let cfg = BenchConfig { robots, rate_hz: rate, seconds, port, domain_id: domain };
+                let report = bench::run(&cfg).await?;
+                if json {
+                    println!("{}", serde_json::to_string(&report)?);
+                } else {
+                    println!("{}", report.render());
+                }
+                Ok(())
+            }
+        }
+    })
+}
+
+fn guard(allow_network: bool) -> Result<()> {
+    if !allow_network {
+        netguard::require_loopback_only()?;
+    }
+    Ok(())
+}
+
+/// Resolves on SIGINT or SIGTERM.
+async fn stop_signal() -> Result<&'static str> {
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        .context("cannot install the SIGTERM handler")?;
+    tokio::select! {
+        r = tokio::signal::ctrl_c() => { r.context("cannot wait for SIGINT")?; Ok("SIGINT") }
+        _ = term.recv() => Ok("SIGTERM"),
+    }
+}
+
+async fn run(config: Option<PathBuf>) -> Result<()> {
+    let cfg = match &config {
+        Some(path) => BridgeConfig::load(path)?,
+        None => BridgeConfig::default(),
+    };
+    let interval = cfg.status.interval;
+    let domain = cfg.ros.domain_id;
+    let bridge = Bridge::start(cfg).await?;
+    eprintln!("murmur-bridge: ready (DDS domain {domain})");
+    let handle = bridge.handle();
+    let status = async {
+        if interval <= 0.0 {
+            return std::future::pending::<()>().await;
+        }
+        let mut tick = tokio::time::interval(Duration::from_secs_f64(interval));
+        loop {
+            tick.tick().await;
+            eprint!("{}", handle.status().render());
+        }
+    };
+    let why = tokio::select! {
+        why = stop_signal() => why?,
+        _ = status => "status loop ended",
+    };
+    let robots = handle.status().robots.len();
+    bridge.shutdown().await;
+    eprintln!("murmur-bridge: {why}: sent zero to {robots} robots, stopped");
+    Ok(())
+}
+
+async fn sim(cfg: SimConfig, seconds: Option<f64>) -> Result<()> {
+    let n = cfg.robots;
+    let sim = tokio::task::spawn_blocking(move || Sim::start(cfg)).await??;
+    eprintln!("murmur-bridge sim: {n} robots ready");
+    match seconds {
+        Some(s) => tokio::time::sleep(Duration::from_secs_f64(s)).await,
+        None => {
+            stop_signal().await?;
+        }
+    }
+    tokio::task::spawn_blocking(move || sim.stop()).await?;
+    Ok(())
+}

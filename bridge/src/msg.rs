@@ -19,9 +19,8 @@ pub struct Time {
 impl Time {
     /// Wall-clock time now (UNIX epoch), as ROS stamps it.
     pub fn now() -> Self {
-        let d = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap_or_default();
+        let d =
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
         // i32 seconds overflow in 2038: ROS 2 Humble has the same limit.
         Self { sec: d.as_secs() as i32, nanosec: d.subsec_nanos() }
     }

@@ -89,10 +89,8 @@ impl RobotFilter {
     /// `pattern` must match the whole namespace (it is anchored); an empty `allow` allows all.
     pub fn new(pattern: &str, allow: Vec<RobotId>) -> Result<Self, NameError> {
         let anchored = format!("^(?:{pattern})$");
-        let pattern = Regex::new(&anchored).map_err(|e| NameError::Pattern {
-            pattern: pattern.to_string(),
-            why: e.to_string(),
-        })?;
+        let pattern = Regex::new(&anchored)
+            .map_err(|e| NameError::Pattern { pattern: pattern.to_string(), why: e.to_string() })?;
         Ok(Self { pattern, allow, listed: Vec::new() })
     }
 
@@ -144,7 +142,7 @@ mod tests {
         let f = RobotFilter::new(r"robomaster_\d+", vec![id("robomaster_2")]).unwrap();
         assert!(f.admits(&id("robomaster_2")));
         assert!(!f.admits(&id("robomaster_3")));
-        let f = RobotFilter::new(r"robomaster_\d+", vec![]).with_listed(vec![id("tb3")]);
+        let f = RobotFilter::new(r"robomaster_\d+", vec![]).unwrap().with_listed(vec![id("tb3")]);
         assert!(f.admits(&id("tb3")) && !f.admits(&id("tb4")));
         let e = RobotFilter::new("(", vec![]).unwrap_err();
         assert!(e.to_string().contains("namespace_pattern"));

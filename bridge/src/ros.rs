@@ -39,8 +39,8 @@ pub fn open_context(domain: u16) -> Result<Context, RosError> {
 /// A node `ns/name` (no rosout, no parameter services: the bridge needs neither).
 pub fn new_node(ctx: &Context, ns: &str, name: &str) -> Result<Node, RosError> {
     let what = || format!("node {ns}/{name}");
-    let node_name =
-        NodeName::new(ns, name).map_err(|e| RosError::Create { what: what(), why: e.to_string() })?;
+    let node_name = NodeName::new(ns, name)
+        .map_err(|e| RosError::Create { what: what(), why: e.to_string() })?;
     let opts = NodeOptions::new().enable_rosout(false).start_parameter_services(false);
     ctx.new_node(node_name, opts).map_err(|e| RosError::Create { what: what(), why: e.to_string() })
 }

@@ -82,7 +82,8 @@ impl StatusReport {
             c.link_losses
         );
         for r in &self.robots {
-            let age = r.state_age.map_or("never".to_string(), |a| format!("{:.2}s", a.as_secs_f64()));
+            let age =
+                r.state_age.map_or("never".to_string(), |a| format!("{:.2}s", a.as_secs_f64()));
             let why = r.last_why.map_or("-".to_string(), |w| format!("{w:?}"));
             let _ = writeln!(
                 s,

@@ -76,7 +76,8 @@ fn mode_json(m: ZenohMode) -> String {
 pub async fn open(z: &ZenohConfig) -> Result<zenoh::Session, ZenohError> {
     let c = build_config(z)?;
     let show = |k: &str| c.get_json(k).unwrap_or_else(|_| "?".into());
-    let (mode, listen, connect) = (show("mode"), show("listen/endpoints"), show("connect/endpoints"));
+    let (mode, listen, connect) =
+        (show("mode"), show("listen/endpoints"), show("connect/endpoints"));
     zenoh::open(c).await.map_err(|e| ZenohError::Open { mode, listen, connect, why: e.to_string() })
 }
 
