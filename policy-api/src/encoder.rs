@@ -66,7 +66,7 @@ impl ProbeDataView<'_> {
         }
         let pairs = [("x", self.x, self.y, "y"), ("val_x", self.val_x, self.val_y, "val_y")];
         for (xn, x, y, yn) in pairs {
-            if x.len() % self.in_dim != 0 || y.len() != x.len() / self.in_dim * self.out_dim {
+            if !x.len().is_multiple_of(self.in_dim) || y.len() != x.len() / self.in_dim * self.out_dim {
                 return Err(PluginError(format!(
                     "probe data: {xn} has {} values and {yn} {}; widths are {} -> {}",
                     x.len(),
@@ -401,7 +401,7 @@ unsafe extern "C" fn probe_predict<P: Probe>(
         guard(err, || {
             let p = handle_ref::<P>(probe)?;
             let (i, o) = (p.in_dim(), p.out_dim());
-            if i == 0 || x_len % i != 0 || extent(&[x_len / i, o], "probe output")? != out_len {
+            if i == 0 || !x_len.is_multiple_of(i) || extent(&[x_len / i, o], "probe output")? != out_len {
                 return Err(PluginError(format!(
                     "probe predict: {x_len} inputs and {out_len} outputs do not fit widths {i} -> {o}"
                 )));

@@ -1,0 +1,79 @@
+//! The probe's settings (TOML from the host): the paper's decoder shape and its training.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::EncoderError;
+
+/// Decoder shape and training schedule. Defaults: the paper's decoder (three
+/// Linear-LayerNorm-LeakyReLU blocks of 256, then a linear output) trained with AdamW on MSE;
+/// lr and epochs as chosen on a validation fold of the training tasks (docs/encoder.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ProbeConfig {
+    /// Hidden width of each block.
+    pub hidden: usize,
+    /// Number of Linear-LayerNorm-LeakyReLU blocks.
+    pub blocks: usize,
+    /// AdamW learning rate.
+    pub lr: f64,
+    /// AdamW weight decay.
+    pub weight_decay: f64,
+    /// Passes over the training rows.
+    pub epochs: usize,
+    /// Rows per update.
+    pub batch_size: usize,
+    /// Seeds the initial weights and the shuffling.
+    pub seed: u64,
+    /// LeakyReLU negative slope.
+    pub leaky_slope: f64,
+    /// LayerNorm epsilon.
+    pub layer_norm_eps: f64,
+    /// Score the validation rows (if any) every this many epochs, for the report.
+    pub eval_every: usize,
+}
+
+impl Default for ProbeConfig {
+    fn default() -> Self {
+        Self {
+            hidden: 256,
+            blocks: 3,
+            lr: 1e-3,
+            weight_decay: 0.01,
+            epochs: 200,
+            batch_size: 32,
+            seed: 0,
+            leaky_slope: 0.01,
+            layer_norm_eps: 1e-5,
+            eval_every: 10,
+        }
+    }
+}
+
+impl ProbeConfig {
+    /// Parse and check.
+    pub fn parse(text: &str) -> Result<Self, EncoderError> {
+        let cfg: Self =
+            toml::from_str(text).map_err(|e| EncoderError::Config(format!("probe: {e}")))?;
+        let positive = [
+            ("hidden", cfg.hidden),
+            ("blocks", cfg.blocks),
+            ("epochs", cfg.epochs),
+            ("batch_size", cfg.batch_size),
+            ("eval_every", cfg.eval_every),
+        ];
+        if let Some((k, _)) = positive.iter().find(|(_, v)| *v == 0) {
+            return Err(EncoderError::Config(format!("probe: {k} must be positive")));
+        }
+        let rates_ok = cfg.lr.is_finite()
+            && cfg.lr > 0.0
+            && cfg.weight_decay.is_finite()
+            && cfg.weight_decay >= 0.0;
+        if !rates_ok {
+            return Err(EncoderError::Config(format!(
+                "probe: lr {} must be positive and weight_decay {} non-negative",
+                cfg.lr, cfg.weight_decay
+            )));
+        }
+        Ok(cfg)
+    }
+}

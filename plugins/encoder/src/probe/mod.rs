@@ -1,0 +1,98 @@
+//! The latent-space probe: the paper's decoder from a task vector to its 2-D goal, trained
+//! and run here with candle (the host sees only flat buffers through the encoder contract).
+
+mod config;
+mod io;
+mod net;
+mod train;
+
+use candle_core::{Device, Tensor};
+use murmur_policy_api::encoder::{Probe, ProbeDataView};
+use murmur_policy_api::PluginError;
+
+pub use config::ProbeConfig;
+pub use train::TrainReport;
+
+use net::Mlp;
+
+/// A trained decoder.
+pub struct MlpProbe {
+    cfg: ProbeConfig,
+    net: Mlp,
+    in_dim: usize,
+    out_dim: usize,
+    device: Device,
+}
+
+fn matrix(v: &[f32], width: usize, dev: &Device) -> Result<Tensor, candle_core::Error> {
+    Tensor::from_slice(v, (v.len() / width.max(1), width), dev)
+}
+
+impl MlpProbe {
+    /// Train on `data` with `cfg`.
+    pub fn train(
+        cfg: ProbeConfig,
+        data: &ProbeDataView<'_>,
+    ) -> Result<(Self, TrainReport), crate::error::EncoderError> {
+        let device = Device::Cpu;
+        let x = matrix(data.x, data.in_dim, &device)?;
+        let y = matrix(data.y, data.out_dim, &device)?;
+        let val = if data.val_x.is_empty() {
+            None
+        } else {
+            Some((
+                matrix(data.val_x, data.in_dim, &device)?,
+                matrix(data.val_y, data.out_dim, &device)?,
+            ))
+        };
+        let (net, report) = train::fit(&cfg, &x, &y, val.as_ref().map(|(a, b)| (a, b)), &device)?;
+        Ok((Self { cfg, net, in_dim: data.in_dim, out_dim: data.out_dim, device }, report))
+    }
+
+    /// Decode `x` (`rows * in_dim`) into `rows * out_dim` values.
+    pub fn decode(&self, x: &[f32]) -> Result<Vec<f32>, crate::error::EncoderError> {
+        let t = matrix(x, self.in_dim, &self.device)?;
+        Ok(self.net.forward(&t)?.flatten_all()?.to_vec1::<f32>()?)
+    }
+}
+
+impl Probe for MlpProbe {
+    fn fit(config: &str, data: &ProbeDataView<'_>) -> Result<(Self, String), PluginError> {
+        let (probe, report) = Self::train(ProbeConfig::parse(config)?, data)?;
+        let json = serde_json::to_string(&report).map_err(PluginError::msg)?;
+        Ok((probe, json))
+    }
+
+    fn in_dim(&self) -> usize {
+        self.in_dim
+    }
+
+    fn out_dim(&self) -> usize {
+        self.out_dim
+    }
+
+    fn predict(&mut self, x: &[f32], out: &mut [f32]) -> Result<(), PluginError> {
+        let v = self.decode(x)?;
+        if v.len() != out.len() {
+            return Err(PluginError(format!(
+                "probe predict: {} outputs for a buffer of {}",
+                v.len(),
+                out.len()
+            )));
+        }
+        out.copy_from_slice(&v);
+        Ok(())
+    }
+
+    fn describe(&self) -> String {
+        io::Meta::of(self).to_json()
+    }
+
+    fn save(&self, dir: &str) -> Result<(), PluginError> {
+        Ok(io::save(self, std::path::Path::new(dir))?)
+    }
+
+    fn load(dir: &str) -> Result<Self, PluginError> {
+        Ok(io::load(std::path::Path::new(dir))?)
+    }
+}
