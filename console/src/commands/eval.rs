@@ -1,10 +1,161 @@
-//! `murmur eval` (being built).
+//! `murmur eval`: score a checkpoint on train and test tasks (or a task file) in the simulated
+//! robot model or the learned transition model; optional CI gate and trajectory plots.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use murmur_policy_api::host::ModelInstance;
+use murmur_policy_api::PluginKind;
+
+use crate::evaluation::{
+    evaluate, plot_trajectories, LearnedSim, ModelPolicy, RobotSim, SimKind, Simulator, SplitReport,
+};
+use crate::training::{
+    eval_settings, load_transition, resolve_checkpoint, robot_config_for, task_tables, TrainState,
+};
 
 /// Options of `murmur eval`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// A checkpoint directory, or a training run directory (its newest checkpoint).
+    #[arg(long)]
+    pub checkpoint: PathBuf,
+    /// Evaluate on these tasks instead (TSV: command<TAB>goal_north_m<TAB>goal_east_m).
+    #[arg(long)]
+    pub tasks: Option<PathBuf>,
+    /// Agents per episode (default: the training config's `[eval] agents`).
+    #[arg(long)]
+    pub agents: Option<usize>,
+    /// Episodes per split (default: the training config's `[eval] episodes`).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Simulator: the robot model or the learned transition model.
+    #[arg(long, value_enum)]
+    pub sim: Option<SimKind>,
+    /// Seed of starts, task draws and action sampling.
+    #[arg(long, default_value_t = 12345)]
+    pub seed: u64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Exit non-zero when the success rate (train tasks, or the --tasks file) is below this.
+    #[arg(long)]
+    pub min_success: Option<f64>,
+    /// Write trajectory plots (SVG, first episode of each split) into this directory.
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
+}
 
 /// Run the command.
-pub fn run(_args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<()> {
-    anyhow::bail!("`murmur eval` is not built yet")
+pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<()> {
+    let dir = resolve_checkpoint(&args.checkpoint)?;
+    let state = TrainState::load(&dir)?;
+    let cfg = state.config()?;
+    let mut eval = cfg.eval.clone();
+    eval.agents = args.agents.unwrap_or(eval.agents);
+    eval.episodes = args.episodes.unwrap_or(eval.episodes);
+    eval.sim = args.sim.unwrap_or(eval.sim);
+    let model_lib = registry.load(PluginKind::PolicyModel, &cfg.model_plugin)?;
+    let mut model = ModelInstance::create(&model_lib, &cfg.model_toml()?)
+        .with_context(|| format!("rebuilding the model of {}", dir.display()))?;
+    let d = dir.to_str().ok_or_else(|| anyhow::anyhow!("{} is not UTF-8", dir.display()))?;
+    model.load(d).with_context(|| format!("loading checkpoint {}", dir.display()))?;
+    let dataset = crate::dataset::load(&state.dataset).ok();
+    let robot = robot_config_for(&eval, dataset.as_ref())?;
+    let set = eval_settings(&eval, &robot, cfg.batch.collision_radius, args.seed);
+    let mut sim: Box<dyn Simulator> = match eval.sim {
+        SimKind::Robot => Box::new(RobotSim::new(robot.clone(), 1.0, set.seed)?),
+        SimKind::Learned => Box::new(LearnedSim::new(load_transition(&dir)?)),
+    };
+    let splits = splits(args, registry, &cfg, &state)?;
+    let mut reports: Vec<SplitReport> = Vec::new();
+    for (name, table, commands) in &splits {
+        let (report, episodes) =
+            evaluate(sim.as_mut(), &mut ModelPolicy(&mut model), table, name, &set)?;
+        if let (Some(plots), Some(first)) = (&args.plots, episodes.first()) {
+            std::fs::create_dir_all(plots)
+                .with_context(|| format!("creating {}", plots.display()))?;
+            let labels: Vec<String> = first.tasks.iter().map(|t| commands[*t].clone()).collect();
+            let file = plots.join(format!("trajectories-{}.svg", sanitize(name)));
+            plot_trajectories(first, &labels, robot.arena.size, set.success_distance, &file)?;
+        }
+        reports.push(report);
+    }
+    print(args, &dir, eval.sim, &reports)?;
+    gate(args.min_success, &reports)
+}
+
+type Split = (String, crate::batch::TaskTable, Vec<String>);
+
+fn splits(
+    args: &Args,
+    registry: &crate::plugins::Registry,
+    cfg: &crate::training::TrainConfig,
+    state: &TrainState,
+) -> anyhow::Result<Vec<Split>> {
+    if let Some(file) = &args.tasks {
+        let tasks = crate::tasks::load_tsv(file)?;
+        let mut embedder =
+            crate::embedding::TaskEmbedder::open(registry, cfg.tasks.model_dir.as_deref())?;
+        check_encoder(&embedder, state)?;
+        let (table, commands) = crate::training::setup_table(&mut embedder, &tasks)?;
+        let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
+        return Ok(vec![(name, table, commands)]);
+    }
+    let t = task_tables(registry, &cfg.tasks)?;
+    if t.encoder_id != state.encoder_id {
+        anyhow::bail!(
+            "the checkpoint was trained with another sentence encoder (id {}), this one is {}",
+            state.encoder_id,
+            t.encoder_id
+        );
+    }
+    Ok(vec![("train".into(), t.train, t.train_commands), ("test".into(), t.test, t.test_commands)])
+}
+
+fn check_encoder(
+    embedder: &crate::embedding::TaskEmbedder,
+    state: &TrainState,
+) -> anyhow::Result<()> {
+    if embedder.model_id() != state.encoder_id {
+        anyhow::bail!(
+            "the checkpoint was trained with another sentence encoder (id {}), this one is {}",
+            state.encoder_id,
+            embedder.model_id()
+        );
+    }
+    Ok(())
+}
+
+fn print(
+    args: &Args,
+    dir: &std::path::Path,
+    sim: SimKind,
+    reports: &[SplitReport],
+) -> anyhow::Result<()> {
+    if args.json {
+        let v = serde_json::json!({"checkpoint": dir, "sim": sim, "splits": reports});
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("checkpoint {} ({:?} simulator)", dir.display(), sim);
+        reports.iter().for_each(|r| println!("  {}", r.line()));
+    }
+    Ok(())
+}
+
+fn gate(min: Option<f64>, reports: &[SplitReport]) -> anyhow::Result<()> {
+    let Some(min) = min else { return Ok(()) };
+    let gated = reports.first().ok_or_else(|| anyhow::anyhow!("nothing was evaluated"))?;
+    if gated.success_rate < min {
+        anyhow::bail!(
+            "success rate on {} tasks is {:.3}, below --min-success {min}",
+            gated.split,
+            gated.success_rate
+        );
+    }
+    Ok(())
+}
+
+fn sanitize(s: &str) -> String {
+    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect()
 }

@@ -1,0 +1,144 @@
+//! Episodes: random non-overlapping starts, n distinct tasks, `steps` Boltzmann actions at the
+//! policy rate; distance to goal after every step, collisions counted (not modelled).
+
+use rand::seq::index::sample;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::{boltzmann, QPolicy, Simulator, SplitReport};
+use crate::actions;
+use crate::batch::{collisions, TaskTable};
+
+/// How to evaluate (the paper: 5 episodes of 50 steps, tau 0.01, radius 0.4 m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalSettings {
+    /// Agents per episode.
+    pub agents: usize,
+    /// Episodes per split.
+    pub episodes: usize,
+    /// Steps per episode.
+    pub steps: usize,
+    /// Boltzmann temperature for acting.
+    pub tau: f64,
+    /// Centre-to-centre distance counted as a collision, metres.
+    pub collision_radius: f64,
+    /// Episode success: final mean distance to goal below this, metres.
+    pub success_distance: f64,
+    /// Starts are drawn with |north|, |east| at most this, metres.
+    pub start_limit: f64,
+    /// Seed of starts, task draws and action sampling.
+    pub seed: u64,
+}
+
+/// One episode's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EpisodeResult {
+    /// Task index of each agent.
+    pub tasks: Vec<usize>,
+    /// Goal of each agent.
+    pub goals: Vec<[f64; 2]>,
+    /// Mean over steps and agents of the distance to goal, metres.
+    pub mean_distance: f64,
+    /// Mean over agents of the distance to goal after the last step, metres.
+    pub final_distance: f64,
+    /// Agent pairs within the collision radius, summed over steps.
+    pub collisions: usize,
+    /// `final_distance < success_distance`.
+    pub success: bool,
+    /// Positions per agent, start included.
+    pub trajectories: Vec<Vec<[f64; 2]>>,
+}
+
+/// Run one episode of `task_ids.len()` agents from `starts`.
+pub fn run_episode(
+    sim: &mut dyn Simulator,
+    policy: &mut dyn QPolicy,
+    tasks: &TaskTable,
+    task_ids: &[usize],
+    starts: &[[f64; 2]],
+    set: &EvalSettings,
+    rng: &mut ChaCha8Rng,
+) -> anyhow::Result<EpisodeResult> {
+    let n = task_ids.len();
+    sim.reset(starts)?;
+    let goals: Vec<[f64; 2]> = task_ids.iter().map(|t| tasks.goals[*t]).collect();
+    let task_buf: Vec<f32> =
+        task_ids.iter().flat_map(|t| tasks.vector(*t).iter().copied()).collect();
+    let mut trajectories: Vec<Vec<[f64; 2]>> =
+        sim.positions().into_iter().map(|p| vec![p]).collect();
+    let mut q = vec![0.0f32; n * actions::COUNT];
+    let (mut dist_sum, mut last, mut hits) = (0.0, 0.0, 0);
+    for _ in 0..set.steps {
+        let obs: Vec<f32> = sim.observe().iter().flat_map(|s| s.map(|x| x as f32)).collect();
+        policy.q_values(&obs, &task_buf, n, &mut q)?;
+        let acts: Vec<usize> =
+            q.chunks(actions::COUNT).map(|row| boltzmann(row, set.tau, rng)).collect();
+        sim.step(&acts);
+        let p = sim.positions();
+        last = mean_distance(&p, &goals);
+        dist_sum += last;
+        hits += collisions(&p, set.collision_radius).iter().filter(|c| **c).count() / 2;
+        for (traj, pi) in trajectories.iter_mut().zip(&p) {
+            traj.push(*pi);
+        }
+    }
+    Ok(EpisodeResult {
+        tasks: task_ids.to_vec(),
+        goals,
+        mean_distance: dist_sum / set.steps.max(1) as f64,
+        final_distance: last,
+        collisions: hits,
+        success: last < set.success_distance,
+        trajectories,
+    })
+}
+
+/// Score `set.episodes` episodes on tasks drawn (without replacement per episode) from
+/// `tasks`; returns the summary and every episode.
+pub fn evaluate(
+    sim: &mut dyn Simulator,
+    policy: &mut dyn QPolicy,
+    tasks: &TaskTable,
+    split: &str,
+    set: &EvalSettings,
+) -> anyhow::Result<(SplitReport, Vec<EpisodeResult>)> {
+    if tasks.len() < set.agents {
+        anyhow::bail!(
+            "{split} tasks: {} task(s) for {} agents; every agent needs its own task (use fewer --agents or more tasks)",
+            tasks.len(),
+            set.agents
+        );
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(set.seed);
+    let mut episodes = Vec::with_capacity(set.episodes);
+    for _ in 0..set.episodes {
+        let ids = sample(&mut rng, tasks.len(), set.agents).into_vec();
+        let starts = starts(set, &mut rng);
+        episodes.push(run_episode(sim, policy, tasks, &ids, &starts, set, &mut rng)?);
+    }
+    Ok((SplitReport::from_episodes(split, tasks.len(), set, &episodes), episodes))
+}
+
+fn mean_distance(p: &[[f64; 2]], goals: &[[f64; 2]]) -> f64 {
+    let total: f64 = p.iter().zip(goals).map(|(a, g)| (a[0] - g[0]).hypot(a[1] - g[1])).sum();
+    total / p.len().max(1) as f64
+}
+
+/// Random starts at least a collision radius apart (best effort after many tries).
+fn starts(set: &EvalSettings, rng: &mut ChaCha8Rng) -> Vec<[f64; 2]> {
+    let l = set.start_limit;
+    let mut out: Vec<[f64; 2]> = Vec::with_capacity(set.agents);
+    for _ in 0..set.agents {
+        let mut p = [0.0; 2];
+        for _ in 0..1000 {
+            p = [rng.gen_range(-l..=l), rng.gen_range(-l..=l)];
+            if out.iter().all(|q| (p[0] - q[0]).hypot(p[1] - q[1]) > set.collision_radius * 1.5) {
+                break;
+            }
+        }
+        out.push(p);
+    }
+    out
+}

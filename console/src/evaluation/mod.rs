@@ -1,0 +1,18 @@
+//! Scoring a policy: n agents with their own tasks for fixed-length episodes, in the simulated
+//! robot model or in a transition model learned from the dataset (the paper's approach);
+//! collisions are detected, not modelled. Plots of curves and trajectories.
+
+mod episode;
+mod plots;
+mod policy;
+mod report;
+mod sim;
+mod solve;
+mod transition;
+
+pub use episode::{evaluate, run_episode, EpisodeResult, EvalSettings};
+pub use plots::{plot_learning_curves, plot_trajectories};
+pub use policy::{boltzmann, ModelPolicy, QPolicy};
+pub use report::SplitReport;
+pub use sim::{LearnedSim, RobotSim, SimKind, Simulator};
+pub use transition::LinearDynamics;

@@ -1,0 +1,72 @@
+//! What evaluation needs from a policy (Q values per agent) and Boltzmann acting.
+
+use murmur_policy_api::host::ModelInstance;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::actions;
+
+/// Q values for one step of n agents.
+pub trait QPolicy {
+    /// `obs` `[agents, 4]`, `tasks` `[agents, task_dim]`; writes `[agents, actions]` into `out`.
+    fn q_values(
+        &mut self,
+        obs: &[f32],
+        tasks: &[f32],
+        agents: usize,
+        out: &mut [f32],
+    ) -> anyhow::Result<()>;
+}
+
+/// A policy-model plugin instance as a [`QPolicy`].
+#[derive(Debug)]
+pub struct ModelPolicy<'a>(pub &'a mut ModelInstance);
+
+impl QPolicy for ModelPolicy<'_> {
+    fn q_values(
+        &mut self,
+        obs: &[f32],
+        tasks: &[f32],
+        agents: usize,
+        out: &mut [f32],
+    ) -> anyhow::Result<()> {
+        Ok(self.0.q_values(obs, tasks, 1, agents, out)?)
+    }
+}
+
+/// Sample an action from softmax(q / tau); `tau <= 0` is greedy.
+pub fn boltzmann(q: &[f32], tau: f64, rng: &mut ChaCha8Rng) -> usize {
+    let best = (0..q.len()).max_by(|&a, &b| q[a].total_cmp(&q[b])).unwrap_or(0);
+    if tau <= 0.0 || q.len() < 2 {
+        return best;
+    }
+    let top = f64::from(q[best]);
+    let w: Vec<f64> = q.iter().map(|x| ((f64::from(*x) - top) / tau).exp()).collect();
+    let total: f64 = w.iter().sum();
+    let mut u = rng.gen::<f64>() * total;
+    for (a, wa) in w.iter().enumerate() {
+        u -= wa;
+        if u <= 0.0 {
+            return a;
+        }
+    }
+    best.min(actions::COUNT - 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn low_temperature_is_nearly_greedy_and_high_is_spread() {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let q = [0.0, 1.0, 0.5, 0.2];
+        assert!((0..200).all(|_| boltzmann(&q, 0.01, &mut rng) == 1));
+        let mut seen = [0usize; 4];
+        for _ in 0..2000 {
+            seen[boltzmann(&q, 100.0, &mut rng)] += 1;
+        }
+        assert!(seen.iter().all(|c| *c > 300), "{seen:?}");
+    }
+}

@@ -1,0 +1,309 @@
+//! The training loop: check every input before writing anything, then update, log, evaluate
+//! and checkpoint on schedule; resume continues from the newest checkpoint.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use murmur_policy_api::host::{ModelInstance, ObjectiveInstance};
+use murmur_policy_api::PluginKind;
+use murmur_robot_model::RobotConfig;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde_json::{json, Value};
+
+use super::{
+    eval_settings, latest_checkpoint, robot_config_for, save_checkpoint, task_tables, MetricsLog,
+    TaskTables, TrainConfig, TrainState,
+};
+use crate::batch::{Batch, RewardSettings, Sampler};
+use crate::dataset::{self, Dataset};
+use crate::evaluation::{
+    evaluate, LearnedSim, LinearDynamics, ModelPolicy, RobotSim, SimKind, Simulator, SplitReport,
+};
+use crate::plugins::Registry;
+
+/// What `murmur train` was asked to do.
+#[derive(Debug, Clone)]
+pub struct TrainOptions {
+    /// The training config file.
+    pub config: PathBuf,
+    /// The run directory.
+    pub out: PathBuf,
+    /// Continue from the newest checkpoint in `out`.
+    pub resume: bool,
+    /// Overrides `[data] dataset`.
+    pub dataset: Option<PathBuf>,
+    /// No progress bar.
+    pub quiet: bool,
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct TrainSummary {
+    /// Updates done in total.
+    pub steps: u64,
+    /// The final checkpoint.
+    pub checkpoint: PathBuf,
+    /// The final evaluation.
+    pub eval: Vec<SplitReport>,
+    /// Seconds this invocation trained.
+    pub seconds: f64,
+}
+
+/// Everything a run needs, checked before anything is written.
+struct Prepared {
+    cfg: TrainConfig,
+    dataset: Dataset,
+    objective: ObjectiveInstance,
+    model: ModelInstance,
+    describe: Value,
+    tables: TaskTables,
+    robot: RobotConfig,
+    transition: LinearDynamics,
+    rng: ChaCha8Rng,
+    step: u64,
+}
+
+/// Run (or resume) training.
+pub fn train(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<TrainSummary> {
+    let mut p = prepare(opts, registry)?;
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("creating {}", opts.out.display()))?;
+    crate::files::replace_named(&opts.out.join("config.toml"), p.cfg.to_toml()?.as_bytes())?;
+    crate::files::replace_named(
+        &opts.out.join(super::TRANSITION_FILE),
+        &serde_json::to_vec_pretty(&p.transition)?,
+    )?;
+    let mut log = MetricsLog::open(&opts.out.join("metrics.jsonl"), p.step)?;
+    let started = Instant::now();
+    let sampler = Sampler::new(
+        p.dataset.rows.clone(),
+        p.tables.train.clone(),
+        p.cfg.batch.agents,
+        p.cfg.batch.size,
+        reward(&p),
+    )?;
+    let sched = p.cfg.schedule.clone();
+    let bar = crate::progress::bar(sched.updates, "train");
+    if opts.quiet {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.set_position(p.step);
+    let mut batch = Batch::default();
+    let (mut window, mut saved_at, mut evaluated_at) = (Vec::new(), None, None);
+    let mut last_eval = Vec::new();
+    while p.step < sched.updates {
+        sampler.fill(&mut p.rng, &mut batch);
+        let text = p
+            .model
+            .train_step(&batch.view(), &p.objective)
+            .with_context(|| format!("update {}", p.step + 1))?;
+        p.step += 1;
+        let metrics: Value =
+            serde_json::from_str(&text).with_context(|| format!("model metrics {text:?}"))?;
+        window.push(metrics["loss"].as_f64().unwrap_or(f64::NAN));
+        if p.step % sched.log_every == 0 || p.step == sched.updates {
+            let avg = window.iter().sum::<f64>() / window.len().max(1) as f64;
+            bar.set_message(format!("loss {avg:.4}"));
+            log.write(&train_record(metrics, p.step, avg, started.elapsed().as_secs_f64()))?;
+            window.clear();
+        }
+        if sched.eval_every > 0 && p.step % sched.eval_every == 0 {
+            last_eval = run_eval(&mut p, &mut log)?;
+            evaluated_at = Some(p.step);
+        }
+        if p.step % sched.checkpoint_every == 0 {
+            checkpoint(&p, &opts.out)?;
+            saved_at = Some(p.step);
+        }
+        bar.set_position(p.step);
+    }
+    bar.finish_and_clear();
+    if evaluated_at != Some(p.step) {
+        last_eval = run_eval(&mut p, &mut log)?;
+    }
+    let dir = match saved_at {
+        Some(s) if s == p.step => latest_checkpoint(&opts.out)?.unwrap_or_default(),
+        _ => checkpoint(&p, &opts.out)?,
+    };
+    plot(&opts.out);
+    Ok(TrainSummary {
+        steps: p.step,
+        checkpoint: dir,
+        eval: last_eval,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn prepare(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<Prepared> {
+    let mut cfg = TrainConfig::load(&opts.config)?;
+    if let Some(d) = &opts.dataset {
+        cfg.data.dataset = d.clone();
+    }
+    let prior = prior_checkpoint(&opts.out, opts.resume)?;
+    let dataset = dataset::load(&cfg.data.dataset)?;
+    dataset.warnings.iter().for_each(|w| eprintln!("murmur: warning: {w}"));
+    let objective = objective(registry, &cfg, &opts.config)?;
+    let lib = registry.load(PluginKind::PolicyModel, &cfg.model_plugin)?;
+    let mut model = ModelInstance::create(&lib, &cfg.model_toml()?)
+        .map_err(|e| anyhow::anyhow!("[model] in {}: {e}", opts.config.display()))?;
+    let describe: Value =
+        serde_json::from_str(&model.describe()?).context("the model's describe()")?;
+    let tables = task_tables(registry, &cfg.tasks)?;
+    check_dims(&describe, tables.train.dim, &opts.config)?;
+    let robot = robot_config_for(&cfg.eval, Some(&dataset))?;
+    let transition = LinearDynamics::fit(&dataset.rows, robot.arena.half() - robot.radius)
+        .with_context(|| format!("dataset {}", dataset.path.display()))?;
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.schedule.seed);
+    let mut step = 0;
+    if let Some(dir) = prior {
+        let st = TrainState::load(&dir)?;
+        if let Some(why) = cfg.resume_conflict(&st.config()?) {
+            anyhow::bail!("cannot resume {} with {}: {why}", dir.display(), opts.config.display());
+        }
+        if st.dataset_hash != dataset.hash {
+            anyhow::bail!(
+                "cannot resume {}: it was trained on dataset {} (sha256 {}), and {} has sha256 {}",
+                dir.display(),
+                st.dataset.display(),
+                st.dataset_hash,
+                dataset.path.display(),
+                dataset.hash
+            );
+        }
+        if st.encoder_id != tables.encoder_id {
+            anyhow::bail!(
+                "cannot resume {}: it was trained with another sentence encoder",
+                dir.display()
+            );
+        }
+        let d = dir.to_str().ok_or_else(|| anyhow::anyhow!("{} is not UTF-8", dir.display()))?;
+        model.load(d).with_context(|| format!("loading checkpoint {}", dir.display()))?;
+        rng.set_word_pos(st.word_pos()?);
+        step = st.step;
+        eprintln!("murmur: resuming {} at update {step}", dir.display());
+    }
+    Ok(Prepared { cfg, dataset, objective, model, describe, tables, robot, transition, rng, step })
+}
+
+/// The checkpoint to resume from; refuses to reuse a run directory without `--resume`.
+fn prior_checkpoint(out: &Path, resume: bool) -> anyhow::Result<Option<PathBuf>> {
+    let has_run = out.join("metrics.jsonl").exists() || out.join("latest").exists();
+    if !resume {
+        if has_run {
+            anyhow::bail!(
+                "{} already holds a training run; pass --resume to continue it, or choose another --out",
+                out.display()
+            );
+        }
+        return Ok(None);
+    }
+    let found = latest_checkpoint(out)?;
+    if found.is_none() && has_run {
+        eprintln!("murmur: {} has no checkpoint yet; starting from update 0", out.display());
+    }
+    Ok(found)
+}
+
+fn objective(
+    registry: &Registry,
+    cfg: &TrainConfig,
+    file: &Path,
+) -> anyhow::Result<ObjectiveInstance> {
+    let name = &cfg.objective.name;
+    let lib = registry.load(PluginKind::Objective, name).map_err(|e| {
+        let known = registry.names(PluginKind::Objective).join(", ");
+        anyhow::anyhow!(
+            "[objective] name = {name:?} in {}: {e} (installed objectives: {known})",
+            file.display()
+        )
+    })?;
+    ObjectiveInstance::create(&lib, &cfg.objective_toml()?)
+        .map_err(|e| anyhow::anyhow!("[objective.config] in {}: {e}", file.display()))
+}
+
+fn check_dims(describe: &Value, task_dim: usize, file: &Path) -> anyhow::Result<()> {
+    let want = [
+        ("obs_dim", crate::batch::OBS_DIM),
+        ("actions", crate::actions::COUNT),
+        ("task_dim", task_dim),
+    ];
+    for (key, value) in want {
+        let got = describe[key].as_u64();
+        if got != Some(value as u64) {
+            anyhow::bail!(
+                "[model] in {}: {key} is {got:?}, but the pipeline needs {value} (set `{key} = {value}`)",
+                file.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn reward(p: &Prepared) -> RewardSettings {
+    RewardSettings {
+        collision_radius: p.cfg.batch.collision_radius,
+        collision_penalty: p.cfg.batch.collision_penalty,
+        arena_size: p.robot.arena.size,
+    }
+}
+
+fn train_record(mut metrics: Value, step: u64, loss_avg: f64, wall_s: f64) -> Value {
+    if let Some(m) = metrics.as_object_mut() {
+        m.insert("kind".into(), json!("train"));
+        m.insert("step".into(), json!(step));
+        m.insert("loss_avg".into(), json!(loss_avg));
+        m.insert("wall_s".into(), json!(wall_s));
+    }
+    metrics
+}
+
+fn run_eval(p: &mut Prepared, log: &mut MetricsLog) -> anyhow::Result<Vec<SplitReport>> {
+    let set = eval_settings(&p.cfg.eval, &p.robot, p.cfg.batch.collision_radius, p.cfg.eval.seed);
+    let mut sim: Box<dyn Simulator> = match p.cfg.eval.sim {
+        SimKind::Robot => {
+            Box::new(RobotSim::new(p.robot.clone(), 1.0 / p.dataset.meta.rate_hz, set.seed)?)
+        }
+        SimKind::Learned => Box::new(LearnedSim::new(p.transition.clone())),
+    };
+    let mut reports = Vec::new();
+    let mut record = json!({"kind": "eval", "step": p.step, "sim": p.cfg.eval.sim});
+    for (name, table) in [("train", &p.tables.train), ("test", &p.tables.test)] {
+        let mut agents = set;
+        agents.agents = set.agents.min(table.len());
+        let (r, _) = evaluate(sim.as_mut(), &mut ModelPolicy(&mut p.model), table, name, &agents)?;
+        record[format!("{name}_success")] = json!(r.success_rate);
+        record[format!("{name}_mean_distance")] = json!(r.mean_distance);
+        record[format!("{name}_final_distance")] = json!(r.final_distance);
+        record[format!("{name}_collisions")] = json!(r.collisions_per_episode);
+        reports.push(r);
+    }
+    log.write(&record)?;
+    Ok(reports)
+}
+
+fn checkpoint(p: &Prepared, out: &Path) -> anyhow::Result<PathBuf> {
+    let state = TrainState {
+        step: p.step,
+        rng_word_pos: p.rng.get_word_pos().to_string(),
+        dataset: p.dataset.path.clone(),
+        dataset_hash: p.dataset.hash.clone(),
+        encoder_id: p.tables.encoder_id.clone(),
+        config_toml: p.cfg.to_toml()?,
+        model: p.describe.clone(),
+    };
+    save_checkpoint(out, &p.model, &state, &p.transition, p.cfg.schedule.keep)
+}
+
+/// Learning curves into `out/plots` (a failure to plot is reported, not fatal).
+fn plot(out: &Path) {
+    let dir = out.join("plots");
+    let done = std::fs::create_dir_all(&dir)
+        .map_err(anyhow::Error::from)
+        .and_then(|()| super::read_metrics(&out.join("metrics.jsonl")))
+        .and_then(|records| crate::evaluation::plot_learning_curves(&records, &dir));
+    if let Err(e) = done {
+        eprintln!("murmur: warning: plotting learning curves: {e:#}");
+    }
+}
