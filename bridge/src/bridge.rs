@@ -53,7 +53,7 @@ pub enum Source {
 
 enum Ctl {
     Command { id: RobotId, v: [f64; 2], source: Source },
-    LinkLost,
+    LinkLost(String),
     Shutdown(oneshot::Sender<()>),
 }
 
@@ -110,7 +110,6 @@ pub struct Bridge {
     handle: BridgeHandle,
     control: JoinHandle<()>,
     session: zenoh::Session,
-    grace: Duration,
 }
 
 impl Bridge {
@@ -137,12 +136,13 @@ impl Bridge {
             status: status.clone(),
             counters: counters.clone(),
             had_link: false,
+            grace,
         };
         for id in control.cfg.listed_robots()? {
             control.add_robot(&id).await?;
         }
         let control = tokio::spawn(control.run(rx));
-        Ok(Self { handle: BridgeHandle { tx, status, counters }, control, session, grace })
+        Ok(Self { handle: BridgeHandle { tx, status, counters }, control, session })
     }
 
     /// A handle for status and in-process commands.
@@ -157,7 +157,6 @@ impl Bridge {
         if self.handle.tx.send(Ctl::Shutdown(ack)).is_ok() {
             let _ = done.await;
         }
-        tokio::time::sleep(self.grace).await;
         let _ = self.control.await;
         let _ = self.session.close().await;
     }
@@ -211,7 +210,8 @@ async fn declare_link_watch(
         .declare_subscriber(keyexpr)
         .callback(move |sample| {
             if sample.kind() == SampleKind::Delete {
-                let _ = tx.send(Ctl::LinkLost);
+                let why = format!("console token {} gone", sample.key_expr());
+                let _ = tx.send(Ctl::LinkLost(why));
             }
         })
         .background()
@@ -240,6 +240,7 @@ struct Control {
     status: Arc<Mutex<StatusReport>>,
     counters: Arc<PathCounters>,
     had_link: bool,
+    grace: Duration,
 }
 
 impl Control {
@@ -260,10 +261,19 @@ impl Control {
                     self.publish_status();
                 }
                 msg = rx.recv() => match msg {
-                    Some(Ctl::Command { id, v, source }) => self.command(id, v, source).await,
-                    Some(Ctl::LinkLost) => self.link_lost(),
+                    Some(Ctl::Command { id, v, source }) => {
+                        self.command(id, v, source).await;
+                        self.publish_status();
+                    }
+                    Some(Ctl::LinkLost(why)) => {
+                        self.link_lost(&why);
+                        self.publish_status();
+                    }
                     Some(Ctl::Shutdown(ack)) => {
                         self.shutdown_all();
+                        // Keep the writers alive while the reliable zeros are delivered:
+                        // dropping a DDS writer discards what it has not sent yet.
+                        tokio::time::sleep(self.grace).await;
                         let _ = ack.send(());
                         break;
                     }
@@ -378,11 +388,12 @@ impl Control {
             self.had_link = true;
         } else if self.had_link {
             self.had_link = false;
-            self.link_lost();
+            self.link_lost("no Zenoh peer or router connected");
         }
     }
 
-    fn link_lost(&mut self) {
+    fn link_lost(&mut self, why: &str) {
+        eprintln!("murmur-bridge: link lost ({why}): stopping robots commanded over Zenoh");
         self.counters.link_losses.fetch_add(1, Ordering::Relaxed);
         for r in self.robots.values_mut() {
             if r.source == Some(Source::Zenoh) {
