@@ -195,3 +195,26 @@ pub fn hex(s: &str) -> Vec<u8> {
 pub fn f(v: &Value, k: &str) -> f64 {
     v[k].as_f64().unwrap_or(f64::NAN)
 }
+
+/// A Python eclipse-zenoh command source for `ns` at `rate` Hz (`announce`: with a console
+/// liveliness token).
+pub fn py_command(port: u16, ns: &str, v: [f64; 2], rate: f64, announce: bool) -> Proc {
+    let (vn, ve, rate, ep) = (v[0].to_string(), v[1].to_string(), rate.to_string(), endpoint(port));
+    let mut args = vec!["command", "--connect", &ep, "--ns", ns, "--vn", &vn, "--ve", &ve];
+    args.extend(["--rate", &rate]);
+    if announce {
+        args.push("--announce");
+    }
+    Proc::python("zenoh_peer.py", &args)
+}
+
+/// A Cyclone DDS stand-in for one Freyja robot: a CurrentState publisher at the origin and an
+/// echo of its ReferenceState, both ready.
+pub fn cyclone_robot(domain: u16, ns: &str) -> (Proc, Proc) {
+    let d = domain.to_string();
+    let state = Proc::python("dds_peer.py", &["state", "--ns", ns, "--domain", &d]);
+    let echo = Proc::python("dds_peer.py", &["echo-ref", "--ns", ns, "--domain", &d]);
+    state.wait_ready();
+    echo.wait_ready();
+    (state, echo)
+}

@@ -42,20 +42,7 @@ async fn cyclone_state_reaches_python_zenoh_and_python_commands_reach_cyclone() 
     assert_eq!(s.header.frame_id, "map");
 
     // Zenoh (Python, Cyclone's serializer) -> bridge -> ROS 2 (Cyclone), vel-only.
-    let _cmd = Proc::python(
-        "zenoh_peer.py",
-        &[
-            "command",
-            "--connect",
-            &endpoint(port),
-            "--ns",
-            "robomaster_1",
-            "--vn",
-            "0.2",
-            "--ve",
-            "0.1",
-        ],
-    );
+    let _cmd = py_command(port, "robomaster_1", [0.2, 0.1], 2.0, false);
     let r = echo.wait_json("commanded reference", Duration::from_secs(30), |v| {
         (f(v, "vn") - 0.2).abs() < 1e-9 && (f(v, "ve") - 0.1).abs() < 1e-9
     });
@@ -77,30 +64,13 @@ async fn killing_the_command_source_gives_one_zero_within_the_timeout_then_silen
     require_netns();
     let (domain, port) = (32, 17632);
     let bridge = Bridge::start(bridge_config(domain, port)).await.unwrap();
-    let d = domain.to_string();
-    let state = Proc::python("dds_peer.py", &["state", "--ns", "robomaster_1", "--domain", &d]);
-    let echo = Proc::python("dds_peer.py", &["echo-ref", "--ns", "robomaster_1", "--domain", &d]);
+    let (_state, echo) = cyclone_robot(domain, "robomaster_1");
     // Another Zenoh session stays connected: the bridge's link is up, so only the command
     // deadman can stop the robot (a lone command source's death is link loss, tested apart).
     let other =
         Proc::python("zenoh_peer.py", &["echo", "--connect", &endpoint(port), "--key", "x/y"]);
-    for p in [&state, &echo, &other] {
-        p.wait_ready();
-    }
-    let mut cmd = Proc::python(
-        "zenoh_peer.py",
-        &[
-            "command",
-            "--connect",
-            &endpoint(port),
-            "--ns",
-            "robomaster_1",
-            "--vn",
-            "0.3",
-            "--rate",
-            "2",
-        ],
-    );
+    other.wait_ready();
+    let mut cmd = py_command(port, "robomaster_1", [0.3, 0.0], 2.0, false);
     echo.wait_json("commanded reference", Duration::from_secs(30), |v| f(v, "vn") == 0.3);
     let last_sent = cmd.json().iter().filter(|v| v["sent"].is_number()).count();
     let killed = now();

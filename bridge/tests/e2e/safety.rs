@@ -44,11 +44,7 @@ async fn killing_the_state_source_gives_one_zero_and_refuses_commands() {
     require_netns();
     let (domain, port) = (33, 17633);
     let bridge = Bridge::start(bridge_config(domain, port)).await.unwrap();
-    let d = domain.to_string();
-    let mut state = Proc::python("dds_peer.py", &["state", "--ns", "robomaster_1", "--domain", &d]);
-    let echo = Proc::python("dds_peer.py", &["echo-ref", "--ns", "robomaster_1", "--domain", &d]);
-    state.wait_ready();
-    echo.wait_ready();
+    let (mut state, echo) = cyclone_robot(domain, "robomaster_1");
     let h = bridge.handle();
     assert!(
         wait_until(Duration::from_secs(30), || h
@@ -84,27 +80,8 @@ async fn losing_the_zenoh_link_gives_one_zero_before_the_command_timeout() {
     let mut cfg = bridge_config(domain, port);
     cfg.command.command_timeout = 10.0; // so only link loss can explain a quick zero
     let bridge = Bridge::start(cfg).await.unwrap();
-    let d = domain.to_string();
-    let state = Proc::python("dds_peer.py", &["state", "--ns", "robomaster_1", "--domain", &d]);
-    let echo = Proc::python("dds_peer.py", &["echo-ref", "--ns", "robomaster_1", "--domain", &d]);
-    state.wait_ready();
-    echo.wait_ready();
-    let ep = endpoint(port);
-    let mut cmd = Proc::python(
-        "zenoh_peer.py",
-        &[
-            "command",
-            "--connect",
-            &ep,
-            "--ns",
-            "robomaster_1",
-            "--vn",
-            "-0.2",
-            "--rate",
-            "2",
-            "--announce",
-        ],
-    );
+    let (_state, echo) = cyclone_robot(domain, "robomaster_1");
+    let mut cmd = py_command(port, "robomaster_1", [-0.2, 0.0], 2.0, true);
     echo.wait_json("commanded reference", Duration::from_secs(30), |v| f(v, "vn") == -0.2);
     let killed = now();
     cmd.kill();
