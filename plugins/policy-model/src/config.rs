@@ -1,0 +1,213 @@
+//! The model's configuration: the `[model]` table of a training config, resolved with defaults.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ModelError;
+
+/// The TD loss applied to each ensemble member's `Q(s, a_data) - target`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LossKind {
+    /// Smooth L1 with `huber_delta`: quadratic near zero, linear beyond (robust to the large
+    /// TD errors of early offline training).
+    Huber,
+    /// Mean squared error.
+    Mse,
+}
+
+/// Every knob of the graph Q network and its optimiser. Defaults are the paper's table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelConfig {
+    /// Observation width per agent.
+    pub obs_dim: usize,
+    /// Task-vector width (the sentence encoder's dimension).
+    pub task_dim: usize,
+    /// Number of discrete actions.
+    pub actions: usize,
+    /// Hidden width of every block.
+    pub hidden: usize,
+    /// Q networks in the ensemble (reduced by min).
+    pub ensemble: usize,
+    /// Discount.
+    pub gamma: f32,
+    /// Polyak weight of the online network in each target update.
+    pub polyak: f32,
+    /// AdamW peak learning rate.
+    pub lr: f64,
+    /// AdamW decoupled weight decay.
+    pub weight_decay: f64,
+    /// Updates of linear learning-rate warm-up.
+    pub warmup: u64,
+    /// Seed of the weight initialisation.
+    pub seed: u64,
+    /// Negative slope of LeakyReLU.
+    pub leaky_slope: f32,
+    /// TD loss kind.
+    pub loss: LossKind,
+    /// Huber threshold (ignored for MSE).
+    pub huber_delta: f32,
+    /// AdamW first-moment decay.
+    pub adam_beta1: f64,
+    /// AdamW second-moment decay.
+    pub adam_beta2: f64,
+    /// AdamW denominator epsilon.
+    pub adam_eps: f64,
+    /// LayerNorm epsilon.
+    pub norm_eps: f32,
+}
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        Self {
+            obs_dim: 4,
+            task_dim: 384,
+            actions: 9,
+            hidden: 1024,
+            ensemble: 2,
+            gamma: 0.95,
+            polyak: 0.0005,
+            lr: 1e-4,
+            weight_decay: 1e-4,
+            warmup: 1000,
+            seed: 0,
+            leaky_slope: 0.01,
+            loss: LossKind::Huber,
+            huber_delta: 1.0,
+            adam_beta1: 0.9,
+            adam_beta2: 0.999,
+            adam_eps: 1e-8,
+            norm_eps: 1e-5,
+        }
+    }
+}
+
+impl ModelConfig {
+    /// Parse the `[model]` table (TOML text). A JSON object (a checkpoint's `model.json`, or
+    /// `describe()`) is accepted too, so a checkpoint's own config can rebuild its model.
+    pub fn parse(text: &str) -> Result<Self, ModelError> {
+        let cfg: Self = if text.trim_start().starts_with('{') {
+            serde_json::from_str(text)
+                .map_err(|e| ModelError::Config(format!("JSON model config: {e}")))?
+        } else {
+            toml::from_str(text).map_err(|e| ModelError::Config(format!("model config: {e}")))?
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Refuse values the network cannot work with, saying which key and what is allowed.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let bad =
+            |key: &str, why: &str| Err(ModelError::Config(format!("model config: `{key}` {why}")));
+        if self.obs_dim == 0 {
+            return bad("obs_dim", "must be at least 1");
+        }
+        if self.task_dim == 0 {
+            return bad("task_dim", "must be at least 1");
+        }
+        if self.actions < 2 {
+            return bad("actions", "must be at least 2");
+        }
+        if self.hidden < 2 {
+            return bad("hidden", "must be at least 2");
+        }
+        if self.ensemble == 0 {
+            return bad("ensemble", "must be at least 1");
+        }
+        if !(0.0..1.0).contains(&self.gamma) {
+            return bad("gamma", "must be in [0, 1)");
+        }
+        if !(self.polyak > 0.0 && self.polyak <= 1.0) {
+            return bad("polyak", "must be in (0, 1]");
+        }
+        if !(self.lr > 0.0 && self.lr.is_finite()) {
+            return bad("lr", "must be a positive number");
+        }
+        if !(self.weight_decay >= 0.0 && self.weight_decay.is_finite()) {
+            return bad("weight_decay", "must be >= 0");
+        }
+        if !(self.leaky_slope >= 0.0 && self.leaky_slope < 1.0) {
+            return bad("leaky_slope", "must be in [0, 1)");
+        }
+        if !(self.huber_delta > 0.0 && self.huber_delta.is_finite()) {
+            return bad("huber_delta", "must be a positive number");
+        }
+        if !(0.0..1.0).contains(&self.adam_beta1) || !(0.0..1.0).contains(&self.adam_beta2) {
+            return bad("adam_beta1/adam_beta2", "must be in [0, 1)");
+        }
+        if !(self.adam_eps > 0.0 && self.norm_eps > 0.0) {
+            return bad("adam_eps/norm_eps", "must be positive");
+        }
+        Ok(())
+    }
+
+    /// The resolved config as a JSON object (what `describe()` returns and `model.json` holds).
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or_default()
+    }
+
+    /// Keys whose values differ between two resolved configs, as `key: ours vs theirs`.
+    pub fn differences(&self, other: &serde_json::Value) -> Vec<String> {
+        let ours = self.to_json();
+        let (Some(a), Some(b)) = (ours.as_object(), other.as_object()) else {
+            return vec!["(not a JSON object)".into()];
+        };
+        let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+        keys.sort();
+        keys.dedup();
+        keys.into_iter()
+            .filter(|k| a.get(*k) != b.get(*k))
+            .map(|k| {
+                format!("{k}: {} here vs {} in the checkpoint", show(a.get(k)), show(b.get(k)))
+            })
+            .collect()
+    }
+
+    /// Width of the graph layer's per-agent product: self part then neighbour part.
+    pub fn pair_width(&self) -> usize {
+        2 * self.hidden
+    }
+}
+
+fn show(v: Option<&serde_json::Value>) -> String {
+    v.map_or_else(|| "absent".into(), |v| v.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_paper_table() {
+        let c = ModelConfig::parse("").expect("empty config");
+        assert_eq!(
+            (c.hidden, c.ensemble, c.task_dim, c.actions, c.warmup),
+            (1024, 2, 384, 9, 1000)
+        );
+    }
+
+    #[test]
+    fn unknown_key_is_refused() {
+        let e = ModelConfig::parse("hiden = 3").expect_err("typo must fail");
+        assert!(e.to_string().contains("hiden"), "{e}");
+    }
+
+    #[test]
+    fn json_round_trip_and_differences() {
+        let c = ModelConfig::parse("hidden = 64\nloss = \"mse\"").expect("config");
+        let back = ModelConfig::parse(&c.to_json().to_string()).expect("json");
+        assert_eq!(c, back);
+        let mut other = c.to_json();
+        other["hidden"] = 32.into();
+        let d = c.differences(&other);
+        assert_eq!(d.len(), 1);
+        assert!(d[0].starts_with("hidden: 64 here vs 32"), "{d:?}");
+    }
+
+    #[test]
+    fn bad_value_names_the_key() {
+        let e = ModelConfig::parse("gamma = 1.5").expect_err("gamma out of range");
+        assert!(e.to_string().contains("gamma"));
+    }
+}
