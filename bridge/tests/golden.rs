@@ -50,24 +50,27 @@ fn current_from_json(v: &Value) -> CurrentState {
     }
 }
 
+/// The golden value must serialise to exactly the golden bytes, and the bytes parse back to it.
+fn byte_exact<T>(name: &str, value: impl Fn(&Value) -> T)
+where
+    T: serde::Serialize + serde::de::DeserializeOwned + PartialEq + std::fmt::Debug,
+{
+    let g = &golden()[name];
+    assert_eq!(g["dds_type"], format!("freyja_msgs::msg::dds_::{name}_"));
+    let msg = value(&g["value"]);
+    let bytes = hex(g["hex"].as_str().unwrap());
+    assert_eq!(to_payload(&msg).unwrap(), bytes, "{name}");
+    assert_eq!(from_payload::<T>(&bytes).unwrap(), msg, "{name}");
+}
+
 #[test]
 fn reference_state_is_byte_exact_with_cyclone() {
-    let g = &golden()["ReferenceState"];
-    assert_eq!(g["dds_type"], "freyja_msgs::msg::dds_::ReferenceState_");
-    let msg = reference_from_json(&g["value"]);
-    let bytes = hex(g["hex"].as_str().unwrap());
-    assert_eq!(to_payload(&msg).unwrap(), bytes);
-    assert_eq!(from_payload::<ReferenceState>(&bytes).unwrap(), msg);
+    byte_exact("ReferenceState", reference_from_json);
 }
 
 #[test]
 fn current_state_is_byte_exact_with_cyclone() {
-    let g = &golden()["CurrentState"];
-    assert_eq!(g["dds_type"], "freyja_msgs::msg::dds_::CurrentState_");
-    let msg = current_from_json(&g["value"]);
-    let bytes = hex(g["hex"].as_str().unwrap());
-    assert_eq!(to_payload(&msg).unwrap(), bytes);
-    assert_eq!(from_payload::<CurrentState>(&bytes).unwrap(), msg);
+    byte_exact("CurrentState", current_from_json);
 }
 
 #[test]

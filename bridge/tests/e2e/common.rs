@@ -218,3 +218,24 @@ pub fn cyclone_robot(domain: u16, ns: &str) -> (Proc, Proc) {
     echo.wait_ready();
     (state, echo)
 }
+
+/// Wall-clock seconds, as the peers stamp their lines.
+pub fn now() -> f64 {
+    murmur_bridge::msg::Time::now().as_secs_f64()
+}
+
+/// SIGKILL `victim`, then expect at `echo` a zero reference within `within` seconds and one
+/// second of silence after it. Returns the seconds from the kill to the zero.
+pub async fn kill_expect_one_zero(victim: &mut Proc, echo: &Proc, within: f64) -> f64 {
+    let killed = now();
+    victim.kill();
+    let zero = echo.wait_json("zero reference", Duration::from_secs_f64(within + 2.0), |v| {
+        f(v, "t") > killed && f(v, "vn") == 0.0 && f(v, "ve") == 0.0
+    });
+    let after = f(&zero, "t") - killed;
+    assert!(after <= within, "zero came {after:.2} s after the kill (allowed {within} s)");
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    let later = echo.json().iter().filter(|v| f(v, "t") > f(&zero, "t")).count();
+    assert_eq!(later, 0, "after the zero the bridge must be silent until a new command");
+    after
+}

@@ -72,26 +72,12 @@ async fn killing_the_command_source_gives_one_zero_within_the_timeout_then_silen
     other.wait_ready();
     let mut cmd = py_command(port, "robomaster_1", [0.3, 0.0], 2.0, false);
     echo.wait_json("commanded reference", Duration::from_secs(30), |v| f(v, "vn") == 0.3);
-    let last_sent = cmd.json().iter().filter(|v| v["sent"].is_number()).count();
-    let killed = now();
-    cmd.kill();
-    let zero = echo.wait_json("zero reference", Duration::from_secs(4), |v| {
-        f(v, "t") > killed && f(v, "vn") == 0.0 && f(v, "ve") == 0.0
-    });
-    let after = f(&zero, "t") - killed;
     // The deadman counts from the last command (at most 0.5 s before the kill at 2 Hz).
-    assert!(after <= 1.5 + 0.3, "zero came {after:.2} s after the kill ({last_sent} sent)");
-    tokio::time::sleep(Duration::from_secs(1)).await;
-    let later = echo.json().iter().filter(|v| f(v, "t") > f(&zero, "t")).count();
-    assert_eq!(later, 0, "after the zero the bridge must be silent");
+    kill_expect_one_zero(&mut cmd, &echo, 1.5 + 0.3).await;
     let st = bridge.handle().status();
     let r = st.robot(&RobotId::new("robomaster_1").unwrap()).unwrap().clone();
     assert_eq!(r.refs.zeros, 1, "{st:?}");
     assert_eq!(r.last_why, Some(murmur_bridge::core::Why::CommandTimeout));
     assert!(!r.active);
     bridge.shutdown().await;
-}
-
-pub fn now() -> f64 {
-    murmur_bridge::msg::Time::now().as_secs_f64()
 }

@@ -10,7 +10,6 @@ use murmur_bridge::sim::{Sim, SimConfig};
 use murmur_bridge::{Bridge, RobotId};
 
 use crate::common::*;
-use crate::interop::now;
 
 /// A fleet that also listens, so a Python peer can reach it directly (Zenoh peers do not
 /// route for each other).
@@ -55,17 +54,8 @@ async fn killing_the_state_source_gives_one_zero_and_refuses_commands() {
     );
     let commands = keep_commanding(h.clone(), id("robomaster_1"), [0.0, 0.25]);
     echo.wait_json("commanded reference", Duration::from_secs(30), |v| f(v, "ve") == 0.25);
-    let killed = now();
-    state.kill();
-    let zero = echo.wait_json("zero reference", Duration::from_secs(3), |v| {
-        f(v, "t") > killed && f(v, "vn") == 0.0 && f(v, "ve") == 0.0
-    });
-    let after = f(&zero, "t") - killed;
-    assert!(after <= 0.5 + 0.3, "zero came {after:.2} s after the state stopped");
     // Commands keep arriving, but without fresh state they are refused: silence.
-    tokio::time::sleep(Duration::from_secs(1)).await;
-    let later = echo.json().iter().filter(|v| f(v, "t") > f(&zero, "t")).count();
-    assert_eq!(later, 0, "no reference may follow the zero while state is stale");
+    kill_expect_one_zero(&mut state, &echo, 0.5 + 0.3).await;
     commands.abort();
     let r = h.status().robot(&id("robomaster_1")).unwrap().clone();
     assert_eq!((r.refs.zeros, r.last_why), (1, Some(Why::StaleState)));
@@ -83,20 +73,8 @@ async fn losing_the_zenoh_link_gives_one_zero_before_the_command_timeout() {
     let (_state, echo) = cyclone_robot(domain, "robomaster_1");
     let mut cmd = py_command(port, "robomaster_1", [-0.2, 0.0], 2.0, true);
     echo.wait_json("commanded reference", Duration::from_secs(30), |v| f(v, "vn") == -0.2);
-    let killed = now();
-    cmd.kill();
-    let is_zero = |v: &serde_json::Value| f(v, "t") > killed && f(v, "vn") == 0.0;
-    let h = bridge.handle();
-    let found = wait_until(Duration::from_secs(3), || echo.json().iter().any(is_zero)).await;
-    let lines = echo.json();
-    assert!(
-        found,
-        "no zero after link loss: {:?}\nlast refs: {:?}",
-        h.status(),
-        &lines[lines.len().saturating_sub(4)..]
-    );
-    let zero = lines.into_iter().find(is_zero).unwrap();
-    assert!(f(&zero, "t") - killed < 1.0, "link loss must stop the robot at once");
+    // The command timeout is 10 s: only the lost link can explain a zero this quick.
+    kill_expect_one_zero(&mut cmd, &echo, 1.0).await;
     let st = bridge.handle().status();
     assert!(st.commands.link_losses >= 1, "{st:?}");
     let r = st.robot(&id("robomaster_1")).unwrap();
