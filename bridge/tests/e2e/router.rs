@@ -70,3 +70,44 @@ async fn console_through_zenohd_drives_simulated_robots() {
     sim.stop();
     drop(router);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn pos_vel_mode_moves_from_the_current_position_and_stops_in_place() {
+    require_netns();
+    let (domain, port) = (30, 17630);
+    let mut cfg = bridge_config(domain, port);
+    cfg.command.mode = murmur_bridge::core::ControlMode::PosVel;
+    let bridge = Bridge::start(cfg).await.unwrap();
+    let sim = Sim::start(SimConfig {
+        robots: 1,
+        domain_id: domain,
+        mode: murmur_bridge::core::ControlMode::PosVel,
+        ..SimConfig::default()
+    })
+    .unwrap();
+    let fleet = fleet(&endpoint(port), ZenohMode::Peer).await;
+    let id = RobotId::new("robomaster_1").unwrap();
+    assert!(wait_until(Duration::from_secs(30), || fleet.state(&id).is_some()).await);
+    let start = sim.robots()[0].truth.p;
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(2) {
+        fleet.send_velocity(&id, [0.0, 0.25]).unwrap();
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    }
+    // The reference position led the robot from where it was, not from the origin.
+    let last = sim.robots()[0].last_reference.clone().unwrap();
+    let p = sim.robots()[0].truth.p;
+    assert!(p[1] - start[1] > 0.3, "moved {:?} -> {p:?}", start);
+    assert!((last.pn - p[0]).abs() < 0.2 && (last.pe - p[1]).abs() < 0.2, "{last:?} vs {p:?}");
+    // After the deadman the zero holds the robot where it is (a zero position would pull it
+    // 1 m back to the origin).
+    tokio::time::sleep(Duration::from_secs(4)).await;
+    let rest = sim.robots()[0].clone();
+    let zero = rest.last_reference.clone().unwrap();
+    assert_eq!((zero.vn, zero.ve), (0.0, 0.0));
+    assert!(rest.truth.p[0] > 0.5, "pulled toward the origin: {:?}", rest.truth.p);
+    assert!(rest.truth.v[0].hypot(rest.truth.v[1]) < 0.05, "still moving: {:?}", rest.truth.v);
+    fleet.close().await;
+    bridge.shutdown().await;
+    sim.stop();
+}
