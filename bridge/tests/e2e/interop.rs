@@ -73,7 +73,7 @@ async fn killing_the_command_source_gives_one_zero_within_the_timeout_then_silen
     let mut cmd = py_command(port, "robomaster_1", [0.3, 0.0], 2.0, false);
     echo.wait_json("commanded reference", Duration::from_secs(30), |v| f(v, "vn") == 0.3);
     // The deadman counts from the last command (at most 0.5 s before the kill at 2 Hz).
-    kill_expect_one_zero(&mut cmd, &echo, 1.5 + 0.3).await;
+    kill_expect_one_zero(&mut cmd, &echo, 1.5 + 0.5).await;
     let st = bridge.handle().status();
     let r = st.robot(&RobotId::new("robomaster_1").unwrap()).unwrap().clone();
     assert_eq!(r.refs.zeros, 1, "{st:?}");

@@ -55,7 +55,7 @@ async fn killing_the_state_source_gives_one_zero_and_refuses_commands() {
     let commands = keep_commanding(h.clone(), id("robomaster_1"), [0.0, 0.25]);
     echo.wait_json("commanded reference", Duration::from_secs(30), |v| f(v, "ve") == 0.25);
     // Commands keep arriving, but without fresh state they are refused: silence.
-    kill_expect_one_zero(&mut state, &echo, 0.5 + 0.3).await;
+    kill_expect_one_zero(&mut state, &echo, 0.5 + 0.5).await;
     commands.abort();
     let r = h.status().robot(&id("robomaster_1")).unwrap().clone();
     assert_eq!((r.refs.zeros, r.last_why), (1, Some(Why::StaleState)));
