@@ -113,7 +113,8 @@ pub struct Bridge {
 }
 
 impl Bridge {
-    /// Validate the configuration, open DDS and Zenoh, and start relaying.
+    /// Validate the configuration, open DDS and Zenoh, and start relaying. Needs a
+    /// multi-threaded tokio runtime (zenoh blocks in place for some queries).
     pub async fn start(cfg: BridgeConfig) -> Result<Self, BridgeError> {
         cfg.validate()?;
         let filter = cfg.robot_filter()?;

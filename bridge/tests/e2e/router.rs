@@ -111,3 +111,26 @@ async fn pos_vel_mode_moves_from_the_current_position_and_stops_in_place() {
     bridge.shutdown().await;
     sim.stop();
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_zenoh_config_file_is_passed_through() {
+    require_netns();
+    let (domain, port) = (29, 17629);
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("zenoh.json5");
+    // Only the file names the endpoint: if it were ignored the bridge would listen on 7447.
+    std::fs::write(&file, format!("{{ listen: {{ endpoints: [\"{}\"] }} }}", endpoint(port)))
+        .unwrap();
+    let mut cfg = bridge_config(domain, port);
+    cfg.zenoh.listen = None;
+    cfg.zenoh.config_file = Some(file);
+    let bridge = Bridge::start(cfg).await.unwrap();
+    let sim =
+        Sim::start(SimConfig { robots: 1, domain_id: domain, ..SimConfig::default() }).unwrap();
+    let fleet = fleet(&endpoint(port), ZenohMode::Peer).await;
+    let id = RobotId::new("robomaster_1").unwrap();
+    assert!(wait_until(Duration::from_secs(30), || fleet.state(&id).is_some()).await);
+    fleet.close().await;
+    bridge.shutdown().await;
+    sim.stop();
+}
