@@ -10,6 +10,7 @@ pub mod files;
 pub mod model_id;
 pub mod pooling;
 pub mod probe;
+pub mod threads;
 
 pub use bert::BertSentenceEncoder;
 pub use probe::MlpProbe;

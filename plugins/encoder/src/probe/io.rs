@@ -52,8 +52,7 @@ pub fn save(p: &MlpProbe, dir: &Path) -> Result<(), EncoderError> {
     std::fs::create_dir_all(dir).map_err(|e| io_err(dir, "cannot create", e))?;
     let (w, m) = (dir.join(WEIGHTS), dir.join(META));
     let (tw, tm) = (tmp_name(&w), tmp_name(&m));
-    let tensors: HashMap<String, Tensor> =
-        p.net.named_vars().into_iter().map(|(n, v)| (n, v.as_tensor().clone())).collect();
+    let tensors: HashMap<String, Tensor> = p.net.state()?;
     candle_core::safetensors::save(&tensors, &tw).map_err(|e| io_err(&tw, "cannot write", e))?;
     std::fs::write(&tm, Meta::of(p).to_json()).map_err(|e| io_err(&tm, "cannot write", e))?;
     std::fs::rename(&tw, &w).map_err(|e| io_err(&w, "cannot rename into place", e))?;
@@ -80,7 +79,7 @@ pub fn load(dir: &Path) -> Result<MlpProbe, EncoderError> {
         .map_err(|e| io_err(&w, "not a safetensors file", e))?;
     // Fresh parameters of the right shapes, then overwritten with the saved values.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-    let net = Mlp::init(&meta.config, meta.in_dim, meta.out_dim, &mut rng, &device)?;
+    let mut net = Mlp::init(&meta.config, meta.in_dim, meta.out_dim, &mut rng, &device)?;
     net.set_from(&tensors).map_err(|e| io_err(&w, "does not match decoder.json", e))?;
     Ok(MlpProbe { cfg: meta.config, net, in_dim: meta.in_dim, out_dim: meta.out_dim, device })
 }

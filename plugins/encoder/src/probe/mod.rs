@@ -10,6 +10,8 @@ use candle_core::{Device, Tensor};
 use murmur_policy_api::encoder::{Probe, ProbeDataView};
 use murmur_policy_api::PluginError;
 
+use crate::error::EncoderError;
+
 pub use config::ProbeConfig;
 pub use train::TrainReport;
 
@@ -33,7 +35,7 @@ impl MlpProbe {
     pub fn train(
         cfg: ProbeConfig,
         data: &ProbeDataView<'_>,
-    ) -> Result<(Self, TrainReport), crate::error::EncoderError> {
+    ) -> Result<(Self, TrainReport), EncoderError> {
         let device = Device::Cpu;
         let x = matrix(data.x, data.in_dim, &device)?;
         let y = matrix(data.y, data.out_dim, &device)?;
@@ -45,14 +47,18 @@ impl MlpProbe {
                 matrix(data.val_y, data.out_dim, &device)?,
             ))
         };
-        let (net, report) = train::fit(&cfg, &x, &y, val.as_ref().map(|(a, b)| (a, b)), &device)?;
+        let val = val.as_ref().map(|(a, b)| (a, b));
+        let (net, report) =
+            crate::threads::limited(cfg.threads, || train::fit(&cfg, &x, &y, val, &device))?;
         Ok((Self { cfg, net, in_dim: data.in_dim, out_dim: data.out_dim, device }, report))
     }
 
     /// Decode `x` (`rows * in_dim`) into `rows * out_dim` values.
-    pub fn decode(&self, x: &[f32]) -> Result<Vec<f32>, crate::error::EncoderError> {
+    pub fn decode(&self, x: &[f32]) -> Result<Vec<f32>, EncoderError> {
         let t = matrix(x, self.in_dim, &self.device)?;
-        Ok(self.net.forward(&t)?.flatten_all()?.to_vec1::<f32>()?)
+        crate::threads::limited(self.cfg.threads, || {
+            Ok(self.net.forward(&t)?.flatten_all()?.to_vec1::<f32>()?)
+        })
     }
 }
 

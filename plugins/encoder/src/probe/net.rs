@@ -11,10 +11,18 @@ use rand_chacha::ChaCha8Rng;
 use super::ProbeConfig;
 use crate::error::EncoderError;
 
-/// A linear layer `y = x W^T + b`, `W` `[out, in]`.
+/// candle runs element-wise ops on tensors of 64K elements or more on a spinning thread
+/// pool, which made every optimizer update cost milliseconds on a loaded 2-core machine
+/// (measured: 50 ms per step instead of a few). Keeping each weight tensor below that size
+/// keeps the whole update on one thread; the layer is the same function.
+const MAX_PARAM_ELEMS: usize = 65_535;
+
+/// A linear layer `y = x W^T + b`, `W` `[out, in]`, held as row blocks of `W` (see
+/// [`MAX_PARAM_ELEMS`]) whose outputs are concatenated.
 struct Linear {
-    w: Var,
+    parts: Vec<Var>,
     b: Var,
+    inp: usize,
 }
 
 impl Linear {
@@ -27,14 +35,55 @@ impl Linear {
         let bound = 1.0 / (inp as f32).sqrt();
         let mut draw =
             |n: usize| (0..n).map(|_| rng.gen_range(-bound..bound)).collect::<Vec<f32>>();
-        Ok(Self {
-            w: Var::from_tensor(&Tensor::from_vec(draw(out * inp), (out, inp), dev)?)?,
-            b: Var::from_tensor(&Tensor::from_vec(draw(out), out, dev)?)?,
-        })
+        let w = Tensor::from_vec(draw(out * inp), (out, inp), dev)?;
+        let b = Var::from_tensor(&Tensor::from_vec(draw(out), out, dev)?)?;
+        let mut lin = Self { parts: Vec::new(), b, inp };
+        lin.parts = lin.split(&w)?;
+        Ok(lin)
+    }
+
+    /// `w` `[out, inp]` as row blocks of fewer than [`MAX_PARAM_ELEMS`] elements.
+    fn split(&self, w: &Tensor) -> Result<Vec<Var>, EncoderError> {
+        let out = w.dims()[0];
+        let rows = (MAX_PARAM_ELEMS / self.inp.max(1)).max(1);
+        (0..out)
+            .step_by(rows)
+            .map(|r| Ok(Var::from_tensor(&w.narrow(0, r, rows.min(out - r))?.contiguous()?)?))
+            .collect()
+    }
+
+    /// The whole weight `[out, in]`.
+    fn weight(&self) -> Result<Tensor, EncoderError> {
+        let parts: Vec<&Tensor> = self.parts.iter().map(Var::as_tensor).collect();
+        Ok(Tensor::cat(&parts, 0)?)
     }
 
     fn forward(&self, x: &Tensor) -> Result<Tensor, EncoderError> {
-        Ok(x.matmul(&self.w.as_tensor().t()?)?.broadcast_add(self.b.as_tensor())?)
+        let outs = self
+            .parts
+            .iter()
+            .map(|w| x.matmul(&w.as_tensor().t()?))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Tensor::cat(&outs, 1)?.broadcast_add(self.b.as_tensor())?)
+    }
+
+    fn vars(&self) -> Vec<Var> {
+        self.parts.iter().cloned().chain([self.b.clone()]).collect()
+    }
+
+    /// Replace weight and bias with `w` `[out, in]` and `b` `[out]` of the same shapes.
+    fn set(&mut self, w: &Tensor, b: &Tensor) -> Result<(), String> {
+        let (ws, bs) =
+            (self.weight().map_err(|e| e.to_string())?.dims().to_vec(), self.b.dims().to_vec());
+        if w.dims() != ws.as_slice() || b.dims() != bs.as_slice() {
+            return Err(format!(
+                "shapes {:?} and {:?}, the config implies {ws:?} and {bs:?}",
+                w.dims(),
+                b.dims()
+            ));
+        }
+        self.parts = self.split(w).map_err(|e| e.to_string())?;
+        self.b.set(b).map_err(|e| e.to_string())
     }
 }
 
@@ -102,33 +151,81 @@ impl Mlp {
         self.head.forward(&h)
     }
 
-    /// Every parameter with its name (the safetensors keys).
-    pub fn named_vars(&self) -> Vec<(String, &Var)> {
+    /// Every trainable parameter (for the optimizer).
+    pub fn vars(&self) -> Vec<Var> {
         let mut v = Vec::new();
-        for (i, (lin, norm)) in self.blocks.iter().enumerate() {
-            v.push((format!("blocks.{i}.linear.weight"), &lin.w));
-            v.push((format!("blocks.{i}.linear.bias"), &lin.b));
-            v.push((format!("blocks.{i}.norm.weight"), &norm.gamma));
-            v.push((format!("blocks.{i}.norm.bias"), &norm.beta));
+        for (lin, norm) in &self.blocks {
+            v.extend(lin.vars());
+            v.extend([norm.gamma.clone(), norm.beta.clone()]);
         }
-        v.push(("head.weight".into(), &self.head.w));
-        v.push(("head.bias".into(), &self.head.b));
+        v.extend(self.head.vars());
         v
     }
 
-    /// Overwrite every parameter from `tensors` (names as [`Mlp::named_vars`]); shapes must match.
-    pub fn set_from(&self, tensors: &HashMap<String, Tensor>) -> Result<(), String> {
-        for (name, var) in self.named_vars() {
-            let t = tensors.get(&name).ok_or_else(|| format!("no tensor `{name}`"))?;
-            if t.dims() != var.dims() {
-                return Err(format!(
-                    "`{name}` has shape {:?}, the config implies {:?}",
-                    t.dims(),
-                    var.dims()
-                ));
-            }
-            var.set(t).map_err(|e| format!("`{name}`: {e}"))?;
+    fn prefixes(&self) -> Vec<String> {
+        (0..self.blocks.len()).map(|i| format!("blocks.{i}")).collect()
+    }
+
+    /// The parameters by name, whole (the safetensors layout: PyTorch-style names and shapes).
+    pub fn state(&self) -> Result<HashMap<String, Tensor>, EncoderError> {
+        let mut m = HashMap::new();
+        for (p, (lin, norm)) in self.prefixes().iter().zip(&self.blocks) {
+            m.insert(format!("{p}.linear.weight"), lin.weight()?);
+            m.insert(format!("{p}.linear.bias"), lin.b.as_tensor().clone());
+            m.insert(format!("{p}.norm.weight"), norm.gamma.as_tensor().clone());
+            m.insert(format!("{p}.norm.bias"), norm.beta.as_tensor().clone());
         }
-        Ok(())
+        m.insert("head.weight".into(), self.head.weight()?);
+        m.insert("head.bias".into(), self.head.b.as_tensor().clone());
+        Ok(m)
+    }
+
+    /// Overwrite every parameter from `tensors` (names as [`Mlp::state`]); shapes must match.
+    pub fn set_from(&mut self, tensors: &HashMap<String, Tensor>) -> Result<(), String> {
+        let get = |name: String| tensors.get(&name).ok_or_else(|| format!("no tensor `{name}`"));
+        let prefixes = self.prefixes();
+        for (p, (lin, norm)) in prefixes.iter().zip(self.blocks.iter_mut()) {
+            lin.set(get(format!("{p}.linear.weight"))?, get(format!("{p}.linear.bias"))?)
+                .map_err(|e| format!("{p}.linear: {e}"))?;
+            for (var, name) in [(&norm.gamma, "weight"), (&norm.beta, "bias")] {
+                let t = get(format!("{p}.norm.{name}"))?;
+                if t.dims() != var.dims() {
+                    return Err(format!(
+                        "{p}.norm.{name} has shape {:?}, expected {:?}",
+                        t.dims(),
+                        var.dims()
+                    ));
+                }
+                var.set(t).map_err(|e| format!("{p}.norm.{name}: {e}"))?;
+            }
+        }
+        self.head
+            .set(get("head.weight".into())?, get("head.bias".into())?)
+            .map_err(|e| format!("head: {e}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+
+    #[test]
+    fn split_linear_is_one_linear() {
+        let dev = Device::Cpu;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        // 300 x 400 = 120k elements: row blocks of at most 163 rows.
+        let lin = Linear::init(&mut rng, 400, 300, &dev).unwrap();
+        assert_eq!(lin.parts.len(), 2);
+        assert!(lin.parts.iter().all(|p| p.elem_count() <= MAX_PARAM_ELEMS));
+        let x = Tensor::randn(0f32, 1.0, (5, 400), &dev).unwrap();
+        let whole = x
+            .matmul(&lin.weight().unwrap().t().unwrap())
+            .unwrap()
+            .broadcast_add(lin.b.as_tensor())
+            .unwrap();
+        let diff = (lin.forward(&x).unwrap() - whole).unwrap().abs().unwrap().max_all().unwrap();
+        assert!(diff.to_scalar::<f32>().unwrap() < 1e-5);
     }
 }

@@ -47,7 +47,7 @@ pub fn fit(
     let out_dim = y.dims2()?.1;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let net = Mlp::init(cfg, in_dim, out_dim, &mut rng, dev)?;
-    let vars = net.named_vars().into_iter().map(|(_, v)| v.clone()).collect();
+    let vars = net.vars();
     let params = ParamsAdamW { lr: cfg.lr, weight_decay: cfg.weight_decay, ..Default::default() };
     let mut opt = AdamW::new(vars, params)?;
     let mut report = TrainReport::default();

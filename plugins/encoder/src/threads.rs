@@ -1,0 +1,22 @@
+//! Keeping candle's matmuls on one thread when that is faster. candle runs every matmul
+//! above a size threshold through gemm's multi-threaded path, whose threads synchronise by
+//! spinning; on a small problem or a loaded machine that costs more than it gains (measured
+//! here: the probe's 32x384x256 matmuls trained 5x slower with two threads than with one, on
+//! a 2-core machine busy with builds). gemm's threshold is a process-wide setting of this
+//! plugin's own copy of gemm, so [`limited`] raises it for the duration of a call and puts it
+//! back. Calls from several threads at once may see each other's setting: harmless, since it
+//! only changes speed.
+
+use gemm_common::gemm::{get_threading_threshold, set_threading_threshold};
+
+/// Run `f` with matmuls single-threaded when `threads == 1`; otherwise unchanged.
+pub fn limited<T>(threads: usize, f: impl FnOnce() -> T) -> T {
+    if threads != 1 {
+        return f();
+    }
+    let before = get_threading_threshold();
+    set_threading_threshold(usize::MAX);
+    let out = f();
+    set_threading_threshold(before);
+    out
+}
