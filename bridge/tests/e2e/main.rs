@@ -13,3 +13,4 @@ mod common;
 mod interop;
 mod router;
 mod safety;
+mod tls;
