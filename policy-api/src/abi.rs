@@ -79,6 +79,7 @@ impl StrRef {
     /// # Safety
     /// `ptr` must point to `len` readable bytes that outlive `'a` (or `len` must be 0).
     pub unsafe fn to_str_lossy<'a>(self) -> std::borrow::Cow<'a, str> {
+        // SAFETY: forwarded contract.
         String::from_utf8_lossy(unsafe { self.as_bytes() })
     }
 
