@@ -27,6 +27,11 @@ pub fn collisions(p: &[[f64; 2]], radius: f64) -> Vec<bool> {
     (0..p.len()).map(|i| (0..p.len()).any(|j| j != i && dist(p[i], p[j]) < radius)).collect()
 }
 
+/// Number of agent pairs closer than `radius`.
+pub fn colliding_pairs(p: &[[f64; 2]], radius: f64) -> usize {
+    (0..p.len()).map(|i| (i + 1..p.len()).filter(|&j| dist(p[i], p[j]) < radius).count()).sum()
+}
+
 /// Rewards and dones of one batch row. States are `[p_north, p_east, v_north, v_east]`.
 pub fn reward_row(
     s: &[[f64; 4]],
@@ -91,6 +96,7 @@ mod tests {
         assert_eq!(r[2], 0.0);
         // Just outside the radius is no collision.
         assert_eq!(collisions(&[[0.0, 0.0], [0.41, 0.0]], 0.4), vec![false, false]);
+        assert_eq!(colliding_pairs(&[[0.0, 0.0], [0.1, 0.0], [0.0, 0.1], [1.0, 1.0]], 0.4), 3);
     }
 
     #[test]

@@ -32,6 +32,9 @@ pub struct Args {
     /// Simulator: the robot model or the learned transition model.
     #[arg(long, value_enum)]
     pub sim: Option<SimKind>,
+    /// Boltzmann temperature for acting (default: the training config's, 0.01; 0 = greedy).
+    #[arg(long)]
+    pub tau: Option<f64>,
     /// Seed of starts, task draws and action sampling.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
@@ -55,6 +58,7 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
     eval.agents = args.agents.unwrap_or(eval.agents);
     eval.episodes = args.episodes.unwrap_or(eval.episodes);
     eval.sim = args.sim.unwrap_or(eval.sim);
+    eval.tau = args.tau.unwrap_or(eval.tau);
     let model_lib = registry.load(PluginKind::PolicyModel, &cfg.model_plugin)?;
     let mut model = ModelInstance::create(&model_lib, &cfg.model_toml()?)
         .with_context(|| format!("rebuilding the model of {}", dir.display()))?;
@@ -98,7 +102,8 @@ fn splits(
         let mut embedder =
             crate::embedding::TaskEmbedder::open(registry, cfg.tasks.model_dir.as_deref())?;
         check_encoder(&embedder, state)?;
-        let (table, commands) = crate::training::setup_table(&mut embedder, &tasks)?;
+        let (mut table, commands) = crate::training::setup_table(&mut embedder, &tasks)?;
+        crate::training::load_task_transform(&args.checkpoint_dir()?)?.apply_table(&mut table);
         let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
         return Ok(vec![(name, table, commands)]);
     }
@@ -111,6 +116,12 @@ fn splits(
         );
     }
     Ok(vec![("train".into(), t.train, t.train_commands), ("test".into(), t.test, t.test_commands)])
+}
+
+impl Args {
+    fn checkpoint_dir(&self) -> anyhow::Result<PathBuf> {
+        resolve_checkpoint(&self.checkpoint)
+    }
 }
 
 fn check_encoder(

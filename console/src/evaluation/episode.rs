@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{boltzmann, QPolicy, Simulator, SplitReport};
 use crate::actions;
-use crate::batch::{collisions, TaskTable};
+use crate::batch::{colliding_pairs, TaskTable};
 
 /// How to evaluate (the paper: 5 episodes of 50 steps, tau 0.01, radius 0.4 m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -79,7 +79,7 @@ pub fn run_episode(
         let p = sim.positions();
         last = mean_distance(&p, &goals);
         dist_sum += last;
-        hits += collisions(&p, set.collision_radius).iter().filter(|c| **c).count() / 2;
+        hits += colliding_pairs(&p, set.collision_radius);
         for (traj, pi) in trajectories.iter_mut().zip(&p) {
             traj.push(*pi);
         }

@@ -10,12 +10,16 @@ use anyhow::Context;
 use murmur_policy_api::host::ModelInstance;
 use serde::{Deserialize, Serialize};
 
+use crate::batch::TaskTransform;
 use crate::evaluation::LinearDynamics;
 
 /// The pipeline's part of a checkpoint.
 pub const TRAIN_STATE_FILE: &str = "train.json";
 /// The learned transition model.
 pub const TRANSITION_FILE: &str = "transition.json";
+/// The task-vector standardisation the model was trained with (apply it to every task vector
+/// given to this checkpoint's model).
+pub const TASK_TRANSFORM_FILE: &str = "tasks.json";
 const LATEST: &str = "latest";
 
 /// What `train.json` records.
@@ -44,6 +48,7 @@ pub fn save_checkpoint(
     model: &ModelInstance,
     state: &TrainState,
     transition: &LinearDynamics,
+    transform: &TaskTransform,
     keep: usize,
 ) -> anyhow::Result<PathBuf> {
     let root = out.join("checkpoints");
@@ -59,6 +64,7 @@ pub fn save_checkpoint(
         &tmp.join(TRANSITION_FILE),
         &serde_json::to_vec_pretty(transition)?,
     )?;
+    crate::files::replace_named(&tmp.join(TASK_TRANSFORM_FILE), &serde_json::to_vec(transform)?)?;
     let dir = root.join(&name);
     if dir.exists() {
         std::fs::remove_dir_all(&dir).with_context(|| format!("replacing {}", dir.display()))?;
@@ -140,8 +146,16 @@ impl TrainState {
 
 /// Load a checkpoint's learned transition model.
 pub fn load_transition(dir: &Path) -> anyhow::Result<LinearDynamics> {
-    let path = dir.join(TRANSITION_FILE);
+    read_json(&dir.join(TRANSITION_FILE))
+}
+
+/// Load a checkpoint's task-vector standardisation.
+pub fn load_task_transform(dir: &Path) -> anyhow::Result<TaskTransform> {
+    read_json(&dir.join(TASK_TRANSFORM_FILE))
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> anyhow::Result<T> {
     let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }

@@ -54,6 +54,9 @@ pub struct TasksConfig {
     pub goal_offset: Option<f64>,
     /// Sentence-encoder model directory (default: $MURMUR_MODEL_DIR or the setup's MiniLM).
     pub model_dir: Option<PathBuf>,
+    /// Centre and scale task vectors by the training tasks' statistics (see
+    /// `batch::TaskTransform`); default true.
+    pub standardize: Option<bool>,
 }
 
 /// `[batch]`.

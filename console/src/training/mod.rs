@@ -8,8 +8,8 @@ mod run;
 mod setup;
 
 pub use checkpoint::{
-    latest_checkpoint, load_transition, resolve_checkpoint, save_checkpoint, TrainState,
-    TRAIN_STATE_FILE, TRANSITION_FILE,
+    latest_checkpoint, load_task_transform, load_transition, resolve_checkpoint, save_checkpoint,
+    TrainState, TASK_TRANSFORM_FILE, TRAIN_STATE_FILE, TRANSITION_FILE,
 };
 pub use config::{
     BatchConfig, DataConfig, EvalConfig, ObjectiveConfig, ScheduleConfig, TasksConfig, TrainConfig,

@@ -293,7 +293,7 @@ fn checkpoint(p: &Prepared, out: &Path) -> anyhow::Result<PathBuf> {
         config_toml: p.cfg.to_toml()?,
         model: p.describe.clone(),
     };
-    save_checkpoint(out, &p.model, &state, &p.transition, p.cfg.schedule.keep)
+    save_checkpoint(out, &p.model, &state, &p.transition, &p.tables.transform, p.cfg.schedule.keep)
 }
 
 /// Learning curves into `out/plots` (a failure to plot is reported, not fatal).

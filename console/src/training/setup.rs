@@ -5,7 +5,7 @@ use anyhow::Context;
 use murmur_robot_model::RobotConfig;
 
 use super::{EvalConfig, TasksConfig};
-use crate::batch::TaskTable;
+use crate::batch::{TaskTable, TaskTransform};
 use crate::collect::load_robot_config;
 use crate::dataset::Dataset;
 use crate::embedding::TaskEmbedder;
@@ -26,6 +26,8 @@ pub struct TaskTables {
     pub test_commands: Vec<String>,
     /// The encoder's content hash (a checkpoint is only valid with the same encoder).
     pub encoder_id: String,
+    /// The standardisation applied to both tables (saved with checkpoints).
+    pub transform: TaskTransform,
 }
 
 /// Embed the catalogue's train and test tasks.
@@ -38,15 +40,17 @@ pub fn task_tables(registry: &Registry, cfg: &TasksConfig) -> anyhow::Result<Tas
         cat = cat.with_goal_offset(k)?;
     }
     let mut embedder = TaskEmbedder::open(registry, cfg.model_dir.as_deref())?;
-    let (train, train_commands) = table(&mut embedder, cat.train())?;
-    let (test, test_commands) = table(&mut embedder, cat.test())?;
-    Ok(TaskTables {
-        train,
-        train_commands,
-        test,
-        test_commands,
-        encoder_id: embedder.model_id().to_string(),
-    })
+    let (mut train, train_commands) = table(&mut embedder, cat.train())?;
+    let (mut test, test_commands) = table(&mut embedder, cat.test())?;
+    let transform = if cfg.standardize.unwrap_or(true) {
+        TaskTransform::fit(&train)
+    } else {
+        TaskTransform::identity(train.dim)
+    };
+    transform.apply_table(&mut train);
+    transform.apply_table(&mut test);
+    let encoder_id = embedder.model_id().to_string();
+    Ok(TaskTables { train, train_commands, test, test_commands, encoder_id, transform })
 }
 
 /// Embed `tasks` into a table (and their sentences).

@@ -1,0 +1,50 @@
+//! Training configs: the shipped ones parse, bad ones are refused naming the file and problem.
+
+use std::path::{Path, PathBuf};
+
+use murmur_console::training::TrainConfig;
+
+fn shipped(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs").join(name)
+}
+
+#[test]
+fn shipped_configs_parse_with_paths_relative_to_the_file() {
+    let ci = TrainConfig::load(&shipped("ci.toml")).unwrap();
+    assert_eq!(ci.objective.name, "soft-q");
+    assert_eq!(ci.model["task_dim"].as_integer(), Some(384));
+    assert!(ci.data.dataset.ends_with("configs/../data/sim-20min.csv"), "{:?}", ci.data.dataset);
+    let paper = TrainConfig::load(&shipped("paper.toml")).unwrap();
+    assert_eq!(paper.batch.size, 256);
+    assert_eq!(paper.batch.agents, 5);
+    assert_eq!(paper.model["hidden"].as_integer(), Some(1024));
+    assert_eq!(paper.model["polyak"].as_float(), Some(0.0005));
+    // The model table goes to the plugin verbatim.
+    assert!(paper.model_toml().unwrap().contains("hidden = 1024"));
+}
+
+#[test]
+fn unknown_keys_and_bad_values_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(shipped("ci.toml")).unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, text.replace("[batch]\n", "[batch]\nsizes = 3\n")).unwrap();
+    let e = TrainConfig::load(&bad).unwrap_err().to_string();
+    assert!(e.contains("bad.toml") && e.contains("sizes"), "{e}");
+    std::fs::write(&bad, text.replace("updates = 3000", "updates = 0")).unwrap();
+    let e = TrainConfig::load(&bad).unwrap_err().to_string();
+    assert!(e.contains("bad.toml") && e.contains("updates"), "{e}");
+    let e = TrainConfig::load(&dir.path().join("missing.toml")).unwrap_err().to_string();
+    assert!(e.contains("missing.toml"), "{e}");
+}
+
+#[test]
+fn resume_conflicts_name_the_section() {
+    let a = TrainConfig::load(&shipped("ci.toml")).unwrap();
+    let mut b = a.clone();
+    b.schedule.updates += 1000;
+    assert_eq!(a.resume_conflict(&b), None, "training longer is allowed");
+    b.model.insert("hidden".into(), toml::Value::Integer(64));
+    let why = a.resume_conflict(&b).unwrap();
+    assert!(why.contains("[model]"), "{why}");
+}

@@ -1,0 +1,255 @@
+//! The pipeline end to end through the `murmur` binary with the real plugins (graph-q, bert,
+//! the objectives) and the real sentence encoder: collect -> train (configs/ci.toml) -> eval
+//! gated on success; kill and resume; bad input leaves everything untouched.
+//!
+//! Needs the plugins built (`cargo build -p murmur-policy-model -p murmur-encoder
+//! -p murmur-objective-soft-q -p murmur-objective-mean-q -p murmur-objective-max-q`) and the
+//! MiniLM model that `scripts/setup` installs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_murmur");
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn require_plugins() {
+    let dir = Path::new(BIN).parent().expect("binary dir");
+    for lib in [
+        "murmur_policy_model",
+        "murmur_encoder",
+        "murmur_objective_soft_q",
+        "murmur_objective_mean_q",
+    ] {
+        let p = dir.join(format!("lib{lib}.so"));
+        assert!(
+            p.is_file(),
+            "{} is missing: build the plugins first (cargo build -p murmur-policy-model -p murmur-encoder -p murmur-objective-soft-q -p murmur-objective-mean-q)",
+            p.display()
+        );
+    }
+}
+
+fn murmur(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("run murmur")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = murmur(args);
+    assert!(
+        out.status.success(),
+        "murmur {args:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).to_string()
+}
+
+fn fails(args: &[&str]) -> String {
+    let out = murmur(args);
+    assert!(!out.status.success(), "murmur {args:?} should have failed");
+    String::from_utf8_lossy(&out.stderr).to_string()
+}
+
+fn collect(dir: &Path, minutes: &str) -> PathBuf {
+    let data = dir.join("data.csv");
+    ok(&["collect", "--out", data.to_str().unwrap(), "--minutes", minutes, "--seed", "0"]);
+    data
+}
+
+/// configs/ci.toml, shrunk for the mechanics tests (learning is not the point there).
+fn tiny_config(dir: &Path, updates: u64) -> PathBuf {
+    let text = std::fs::read_to_string(repo().join("configs/ci.toml")).unwrap();
+    let text = text
+        .replace("hidden = 128", "hidden = 32")
+        .replace("size = 64", "size = 16")
+        .replace("updates = 3000", &format!("updates = {updates}"))
+        .replace("checkpoint_every = 500", "checkpoint_every = 100")
+        .replace("eval_every = 1000", "eval_every = 0")
+        .replace("episodes = 10", "episodes = 2")
+        .replace("log_every = 50", "log_every = 10");
+    let path = dir.join("tiny.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn records(run: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(run.join("metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn collect_train_eval_learns_the_ci_target() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let data = collect(dir.path(), "20");
+    let run = dir.path().join("run");
+    let cfg = repo().join("configs/ci.toml");
+    let t0 = Instant::now();
+    let out =
+        ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"]);
+    eprintln!("train took {:.0} s:\n{out}", t0.elapsed().as_secs_f64());
+    assert!(run.join("plots/loss.svg").is_file() && run.join("plots/success.svg").is_file());
+    let plots = dir.path().join("plots");
+    let json = ok(&[
+        "eval",
+        "--checkpoint",
+        s(&run),
+        "--agents",
+        "3",
+        "--episodes",
+        "20",
+        "--json",
+        "--min-success",
+        "0.9",
+        "--plots",
+        s(&plots),
+    ]);
+    eprintln!("{json}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["splits"][0]["split"], "train");
+    assert!(v["splits"][0]["success_rate"].as_f64().unwrap() >= 0.9);
+    assert!(plots.join("trajectories-train.svg").is_file());
+    // The learned-model simulator and a task file work too (reported, not gated).
+    let tsv = dir.path().join("mine.tsv");
+    std::fs::write(&tsv, "Agent, go to the north west corner\t1.1\t-1.1\nAgent, drive to the south edge\t-1.1\t0\nAgent, head to the east edge\t0\t1.1\n").unwrap();
+    let out = ok(&[
+        "eval",
+        "--checkpoint",
+        s(&run),
+        "--sim",
+        "learned",
+        "--tasks",
+        s(&tsv),
+        "--episodes",
+        "5",
+    ]);
+    eprintln!("{out}");
+    assert!(out.contains("mine"), "{out}");
+}
+
+#[test]
+fn a_killed_run_resumes_to_the_same_result() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let data = collect(dir.path(), "5");
+    let cfg = tiny_config(dir.path(), 300);
+    let straight = dir.path().join("straight");
+    ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&straight), "--quiet"]);
+
+    let run = dir.path().join("killed");
+    let mut child = Command::new(BIN)
+        .args(["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(300);
+    while !run.join("latest").exists() {
+        assert!(Instant::now() < deadline, "no checkpoint within 300 s");
+        assert!(child.try_wait().unwrap().is_none(), "training ended before it could be killed");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let before = records(&run);
+    assert!(before.last().unwrap()["step"].as_u64().unwrap() < 300);
+    // Without --resume the run directory is refused, untouched.
+    let e = fails(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run)]);
+    assert!(e.contains("--resume"), "{e}");
+    ok(&[
+        "train",
+        "--config",
+        s(&cfg),
+        "--dataset",
+        s(&data),
+        "--out",
+        s(&run),
+        "--resume",
+        "--quiet",
+    ]);
+    let after = records(&run);
+    let steps: Vec<u64> = after
+        .iter()
+        .filter(|r| r["kind"] == "train")
+        .map(|r| r["step"].as_u64().unwrap())
+        .collect();
+    assert_eq!(
+        steps,
+        (1..=30).map(|k| k * 10).collect::<Vec<_>>(),
+        "one record per 10 updates, no repeats"
+    );
+    assert!(run.join("checkpoints/step-00000300/model.safetensors").is_file());
+    // Deterministic on CPU: the resumed run ends exactly where the uninterrupted one does.
+    let last = |r: &[serde_json::Value]| {
+        r.iter().rev().find(|x| x["kind"] == "train").unwrap()["loss"].clone()
+    };
+    assert_eq!(last(&after), last(&records(&straight)));
+}
+
+#[test]
+fn bad_input_is_refused_with_the_file_named_and_nothing_overwritten() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let data = collect(dir.path(), "3");
+    let cfg = tiny_config(dir.path(), 100);
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    let run = dir.path().join("run");
+    let train = |cfg: &Path, data: &Path| {
+        fails(&["train", "--config", s(cfg), "--dataset", s(data), "--out", s(&run)])
+    };
+
+    let bad = dir.path().join("objective.toml");
+    std::fs::write(&bad, text.replace("name = \"soft-q\"", "name = \"softest-q\"")).unwrap();
+    let e = train(&bad, &data);
+    assert!(e.contains("objective.toml") && e.contains("softest-q") && e.contains("mean-q"), "{e}");
+
+    let bad = dir.path().join("key.toml");
+    std::fs::write(&bad, text.replace("[schedule]\n", "[schedule]\nupdatez = 5\n")).unwrap();
+    let e = train(&bad, &data);
+    assert!(e.contains("key.toml") && e.contains("updatez"), "{e}");
+
+    let corrupt = dir.path().join("corrupt.csv");
+    let mut lines: Vec<String> =
+        std::fs::read_to_string(&data).unwrap().lines().map(String::from).collect();
+    lines[10] = "garbage".into();
+    std::fs::write(&corrupt, lines.join("\n") + "\n").unwrap();
+    let e = train(&cfg, &corrupt);
+    assert!(e.contains("corrupt.csv") && e.contains("line 11"), "{e}");
+    assert!(!run.exists(), "nothing was written for bad input");
+
+    // A checkpoint of another model config is refused on resume, and the run is untouched.
+    ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"]);
+    let metrics = std::fs::read(run.join("metrics.jsonl")).unwrap();
+    let other = dir.path().join("other.toml");
+    std::fs::write(&other, text.replace("hidden = 32", "hidden = 16")).unwrap();
+    let e = fails(&[
+        "train",
+        "--config",
+        s(&other),
+        "--dataset",
+        s(&data),
+        "--out",
+        s(&run),
+        "--resume",
+    ]);
+    assert!(e.contains("[model]"), "{e}");
+    assert_eq!(std::fs::read(run.join("metrics.jsonl")).unwrap(), metrics);
+    // Loading its weights into a model of another shape is refused by the plugin.
+    let ckpt = run.join("checkpoints/step-00000100");
+    let state = ckpt.join("train.json");
+    let st = std::fs::read_to_string(&state).unwrap();
+    std::fs::write(&state, st.replace("hidden = 32", "hidden = 16")).unwrap();
+    let e = fails(&["eval", "--checkpoint", s(&ckpt), "--episodes", "1"]);
+    assert!(e.contains("step-00000100"), "{e}");
+}
