@@ -1,4 +1,5 @@
 //! Training configs: the shipped ones parse, bad ones are refused naming the file and problem.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use std::path::{Path, PathBuf};
 

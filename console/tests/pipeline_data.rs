@@ -1,4 +1,5 @@
 //! Dataset files, collection and the learned transition model, without plugins.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use std::io::Write;
 

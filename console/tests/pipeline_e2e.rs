@@ -5,6 +5,7 @@
 //! Needs the plugins built (`cargo build -p murmur-policy-model -p murmur-encoder
 //! -p murmur-objective-soft-q -p murmur-objective-mean-q -p murmur-objective-max-q`) and the
 //! MiniLM model that `scripts/setup` installs.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,5 +1,6 @@
 //! The evaluation loop with scripted policies (no plugins): a goal-seeking oracle must succeed
 //! and a policy that stands still must fail, in both simulators.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use murmur_console::actions;
 use murmur_console::batch::TaskTable;

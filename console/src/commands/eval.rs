@@ -73,6 +73,7 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
     };
     let splits = splits(args, registry, &cfg, &state)?;
     let mut reports: Vec<SplitReport> = Vec::new();
+    let mut details = Vec::new();
     for (name, table, commands) in &splits {
         let (report, episodes) =
             evaluate(sim.as_mut(), &mut ModelPolicy(&mut model), table, name, &set)?;
@@ -83,9 +84,10 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
             let file = plots.join(format!("trajectories-{}.svg", sanitize(name)));
             plot_trajectories(first, &labels, robot.arena.size, set.success_distance, &file)?;
         }
+        details.push(episode_details(&episodes, commands));
         reports.push(report);
     }
-    print(args, &dir, eval.sim, &reports)?;
+    print(args, &dir, eval.sim, &reports, &details)?;
     gate(args.min_success, &reports)
 }
 
@@ -143,15 +145,40 @@ fn print(
     dir: &std::path::Path,
     sim: SimKind,
     reports: &[SplitReport],
+    details: &[serde_json::Value],
 ) -> anyhow::Result<()> {
     if args.json {
-        let v = serde_json::json!({"checkpoint": dir, "sim": sim, "splits": reports});
+        let v = serde_json::json!({"checkpoint": dir, "sim": sim, "splits": reports, "episodes": details});
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("checkpoint {} ({:?} simulator)", dir.display(), sim);
         reports.iter().for_each(|r| println!("  {}", r.line()));
     }
     Ok(())
+}
+
+/// Per episode: each agent's command, goal and final position (for diagnosis).
+fn episode_details(
+    episodes: &[crate::evaluation::EpisodeResult],
+    commands: &[String],
+) -> serde_json::Value {
+    let rows: Vec<serde_json::Value> = episodes
+        .iter()
+        .map(|e| {
+            let agents: Vec<serde_json::Value> = e
+                .tasks
+                .iter()
+                .zip(&e.goals)
+                .zip(&e.trajectories)
+                .map(|((t, g), traj)| {
+                    serde_json::json!({"command": commands[*t], "goal": g, "final": traj.last()})
+                })
+                .collect();
+            serde_json::json!({"final_distance": e.final_distance, "success": e.success,
+                "collisions": e.collisions, "agents": agents})
+        })
+        .collect();
+    serde_json::Value::Array(rows)
 }
 
 fn gate(min: Option<f64>, reports: &[SplitReport]) -> anyhow::Result<()> {

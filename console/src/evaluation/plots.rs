@@ -82,13 +82,7 @@ fn line_chart(path: &Path, title: &str, x_desc: &str, series: &[Series]) -> anyh
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .background_style(WHITE)
-            .draw()
-            .map_err(plot_err)?;
-        root.present().map_err(plot_err)?;
+        finish(&mut chart, &root)?;
     }
     crate::files::replace_named(path, svg.as_bytes())
 }
@@ -142,15 +136,23 @@ pub fn plot_trajectories(
                 .collect();
             chart.draw_series(LineSeries::new(ring, color)).map_err(plot_err)?;
         }
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .background_style(WHITE)
-            .draw()
-            .map_err(plot_err)?;
-        root.present().map_err(plot_err)?;
+        finish(&mut chart, &root)?;
     }
     crate::files::replace_named(path, svg.as_bytes())
+}
+
+/// Draw the legend and render.
+fn finish<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE)
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)
 }
 
 fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {

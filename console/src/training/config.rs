@@ -193,13 +193,16 @@ impl TrainConfig {
         let rules = [
             (b.size == 0, "[batch] size must be at least 1"),
             (b.agents == 0, "[batch] agents must be at least 1"),
-            (!(b.collision_radius >= 0.0), "[batch] collision_radius must be >= 0"),
+            (
+                b.collision_radius.is_nan() || b.collision_radius < 0.0,
+                "[batch] collision_radius must be >= 0",
+            ),
             (s.updates == 0, "[schedule] updates must be at least 1"),
             (s.checkpoint_every == 0, "[schedule] checkpoint_every must be at least 1"),
             (s.log_every == 0, "[schedule] log_every must be at least 1"),
             (s.keep == 0, "[schedule] keep must be at least 1"),
             (e.agents == 0 || e.steps == 0, "[eval] agents and steps must be at least 1"),
-            (!(e.tau >= 0.0), "[eval] tau must be >= 0"),
+            (e.tau.is_nan() || e.tau < 0.0, "[eval] tau must be >= 0"),
             (self.objective.name.trim().is_empty(), "[objective] name is empty"),
         ];
         match rules.iter().find(|(bad, _)| *bad) {
