@@ -6,7 +6,7 @@
 use rayon::prelude::*;
 
 use crate::ln_leaky::{forward_acc, Act, RowParams};
-use crate::matvec::matmul_wt;
+use crate::matvec::{matmul_wt, F32Rows};
 use crate::network::GraphQ;
 
 /// Rows (batch x agents) up to which acting uses this path rather than candle's GEMM.
@@ -135,7 +135,7 @@ impl Snapshot {
         let rows = batch * agents;
         // Per-agent products: [W1 o; W3 o] + cached [W2 z; W4 z].
         let mut p = vec![0f32; rows * 2 * h];
-        matmul_wt(obs, &mem.pair_obs, self.obs_dim, &mut p);
+        matmul_wt(obs, &F32Rows { w: &mem.pair_obs, width: self.obs_dim }, &mut p);
         for (dst, tp) in p.chunks_exact_mut(2 * h).zip(task_products.chunks_exact(w)) {
             for (d, t) in dst.iter_mut().zip(&tp[m * 2 * h..(m + 1) * 2 * h]) {
                 *d += t;
@@ -144,13 +144,13 @@ impl Snapshot {
         let mut x = self.graph_layer(&p, &mem.pair_params, batch, agents);
         let mut y = vec![0f32; rows * h];
         for (wt, bp) in &mem.blocks {
-            matmul_wt(&x, wt, h, &mut y);
+            matmul_wt(&x, &F32Rows { w: wt, width: h }, &mut y);
             block_rows(&mut y, bp, h, self.act);
             std::mem::swap(&mut x, &mut y);
         }
         let a1 = self.actions + 1;
         let mut head = vec![0f32; rows * a1];
-        matmul_wt(&x, &mem.head_weight, h, &mut head);
+        matmul_wt(&x, &F32Rows { w: &mem.head_weight, width: h }, &mut head);
         let mut q = Vec::with_capacity(rows * self.actions);
         for row in head.chunks_exact_mut(a1) {
             for (v, b) in row.iter_mut().zip(&mem.head_bias) {

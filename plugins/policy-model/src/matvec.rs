@@ -1,131 +1,169 @@
 //! `y = x W^T` for a handful of rows (acting: one row per agent), streaming each weight row
 //! once while the inputs sit in L1. At this size a general GEMM spends its time packing the
-//! weights; this is memory-bound instead. AVX-512 / AVX2+FMA are picked at run time (the
+//! weights; this is bound by memory instead. AVX-512 / AVX2+FMA are picked at run time (the
 //! crate is built for baseline x86-64).
 
 /// Lanes per accumulator (one AVX-512 register).
 const LANES: usize = 16;
-/// Input rows sharing one pass over a weight row pair (register tile: 2 x R accumulators).
-const TILE_ROWS: usize = 4;
+/// Weight rows per register tile.
+const OUT_TILE: usize = 4;
+/// Input rows per register tile at most: 4 x 5 accumulators + 4 weight vectors fit in the
+/// 32 vector registers.
+const ROW_TILE: usize = 5;
 
-/// Dot products of two weight rows with `R` input rows, streaming the weights once: loads
-/// per multiply-add stay low enough for the FMA units, not the load ports, to set the pace.
+/// Where the weight rows come from.
+pub trait WeightRows {
+    /// Row width.
+    fn width(&self) -> usize;
+    /// Number of rows.
+    fn rows(&self) -> usize;
+    /// `OUT_TILE` rows starting at `o` (clamped to the last row), as f32; `scratch`
+    /// (`OUT_TILE * width`) is there for sources that must convert.
+    fn tile<'a>(&'a self, o: usize, scratch: &'a mut [f32]) -> [&'a [f32]; OUT_TILE];
+}
+
+/// Row-major f32 weights `[rows, width]`.
+#[derive(Debug, Clone, Copy)]
+pub struct F32Rows<'a> {
+    /// The values.
+    pub w: &'a [f32],
+    /// Row width.
+    pub width: usize,
+}
+
+impl WeightRows for F32Rows<'_> {
+    fn width(&self) -> usize {
+        self.width
+    }
+
+    fn rows(&self) -> usize {
+        self.w.len() / self.width
+    }
+
+    fn tile<'a>(&'a self, o: usize, _scratch: &'a mut [f32]) -> [&'a [f32]; OUT_TILE] {
+        let last = self.rows() - 1;
+        std::array::from_fn(|k| {
+            let r = (o + k).min(last);
+            &self.w[r * self.width..(r + 1) * self.width]
+        })
+    }
+}
+
+/// Dot products of `OUT_TILE` weight rows with `R` input rows in one pass.
 /// `fused` picks `mul_add` (one instruction where the target has FMA) or multiply-then-add.
 #[inline(always)]
-fn tile<const R: usize>(x: [&[f32]; R], w0: &[f32], w1: &[f32], fused: bool) -> [[f32; 2]; R] {
-    let n = w0.len() / LANES * LANES;
+fn tile<const R: usize>(x: &[&[f32]], w: [&[f32]; OUT_TILE], fused: bool) -> [[f32; OUT_TILE]; R] {
+    let n = w[0].len() / LANES * LANES;
     let lanes = |s: &[f32], at: usize| -> [f32; LANES] {
         s[at..at + LANES].try_into().unwrap_or([0.0; LANES])
     };
-    let mut acc = [[[0f32; LANES]; 2]; R];
+    let mut acc = [[[0f32; LANES]; OUT_TILE]; R];
     for base in (0..n).step_by(LANES) {
-        let (a, b) = (lanes(w0, base), lanes(w1, base));
-        for r in 0..R {
+        let wv: [[f32; LANES]; OUT_TILE] = std::array::from_fn(|k| lanes(w[k], base));
+        for (r, acc_r) in acc.iter_mut().enumerate() {
             let v = lanes(x[r], base);
-            let [acc0, acc1] = &mut acc[r];
-            for k in 0..LANES {
-                if fused {
-                    acc0[k] = a[k].mul_add(v[k], acc0[k]);
-                    acc1[k] = b[k].mul_add(v[k], acc1[k]);
-                } else {
-                    acc0[k] += a[k] * v[k];
-                    acc1[k] += b[k] * v[k];
+            for (a, wk) in acc_r.iter_mut().zip(&wv) {
+                for l in 0..LANES {
+                    a[l] = if fused { wk[l].mul_add(v[l], a[l]) } else { a[l] + wk[l] * v[l] };
                 }
             }
         }
     }
-    acc.map(|[a0, a1]| [a0.iter().sum::<f32>(), a1.iter().sum::<f32>()])
+    let mut out = [[0f32; OUT_TILE]; R];
+    for (r, (o, a)) in out.iter_mut().zip(&acc).enumerate() {
+        for k in 0..OUT_TILE {
+            let tail: f32 = w[k][n..].iter().zip(&x[r][n..]).map(|(a, b)| a * b).sum();
+            o[k] = a[k].iter().sum::<f32>() + tail;
+        }
+    }
+    out
 }
 
 #[inline(always)]
-fn rows_times_wt(x: &[f32], w: &[f32], inp: usize, y: &mut [f32], fused: bool) {
-    let out = w.len() / inp;
+fn product<W: WeightRows>(x: &[f32], w: &W, y: &mut [f32], fused: bool) {
+    let (inp, out) = (w.width(), w.rows());
     let rows: Vec<&[f32]> = x.chunks_exact(inp).collect();
-    let n = inp / LANES * LANES;
-    let mut o = 0;
-    while o < out {
-        // The last row pair may be a single row: pair it with itself and keep one result.
-        let o1 = (o + 1).min(out - 1);
-        let (w0, w1) = (&w[o * inp..(o + 1) * inp], &w[o1 * inp..(o1 + 1) * inp]);
+    let mut scratch = vec![0f32; OUT_TILE * inp];
+    for o in (0..out).step_by(OUT_TILE) {
+        let wt = w.tile(o, &mut scratch);
         let mut r = 0;
         while r < rows.len() {
-            let left = rows.len() - r;
-            let mut put = |k: usize, v: [f32; 2]| {
-                let xr = rows[r + k];
-                let tail =
-                    |wr: &[f32]| -> f32 { wr[n..].iter().zip(&xr[n..]).map(|(a, b)| a * b).sum() };
-                y[(r + k) * out + o] = v[0] + tail(w0);
-                if o1 != o {
-                    y[(r + k) * out + o1] = v[1] + tail(w1);
+            let take = (rows.len() - r).min(ROW_TILE);
+            let x = &rows[r..r + take];
+            let mut put = |res: &[[f32; OUT_TILE]]| {
+                for (k, v) in res.iter().enumerate() {
+                    for (j, &val) in v.iter().enumerate().take(out - o) {
+                        y[(r + k) * out + o + j] = val;
+                    }
                 }
             };
-            if left >= TILE_ROWS {
-                let res = tile::<TILE_ROWS>(
-                    [rows[r], rows[r + 1], rows[r + 2], rows[r + 3]],
-                    w0,
-                    w1,
-                    fused,
-                );
-                res.into_iter().enumerate().for_each(|(k, v)| put(k, v));
-                r += TILE_ROWS;
-            } else {
-                let res = tile::<1>([rows[r]], w0, w1, fused);
-                put(0, res[0]);
-                r += 1;
+            match take {
+                5 => put(&tile::<5>(x, wt, fused)),
+                4 => put(&tile::<4>(x, wt, fused)),
+                3 => put(&tile::<3>(x, wt, fused)),
+                2 => put(&tile::<2>(x, wt, fused)),
+                _ => put(&tile::<1>(x, wt, fused)),
             }
+            r += take;
         }
-        o += 2;
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-fn rows_times_wt_avx512(x: &[f32], w: &[f32], inp: usize, y: &mut [f32]) {
-    rows_times_wt(x, w, inp, y, true)
+fn product_avx512<W: WeightRows>(x: &[f32], w: &W, y: &mut [f32]) {
+    product(x, w, y, true)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn rows_times_wt_avx2(x: &[f32], w: &[f32], inp: usize, y: &mut [f32]) {
-    rows_times_wt(x, w, inp, y, true)
+fn product_avx2<W: WeightRows>(x: &[f32], w: &W, y: &mut [f32]) {
+    product(x, w, y, true)
 }
 
-/// `y [rows, out] = x [rows, inp] * w^T` with `w [out, inp]` row-major.
-pub fn matmul_wt(x: &[f32], w: &[f32], inp: usize, y: &mut [f32]) {
-    debug_assert_eq!(x.len() / inp * (w.len() / inp), y.len());
+/// `y [rows, out] = x [rows, width] * w^T`.
+pub fn matmul_wt<W: WeightRows>(x: &[f32], w: &W, y: &mut [f32]) {
+    debug_assert_eq!(x.len() / w.width() * w.rows(), y.len());
     #[cfg(target_arch = "x86_64")]
     {
         if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports the features the function was compiled for.
-            return unsafe { rows_times_wt_avx512(x, w, inp, y) };
+            return unsafe { product_avx512(x, w, y) };
         }
         if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
             // SAFETY: as above.
-            return unsafe { rows_times_wt_avx2(x, w, inp, y) };
+            return unsafe { product_avx2(x, w, y) };
         }
     }
-    rows_times_wt(x, w, inp, y, false)
+    product(x, w, y, false)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn matches_naive_product() {
-        let (rows, inp, out) = (3, 37, 5);
-        let x: Vec<f32> = (0..rows * inp).map(|i| ((i * 13 % 7) as f32 - 3.0) * 0.25).collect();
-        let w: Vec<f32> = (0..out * inp).map(|i| ((i * 5 % 11) as f32 - 5.0) * 0.1).collect();
+    fn naive(x: &[f32], w: &[f32], inp: usize) -> Vec<f32> {
+        let out = w.len() / inp;
+        let rows = x.len() / inp;
         let mut y = vec![0.0; rows * out];
-        matmul_wt(&x, &w, inp, &mut y);
         for r in 0..rows {
             for o in 0..out {
-                let want: f32 = (0..inp).map(|k| x[r * inp + k] * w[o * inp + k]).sum();
-                assert!(
-                    (y[r * out + o] - want).abs() < 1e-4,
-                    "({r},{o}): {} vs {want}",
-                    y[r * out + o]
-                );
+                y[r * out + o] = (0..inp).map(|k| x[r * inp + k] * w[o * inp + k]).sum();
+            }
+        }
+        y
+    }
+
+    #[test]
+    fn matches_naive_product_for_every_tile_shape() {
+        let (inp, out) = (37, 10);
+        let w: Vec<f32> = (0..out * inp).map(|i| ((i * 5 % 11) as f32 - 5.0) * 0.1).collect();
+        for rows in 1..=12 {
+            let x: Vec<f32> = (0..rows * inp).map(|i| ((i * 13 % 7) as f32 - 3.0) * 0.25).collect();
+            let mut y = vec![0.0; rows * out];
+            matmul_wt(&x, &F32Rows { w: &w, width: inp }, &mut y);
+            for (a, b) in y.iter().zip(naive(&x, &w, inp)) {
+                assert!((a - b).abs() < 1e-4, "{rows} rows: {a} vs {b}");
             }
         }
     }

@@ -1,10 +1,148 @@
-//! `murmur bench latency` (being built).
+//! `murmur bench latency`: observation-to-action latency of the policy-model plugin — Q values
+//! for every agent (task products cached, as in control) plus a Boltzmann draw per agent —
+//! through the real plugin loaded from the registry.
+
+use std::time::Instant;
+
+use anyhow::Context;
+use murmur_policy_api::host::ModelInstance;
+use murmur_policy_api::PluginKind;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::evaluation::boltzmann;
+
+/// Deployment temperature of the Boltzmann policy.
+const TAU: f64 = 0.01;
+/// Untimed calls first (they fill the task-product cache and the acting weights).
+const WARMUP_CALLS: usize = 50;
 
 /// Options of `murmur bench latency`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Agents acting together; without it, 1 to 5 agents are measured in turn.
+    #[arg(long)]
+    pub agents: Option<usize>,
+    /// Hidden width of the network (the paper: 1024).
+    #[arg(long, default_value_t = 1024)]
+    pub hidden: usize,
+    /// Task-vector width (MiniLM: 384).
+    #[arg(long, default_value_t = 384)]
+    pub task_dim: usize,
+    /// Timed observation-to-action calls per agent count.
+    #[arg(long, default_value_t = 2000)]
+    pub iters: usize,
+    /// The policy-model plugin.
+    #[arg(long, default_value = "graph-q")]
+    pub model: String,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The value at quantile `q` of sorted samples (nearest rank).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    sorted[rank - 1]
+}
+
+/// Time `iters` observation-to-action calls for `agents` agents, each with its own task.
+fn measure(
+    model: &mut ModelInstance,
+    agents: usize,
+    args: &Args,
+    rng: &mut ChaCha8Rng,
+) -> anyhow::Result<serde_json::Value> {
+    let tasks: Vec<f32> =
+        (0..agents * args.task_dim).map(|_| rng.gen_range(-0.1f32..0.1)).collect();
+    let mut obs: Vec<f32> = (0..agents * 4).map(|_| rng.gen_range(-1.5f32..1.5)).collect();
+    let mut q = vec![0f32; agents * crate::actions::COUNT];
+    let mut chosen = vec![0usize; agents];
+    let mut samples = Vec::with_capacity(args.iters);
+    for i in 0..WARMUP_CALLS + args.iters {
+        // A new observation every call, as the robots move.
+        for o in &mut obs {
+            *o += rng.gen_range(-0.01f32..0.01);
+        }
+        let t = Instant::now();
+        model.q_values(&obs, &tasks, 1, agents, &mut q)?;
+        for (c, row) in chosen.iter_mut().zip(q.chunks_exact(crate::actions::COUNT)) {
+            *c = boltzmann(row, TAU, rng);
+        }
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        if i >= WARMUP_CALLS {
+            samples.push(ms);
+        }
+    }
+    anyhow::ensure!(chosen.iter().all(|&a| a < crate::actions::COUNT), "action out of range");
+    samples.sort_by(f64::total_cmp);
+    let mean = samples.iter().sum::<f64>() / samples.len().max(1) as f64;
+    Ok(serde_json::json!({
+        "agents": agents,
+        "p50_ms": quantile(&samples, 0.5),
+        "p99_ms": quantile(&samples, 0.99),
+        "mean_ms": mean,
+        "max_ms": samples.last().copied().unwrap_or(f64::NAN),
+        "iters": samples.len(),
+        "hidden": args.hidden,
+        "task_dim": args.task_dim,
+    }))
+}
 
 /// Run the benchmark and print its numbers.
-pub fn run(_args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<()> {
-    anyhow::bail!("`murmur bench latency` is not built yet")
+pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<()> {
+    anyhow::ensure!(args.iters > 0, "--iters must be at least 1");
+    let counts: Vec<usize> = match args.agents {
+        Some(0) => anyhow::bail!("--agents must be at least 1"),
+        Some(n) => vec![n],
+        None => (1..=5).collect(),
+    };
+    let lib = registry.load(PluginKind::PolicyModel, &args.model)?;
+    let config = format!(
+        "obs_dim = 4\ntask_dim = {}\nactions = {}\nhidden = {}\nensemble = 2",
+        args.task_dim,
+        crate::actions::COUNT,
+        args.hidden
+    );
+    let mut model = ModelInstance::create(&lib, &config)
+        .context("creating the model for the latency benchmark")?;
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut runs = Vec::new();
+    for n in counts {
+        let r = measure(&mut model, n, args, &mut rng)?;
+        if !args.json {
+            println!(
+                "{n} agent(s), hidden {}: p50 {:.3} ms, p99 {:.3} ms, mean {:.3} ms ({} calls)",
+                args.hidden,
+                r["p50_ms"].as_f64().unwrap_or(f64::NAN),
+                r["p99_ms"].as_f64().unwrap_or(f64::NAN),
+                r["mean_ms"].as_f64().unwrap_or(f64::NAN),
+                r["iters"]
+            );
+        }
+        runs.push(r);
+    }
+    if args.json {
+        // The headline fields are the last (largest) agent count's; every count is listed.
+        let mut out = runs.last().cloned().unwrap_or_default();
+        out["runs"] = serde_json::Value::Array(runs);
+        println!("{out}");
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::quantile;
+
+    #[test]
+    fn nearest_rank_quantiles() {
+        let s: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(quantile(&s, 0.5), 50.0);
+        assert_eq!(quantile(&s, 0.99), 99.0);
+        assert_eq!(quantile(&[3.0], 0.99), 3.0);
+    }
 }
