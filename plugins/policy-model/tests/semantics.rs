@@ -115,3 +115,16 @@ fn bad_inputs_are_refused_with_the_reason() {
     let e = model.q_values(&[0.0; 3], &[0.0; 6], 1, 2, &mut out).expect_err("short obs");
     assert!(e.to_string().contains("observation"), "{e}");
 }
+
+/// More rows than the acting path takes go through candle; the result is the same min.
+#[test]
+fn large_batches_use_candle_with_the_same_result() {
+    let mut model = GraphQModel::new(small_config("seed = 9")).expect("model");
+    let b = Batch::random(20, 2, 5, 21);
+    let all = model.q_all(&b.obs, &b.tasks, 20, 2).expect("all").to_vec3::<f32>().expect("vec");
+    let mut out = vec![0.0; 40 * 5];
+    model.q_values(&b.obs, &b.tasks, 20, 2, &mut out).expect("q");
+    for (i, v) in out.iter().enumerate() {
+        assert_eq!(*v, all[0][i / 5][i % 5].min(all[1][i / 5][i % 5]));
+    }
+}

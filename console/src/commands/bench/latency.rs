@@ -126,10 +126,8 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
         runs.push(r);
     }
     if args.json {
-        // The headline fields are the last (largest) agent count's; every count is listed.
-        let mut out = runs.last().cloned().unwrap_or_default();
-        out["runs"] = serde_json::Value::Array(runs);
-        println!("{out}");
+        // The headline fields are the last (largest) agent count's.
+        println!("{}", super::train::headline_json(runs));
     }
     Ok(())
 }

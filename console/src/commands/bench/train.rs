@@ -238,10 +238,15 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
         runs.push(r);
     }
     if args.json {
-        // The headline fields are the last run's (paper when both run); every run is listed.
-        let mut out = runs.last().cloned().unwrap_or_default();
-        out["runs"] = serde_json::Value::Array(runs);
-        println!("{out}");
+        // The headline fields are the last run's (paper when both run).
+        println!("{}", headline_json(runs));
     }
     Ok(())
+}
+
+/// One JSON object for tools: the last run's fields, and every run under `runs`.
+pub(super) fn headline_json(runs: Vec<serde_json::Value>) -> serde_json::Value {
+    let mut out = runs.last().cloned().unwrap_or_default();
+    out["runs"] = serde_json::Value::Array(runs);
+    out
 }
