@@ -13,3 +13,4 @@ pub mod evaluation;
 pub mod files;
 pub mod progress;
 pub mod training;
+pub mod probe;

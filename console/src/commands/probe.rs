@@ -1,10 +1,245 @@
-//! `murmur probe` (being built).
+//! `murmur probe`: train the latent-space probe (task vector -> goal) on the training tasks,
+//! report mean goal error on train and test tasks (and any `--tasks` file) per task and over
+//! seeds, and save the seed ensemble so the console can show where a sentence points.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use murmur_policy_api::PluginKind;
+use serde::Serialize;
+
+use crate::embedding::{EmbedderOptions, TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
+use crate::plugins::Registry;
+use crate::probe::{
+    default_probe_dir, leave_one_template_out, score, validate, GoalData, GoalDecoder, Manifest,
+    ProbeSettings, SplitScore, Validation, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS,
+};
+use crate::tasks::{load_tsv, Catalogue, Task};
 
 /// Options of `murmur probe`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Sentence-transformers model directory (default: the installed MiniLM).
+    #[arg(long, value_name = "DIR")]
+    pub model: Option<PathBuf>,
+    /// Task catalogue directory (default: the built-in one, configs/tasks).
+    #[arg(long, value_name = "DIR")]
+    pub catalogue: Option<PathBuf>,
+    /// Also score these sentences: `command<TAB>goal_north_m<TAB>goal_east_m` lines.
+    #[arg(long, value_name = "FILE")]
+    pub tasks: Option<PathBuf>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Seeds (ensemble members) 0..N.
+    #[arg(long, default_value_t = DEFAULT_SEEDS)]
+    pub seeds: usize,
+    /// AdamW learning rate.
+    #[arg(long, default_value_t = DEFAULT_LR)]
+    pub lr: f64,
+    /// Training epochs (with --validate: the longest schedule tried).
+    #[arg(long, default_value_t = DEFAULT_EPOCHS)]
+    pub epochs: usize,
+    /// Choose lr and epochs on leave-one-template-out folds of the training tasks first (the
+    /// test tasks play no part), then train with the choice.
+    #[arg(long)]
+    pub validate: bool,
+    /// Learning rates tried by --validate.
+    #[arg(long, value_delimiter = ',', default_value = "1e-4,3e-4,1e-3,3e-3")]
+    pub lrs: Vec<f64>,
+    /// Where to save the trained ensemble (default: $MURMUR_CACHE/probes/<encoder key>).
+    #[arg(long, value_name = "DIR")]
+    pub save: Option<PathBuf>,
+    /// Do not save the ensemble.
+    #[arg(long)]
+    pub no_save: bool,
+}
+
+#[derive(Serialize)]
+struct Report {
+    model_dir: String,
+    model_id: String,
+    embedding_key: String,
+    catalogue: String,
+    seeds: Vec<u64>,
+    lr: f64,
+    epochs: usize,
+    validation: Option<Validation>,
+    splits: Vec<SplitScore>,
+    saved: Option<String>,
+    seconds: f64,
+}
+
+/// Tasks with their vectors, flat `[n, dim]`.
+struct Embedded {
+    name: String,
+    tasks: Vec<Task>,
+    x: Vec<f32>,
+}
+
+fn embed(embedder: &mut TaskEmbedder, name: &str, tasks: &[Task]) -> anyhow::Result<Embedded> {
+    let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
+    let x = embedder.embed(&texts)?.concat();
+    Ok(Embedded { name: name.to_string(), tasks: tasks.to_vec(), x })
+}
+
+fn goals(e: &Embedded) -> Vec<[f64; 2]> {
+    e.tasks.iter().map(|t| t.goal).collect()
+}
 
 /// Run the command.
-pub fn run(_args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<()> {
-    anyhow::bail!("`murmur probe` is not built yet")
+pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    anyhow::ensure!(args.seeds > 0, "--seeds must be at least 1");
+    let cat = match &args.catalogue {
+        Some(dir) => Catalogue::from_dir(dir)?,
+        None => Catalogue::builtin(),
+    };
+    let opts = EmbedderOptions { model_dir: args.model.clone(), ..Default::default() };
+    let mut embedder = TaskEmbedder::open_with(registry, &opts)?;
+    let lib = registry.load(PluginKind::Encoder, DEFAULT_ENCODER_PLUGIN)?;
+    let mut splits = vec![
+        embed(&mut embedder, "train", cat.train())?,
+        embed(&mut embedder, "test", cat.test())?,
+    ];
+    if let Some(path) = &args.tasks {
+        splits.push(embed(&mut embedder, &path.display().to_string(), &load_tsv(path)?)?);
+    }
+    for w in embedder.take_warnings() {
+        eprintln!("murmur: warning: {w}");
+    }
+    let dim = embedder.dim();
+    let train_goals = goals(&splits[0]);
+    let train = GoalData { dim, x: &splits[0].x, goals: &train_goals };
+    let mut settings = ProbeSettings { lr: args.lr, epochs: args.epochs, ..Default::default() };
+    let validation = if args.validate {
+        let v = validate(&lib, &settings, &args.lrs, &leave_one_template_out(&cat), train, 0)?;
+        settings.lr = v.best_lr;
+        settings.epochs = v.best_epochs;
+        Some(v)
+    } else {
+        None
+    };
+    let seeds: Vec<u64> = (0..args.seeds as u64).collect();
+    let info = embedder.info().clone();
+    let manifest = Manifest {
+        format: 1,
+        embedding_key: info.cache_key.clone(),
+        model_id: info.model_id.clone(),
+        dim,
+        seeds: seeds.clone(),
+        lr: settings.lr,
+        epochs: settings.epochs,
+        trained_on: cat.source().to_string(),
+        train_tasks: cat.train().len(),
+    };
+    let (mut decoder, _reports) = GoalDecoder::fit(&lib, &settings, &seeds, train, None, manifest)?;
+    let scores = splits
+        .iter()
+        .map(|s| score(&s.name, &mut decoder, &s.tasks, &s.x))
+        .collect::<Result<Vec<_>, _>>()?;
+    let saved = if args.no_save {
+        None
+    } else {
+        let dir = args.save.clone().unwrap_or_else(|| default_probe_dir(&info.cache_key));
+        decoder
+            .save(&dir)
+            .with_context(|| format!("saving the goal probe to {}", dir.display()))?;
+        Some(dir.display().to_string())
+    };
+    let report = Report {
+        model_dir: embedder.model_dir().display().to_string(),
+        model_id: info.model_id,
+        embedding_key: info.cache_key,
+        catalogue: cat.source().to_string(),
+        seeds,
+        lr: settings.lr,
+        epochs: settings.epochs,
+        validation,
+        splits: scores,
+        saved,
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        print_text(&mut out, &report)?;
+    }
+    Ok(())
+}
+
+fn print_text(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "probe: model {} (id {:.12}), catalogue {}",
+        r.model_dir, r.model_id, r.catalogue
+    )?;
+    if let Some(v) = &r.validation {
+        writeln!(
+            out,
+            "validation ({} leave-one-template-out folds of the training tasks):",
+            v.folds.len()
+        )?;
+        for c in &v.curves {
+            let (best_e, best_v) = c
+                .epochs
+                .iter()
+                .zip(&c.val_mean_m)
+                .min_by(|a, b| a.1.total_cmp(b.1))
+                .map_or((0, f64::NAN), |(e, v)| (*e, *v));
+            let last = c.val_mean_m.last().copied().unwrap_or(f64::NAN);
+            writeln!(
+                out,
+                "  lr {:<8e} best {best_v:.3} m at epoch {best_e}, {last:.3} m at the end",
+                c.lr
+            )?;
+        }
+        writeln!(
+            out,
+            "  chosen: lr {:e}, {} epochs ({:.3} m)",
+            v.best_lr, v.best_epochs, v.best_val_m
+        )?;
+    }
+    writeln!(out, "decoder: {} seeds, lr {:e}, {} epochs", r.seeds.len(), r.lr, r.epochs)?;
+    writeln!(
+        out,
+        "{:<12} {:>6} {:>9} {:>8} {:>11}  per seed",
+        "split", "tasks", "mean (m)", "std (m)", "ensemble(m)"
+    )?;
+    for s in &r.splits {
+        let per: Vec<String> = s.per_seed_mean_m.iter().map(|v| format!("{v:.3}")).collect();
+        let name: String =
+            s.name.chars().rev().take(12).collect::<Vec<_>>().into_iter().rev().collect();
+        writeln!(
+            out,
+            "{name:<12} {:>6} {:>9.3} {:>8.3} {:>11.3}  {}",
+            s.per_task.len(),
+            s.mean_m,
+            s.std_m,
+            s.ensemble_mean_m,
+            per.join(" ")
+        )?;
+    }
+    for s in r.splits.iter().skip(1) {
+        writeln!(
+            out,
+            "\n{}: error (mean over seeds), goal -> ensemble estimate +- spread",
+            s.name
+        )?;
+        for t in &s.per_task {
+            let e = &t.estimate;
+            writeln!(
+                out,
+                "  {:>6.3} m  ({:+.2}, {:+.2}) -> ({:+.2}, {:+.2}) +- {:.2}  {}",
+                t.mean_error_m, t.goal[0], t.goal[1], e.goal[0], e.goal[1], e.spread_m, t.command
+            )?;
+        }
+    }
+    if let Some(dir) = &r.saved {
+        writeln!(out, "\nsaved the {}-member goal decoder to {dir}", r.seeds.len())?;
+    }
+    writeln!(out, "({:.1} s)", r.seconds)
 }

@@ -15,6 +15,7 @@ use murmur_policy_api::PluginKind;
 
 use crate::plugins::Registry;
 
+pub(crate) use cache::atomic_write;
 pub use cache::EmbeddingCache;
 pub use error::EmbedError;
 pub use info::EncoderInfo;

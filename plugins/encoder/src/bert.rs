@@ -15,8 +15,13 @@ use crate::error::EncoderError;
 use crate::files::{self, ModelFiles};
 use crate::model_id::{hex, model_id};
 use crate::pooling::{l2_normalize, Pooling};
+use crate::threads::OneThread;
 
 const DEFAULT_BATCH: usize = 32;
+/// Forward passes over at most this many tokens (padding included) keep their matmuls on one
+/// thread: below it gemm's thread hand-offs cost more than they save (measured: one
+/// sentence 9 ms single-threaded against 13 ms with two threads, release, 2 cores).
+const SINGLE_THREAD_TOKENS: usize = 64;
 
 /// A loaded model directory.
 pub struct BertSentenceEncoder {
@@ -30,6 +35,8 @@ pub struct BertSentenceEncoder {
     batch_size: usize,
     pad_id: u32,
     describe: String,
+    one_thread: OneThread,
+    always_one_thread: bool,
 }
 
 impl BertSentenceEncoder {
@@ -73,6 +80,8 @@ impl BertSentenceEncoder {
             max_seq_length,
             batch_size: cfg.batch_size.unwrap_or(DEFAULT_BATCH),
             describe,
+            one_thread: OneThread::new().map_err(EncoderError::Config)?,
+            always_one_thread: cfg.threads == Some(1),
         })
     }
 
@@ -172,7 +181,13 @@ impl BertSentenceEncoder {
         order.sort_by_key(|&i| ids[i].len());
         for chunk in order.chunks(self.batch_size) {
             let batch: Vec<&Vec<u32>> = chunk.iter().map(|&i| &ids[i]).collect();
-            let rows = self.forward(&batch)?.to_vec2::<f32>()?;
+            let tokens = batch.len() * batch.iter().map(|v| v.len()).max().unwrap_or(0);
+            let run = || self.forward(&batch).and_then(|t| Ok(t.to_vec2::<f32>()?));
+            let rows = if self.always_one_thread || tokens <= SINGLE_THREAD_TOKENS {
+                self.one_thread.run(run)
+            } else {
+                run()
+            }?;
             for (&i, row) in chunk.iter().zip(rows) {
                 out[i * self.dim..(i + 1) * self.dim].copy_from_slice(&row);
             }

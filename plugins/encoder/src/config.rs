@@ -18,6 +18,9 @@ pub struct EncoderConfig {
     pub normalize: Option<bool>,
     /// Sentences per forward pass (default 32); larger inputs are split.
     pub batch_size: Option<usize>,
+    /// 1: every forward pass on one thread (fastest on a busy machine); 0 or absent:
+    /// small passes on one thread, batches on all cores.
+    pub threads: Option<usize>,
 }
 
 impl EncoderConfig {

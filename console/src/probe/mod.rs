@@ -1,0 +1,19 @@
+//! The latent-space probe: a decoder from task vector to goal (the paper's MLP), trained on
+//! the training tasks and scored on held-out ones, to tell whether an encoder's space
+//! generalises; and, saved, the library call that shows an operator where a sentence points
+//! before anything moves. Training and inference run in the encoder plugin (candle); this
+//! side holds the data, the ensemble over seeds, scoring and validation.
+
+mod decoder;
+mod error;
+mod locator;
+mod scoring;
+mod settings;
+mod validation;
+
+pub use decoder::{combine, distance, GoalData, GoalDecoder, GoalEstimate, Manifest, MANIFEST};
+pub use error::ProbeError;
+pub use locator::{default_probe_dir, SentenceLocator};
+pub use scoring::{mean, score, SplitScore, TaskScore};
+pub use settings::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
+pub use validation::{leave_one_template_out, select_rows, validate, Curve, Fold, Validation};
