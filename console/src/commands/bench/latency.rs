@@ -10,6 +10,7 @@ use murmur_policy_api::PluginKind;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::train::{cpu_seconds, load_average};
 use crate::evaluation::boltzmann;
 
 /// Deployment temperature of the Boltzmann policy.
@@ -62,7 +63,11 @@ fn measure(
     let mut q = vec![0f32; agents * crate::actions::COUNT];
     let mut chosen = vec![0usize; agents];
     let mut samples = Vec::with_capacity(args.iters);
+    let mut cpu = 0.0;
     for i in 0..WARMUP_CALLS + args.iters {
+        if i == WARMUP_CALLS {
+            cpu = -cpu_seconds();
+        }
         // A new observation every call, as the robots move.
         for o in &mut obs {
             *o += rng.gen_range(-0.01f32..0.01);
@@ -77,6 +82,7 @@ fn measure(
             samples.push(ms);
         }
     }
+    cpu += cpu_seconds();
     anyhow::ensure!(chosen.iter().all(|&a| a < crate::actions::COUNT), "action out of range");
     samples.sort_by(f64::total_cmp);
     let mean = samples.iter().sum::<f64>() / samples.len().max(1) as f64;
@@ -87,6 +93,8 @@ fn measure(
         "mean_ms": mean,
         "max_ms": samples.last().copied().unwrap_or(f64::NAN),
         "iters": samples.len(),
+        "cpu_ms_per_call": cpu * 1e3 / samples.len().max(1) as f64,
+        "load_average": load_average(),
         "hidden": args.hidden,
         "task_dim": args.task_dim,
     }))
@@ -115,12 +123,14 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
         let r = measure(&mut model, n, args, &mut rng)?;
         if !args.json {
             println!(
-                "{n} agent(s), hidden {}: p50 {:.3} ms, p99 {:.3} ms, mean {:.3} ms ({} calls)",
+                "{n} agent(s), hidden {}: p50 {:.3} ms, p99 {:.3} ms, mean {:.3} ms, {:.3} CPU-ms per call ({} calls, load {:.1})",
                 args.hidden,
                 r["p50_ms"].as_f64().unwrap_or(f64::NAN),
                 r["p99_ms"].as_f64().unwrap_or(f64::NAN),
                 r["mean_ms"].as_f64().unwrap_or(f64::NAN),
-                r["iters"]
+                r["cpu_ms_per_call"].as_f64().unwrap_or(f64::NAN),
+                r["iters"],
+                r["load_average"].as_f64().unwrap_or(f64::NAN)
             );
         }
         runs.push(r);

@@ -134,6 +134,25 @@ fn status_mb(field: &str) -> Option<f64> {
     Some(kb / 1024.0)
 }
 
+/// CPU time (user + system) this process has used, seconds: unlike wall time it does not grow
+/// while other processes hold the cores, so runs on a shared machine stay comparable.
+pub(super) fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the parenthesised command name; utime and stime are the 12th and 13th.
+    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
+    let ticks: Vec<f64> =
+        after.split_whitespace().skip(11).take(2).filter_map(|t| t.parse().ok()).collect();
+    // Linux reports USER_HZ = 100 ticks per second on every mainstream architecture.
+    ticks.iter().sum::<f64>() / 100.0
+}
+
+/// The 1-minute load average, so a reader can tell how busy the machine was.
+pub(super) fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg").ok()?.split_whitespace().next()?.parse().ok()
+}
+
 /// Reset the peak-RSS counter (Linux: writing 5 to clear_refs), so each configuration reports
 /// its own peak.
 fn reset_peak_rss() {
@@ -192,18 +211,21 @@ fn measure(
         step(i)?;
     }
     let budget = Duration::from_secs_f64(seconds.max(0.0));
-    let start = Instant::now();
+    let (start, cpu_start) = (Instant::now(), cpu_seconds());
     let mut updates = 0u64;
     while updates < MIN_UPDATES || start.elapsed() < budget {
         step(updates)?;
         updates += 1;
     }
     let elapsed = start.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - cpu_start;
     Ok(serde_json::json!({
         "config": name,
         "updates_per_s": updates as f64 / elapsed,
         "ms_per_update": elapsed * 1e3 / updates as f64,
         "updates": updates,
+        "cpu_ms_per_update": cpu * 1e3 / updates as f64,
+        "load_average": load_average(),
         "seconds": elapsed,
         "peak_rss_mb": status_mb("VmHWM:"),
         "batch": cfg.batch.size,
@@ -225,14 +247,16 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
             .with_context(|| format!("bench train ({name})"))?;
         if !args.json {
             println!(
-                "{name:>6}: {:.3} updates/s ({:.0} ms/update, {} updates), batch {} x {} agents, hidden {}, peak RSS {:.0} MB",
+                "{name:>6}: {:.3} updates/s ({:.0} ms/update, {:.0} CPU-ms/update, {} updates), batch {} x {} agents, hidden {}, peak RSS {:.0} MB, load {:.1}",
                 r["updates_per_s"].as_f64().unwrap_or(0.0),
                 r["ms_per_update"].as_f64().unwrap_or(0.0),
+                r["cpu_ms_per_update"].as_f64().unwrap_or(f64::NAN),
                 r["updates"],
                 r["batch"],
                 r["agents"],
                 r["hidden"],
                 r["peak_rss_mb"].as_f64().unwrap_or(f64::NAN),
+                r["load_average"].as_f64().unwrap_or(f64::NAN),
             );
         }
         runs.push(r);
