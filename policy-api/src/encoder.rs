@@ -66,7 +66,9 @@ impl ProbeDataView<'_> {
         }
         let pairs = [("x", self.x, self.y, "y"), ("val_x", self.val_x, self.val_y, "val_y")];
         for (xn, x, y, yn) in pairs {
-            if !x.len().is_multiple_of(self.in_dim) || y.len() != x.len() / self.in_dim * self.out_dim {
+            if !x.len().is_multiple_of(self.in_dim)
+                || y.len() != x.len() / self.in_dim * self.out_dim
+            {
                 return Err(PluginError(format!(
                     "probe data: {xn} has {} values and {yn} {}; widths are {} -> {}",
                     x.len(),
@@ -281,8 +283,7 @@ unsafe extern "C" fn create<T: Encoder>(
     unsafe {
         guard(err, || {
             let e = T::new(text(model_dir, "model dir")?, text(config, "encoder config")?)?;
-            *slice_mut(out, 1, "encoder handle")?.first_mut().ok_or("no handle slot")? =
-                into_handle(e);
+            store_handle(out, e)?;
             Ok(())
         })
     }
@@ -339,6 +340,17 @@ unsafe extern "C" fn encode<T: Encoder>(
     }
 }
 
+/// Write a new handle for `value` into the host's slot.
+///
+/// # Safety
+/// `out` must be null or point to one writable handle slot.
+unsafe fn store_handle<T>(out: *mut *mut c_void, value: T) -> Result<(), PluginError> {
+    // SAFETY: forwarded contract.
+    let slot = unsafe { slice_mut(out, 1, "handle slot")? };
+    *slot.first_mut().ok_or("no handle slot")? = into_handle(value);
+    Ok(())
+}
+
 unsafe extern "C" fn probe_fit<P: Probe>(
     config: StrRef,
     data: *const ProbeData,
@@ -353,8 +365,7 @@ unsafe extern "C" fn probe_fit<P: Probe>(
             let raw = slice(data, 1, "probe data")?.first().ok_or("no probe data")?;
             let view = ProbeDataView::from_raw(raw)?;
             let (probe, rep) = P::fit(text(config, "probe config")?, &view)?;
-            *slice_mut(out, 1, "probe handle")?.first_mut().ok_or("no handle slot")? =
-                into_handle(probe);
+            store_handle(out, probe)?;
             report.push(&rep);
             Ok(())
         })
@@ -366,8 +377,7 @@ unsafe extern "C" fn probe_load<P: Probe>(dir: StrRef, out: *mut *mut c_void, er
     unsafe {
         guard(err, || {
             let probe = P::load(text(dir, "probe dir")?)?;
-            *slice_mut(out, 1, "probe handle")?.first_mut().ok_or("no handle slot")? =
-                into_handle(probe);
+            store_handle(out, probe)?;
             Ok(())
         })
     }
@@ -401,7 +411,10 @@ unsafe extern "C" fn probe_predict<P: Probe>(
         guard(err, || {
             let p = handle_ref::<P>(probe)?;
             let (i, o) = (p.in_dim(), p.out_dim());
-            if i == 0 || !x_len.is_multiple_of(i) || extent(&[x_len / i, o], "probe output")? != out_len {
+            if i == 0
+                || !x_len.is_multiple_of(i)
+                || extent(&[x_len / i, o], "probe output")? != out_len
+            {
                 return Err(PluginError(format!(
                     "probe predict: {x_len} inputs and {out_len} outputs do not fit widths {i} -> {o}"
                 )));

@@ -18,6 +18,13 @@ fn broken(change: impl FnOnce(&Path)) -> (tempfile::TempDir, String) {
     (dir, err)
 }
 
+/// Replace `from` by `to` in `file` of `dir`.
+fn edit(dir: &Path, file: &str, from: &str, to: &str) {
+    let text = std::fs::read_to_string(dir.join(file)).unwrap();
+    assert!(text.contains(from), "{file} has no `{from}`");
+    std::fs::write(dir.join(file), text.replace(from, to)).unwrap();
+}
+
 fn copy_dir(from: &Path, to: &Path) {
     for e in std::fs::read_dir(from).unwrap() {
         let p = e.unwrap().path();
@@ -64,12 +71,7 @@ fn corrupt_files_are_named() {
     });
     assert!(e.contains("model.safetensors"), "{e}");
     let (_d, e) = broken(|d| {
-        let c = std::fs::read_to_string(d.join("config.json")).unwrap();
-        std::fs::write(
-            d.join("config.json"),
-            c.replace("\"hidden_size\": 384", "\"hidden_size\": 512"),
-        )
-        .unwrap();
+        edit(d, "config.json", "\"hidden_size\": 384", "\"hidden_size\": 512");
     });
     assert!(
         e.contains("model.safetensors")
@@ -91,12 +93,7 @@ fn corrupt_files_are_named() {
 #[test]
 fn non_bert_architectures_are_refused() {
     let (_d, e) = broken(|d| {
-        let c = std::fs::read_to_string(d.join("config.json")).unwrap();
-        std::fs::write(
-            d.join("config.json"),
-            c.replace("\"model_type\": \"bert\"", "\"model_type\": \"xlm-roberta\""),
-        )
-        .unwrap();
+        edit(d, "config.json", "\"model_type\": \"bert\"", "\"model_type\": \"xlm-roberta\"");
     });
     assert!(
         e.contains("config.json")
@@ -105,12 +102,7 @@ fn non_bert_architectures_are_refused() {
         "{e}"
     );
     let (_d, e) = broken(|d| {
-        let c = std::fs::read_to_string(d.join("config.json")).unwrap();
-        std::fs::write(
-            d.join("config.json"),
-            c.replace("\"hidden_act\": \"gelu\"", "\"hidden_act\": \"swish\""),
-        )
-        .unwrap();
+        edit(d, "config.json", "\"hidden_act\": \"gelu\"", "\"hidden_act\": \"swish\"");
     });
     assert!(e.contains("config.json") && e.contains("swish"), "{e}");
 }
