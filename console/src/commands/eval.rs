@@ -67,8 +67,10 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
     let dataset = crate::dataset::load(&state.dataset).ok();
     let robot = robot_config_for(&eval, dataset.as_ref())?;
     let set = eval_settings(&eval, &robot, cfg.batch.collision_radius, args.seed);
+    // The policy runs at the rate its data was recorded at (1 Hz unless the dataset says).
+    let period = dataset.as_ref().map_or(1.0, |d| 1.0 / d.meta.rate_hz);
     let mut sim: Box<dyn Simulator> = match eval.sim {
-        SimKind::Robot => Box::new(RobotSim::new(robot.clone(), 1.0, set.seed)?),
+        SimKind::Robot => Box::new(RobotSim::new(robot.clone(), period, set.seed)?),
         SimKind::Learned => Box::new(LearnedSim::new(load_transition(&dir)?)),
     };
     let splits = splits(args, registry, &cfg, &state)?;
