@@ -25,3 +25,30 @@ pub fn td_loss(q_data: &Tensor, target: &Tensor, cfg: &ModelConfig) -> candle_co
     };
     per.mean(D::Minus1)?.sum_all()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candle_core::Device;
+
+    #[test]
+    fn targets_bootstrap_only_when_not_done() {
+        let y = td_targets(&[1.0, 1.0], &[0.0, 1.0], &[2.0, 2.0], 0.5);
+        assert_eq!(y, vec![2.0, 1.0]);
+    }
+
+    #[test]
+    fn huber_is_quadratic_inside_delta_and_linear_beyond() {
+        let dev = Device::Cpu;
+        // Two members, two rows: errors 0.5 and 3 (member 0), 0 and -2 (member 1).
+        let q = Tensor::new(&[[0.5f32, 3.0], [0.0, -2.0]], &dev).expect("q");
+        let y = Tensor::new(&[0.0f32, 0.0], &dev).expect("y");
+        let huber = ModelConfig::parse("huber_delta = 1.0").expect("cfg");
+        let got = td_loss(&q, &y, &huber).expect("loss").to_scalar::<f32>().expect("s");
+        // member 0: (0.125 + 2.5) / 2; member 1: (0 + 1.5) / 2.
+        assert!((got - (1.3125 + 0.75)).abs() < 1e-6, "{got}");
+        let mse = ModelConfig::parse("loss = \"mse\"").expect("cfg");
+        let got = td_loss(&q, &y, &mse).expect("loss").to_scalar::<f32>().expect("s");
+        assert!((got - ((0.25 + 9.0) / 2.0 + 4.0 / 2.0)).abs() < 1e-6, "{got}");
+    }
+}
