@@ -213,7 +213,10 @@ fn objective(
 ) -> anyhow::Result<ObjectiveInstance> {
     let name = &cfg.objective.name;
     let lib = registry.load(PluginKind::Objective, name).map_err(|e| {
-        let known = registry.names(PluginKind::Objective).join(", ");
+        let mut known = registry.names(PluginKind::Objective);
+        known.sort();
+        known.dedup();
+        let known = known.join(", ");
         anyhow::anyhow!(
             "[objective] name = {name:?} in {}: {e} (installed objectives: {known})",
             file.display()
