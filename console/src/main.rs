@@ -50,7 +50,9 @@ fn main() -> std::process::ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     let registry = || Registry::scan(&cli.plugin_path);
     match &cli.command {
-        Command::Plugins(a) => commands::plugins::run(a, &registry(), &mut std::io::stdout().lock()),
+        Command::Plugins(a) => {
+            commands::plugins::run(a, &registry(), &mut std::io::stdout().lock())
+        }
         Command::Embed(a) => commands::embed::run(a, &registry()),
         Command::Probe(a) => commands::probe::run(a, &registry()),
         Command::Collect(a) => commands::collect::run(a, &registry()),

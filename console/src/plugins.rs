@@ -40,15 +40,22 @@ impl Registry {
                 Ok(lib) if lib.info().kind == Ok(kind) && lib.info().name == name => {
                     return Ok(lib.clone())
                 }
-                Err(e @ LoadError::Incompatible { name: n, .. }) if n == name && refused.is_none() => {
+                Err(e @ LoadError::Incompatible { name: n, .. })
+                    if n == name && refused.is_none() =>
+                {
                     refused = Some(e.to_string());
                 }
                 _ => {}
             }
         }
-        let searched = self.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(":");
+        let searched =
+            self.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(":");
         match refused {
-            Some(why) => Err(LoadError::NotFound { kind: kind.name(), name: name.into(), searched: format!("{searched}; a library of that name was refused: {why}") }),
+            Some(why) => Err(LoadError::NotFound {
+                kind: kind.name(),
+                name: name.into(),
+                searched: format!("{searched}; a library of that name was refused: {why}"),
+            }),
             None => Err(LoadError::NotFound { kind: kind.name(), name: name.into(), searched }),
         }
     }

@@ -194,7 +194,9 @@ unsafe extern "C" fn write_to_string(ctx: *mut c_void, ptr: *const u8, len: usiz
 pub fn status_result(status: i32, msg: String) -> Result<(), crate::PluginError> {
     match status {
         STATUS_OK => Ok(()),
-        STATUS_PANIC => Err(crate::PluginError(if msg.is_empty() { "plugin panicked".into() } else { msg })),
+        STATUS_PANIC => {
+            Err(crate::PluginError(if msg.is_empty() { "plugin panicked".into() } else { msg }))
+        }
         _ => Err(crate::PluginError(if msg.is_empty() {
             format!("plugin failed with status {status} and no message")
         } else {

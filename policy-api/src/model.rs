@@ -242,12 +242,17 @@ pub const fn vtable<T: PolicyModel>() -> ModelVTable {
     }
 }
 
-unsafe extern "C" fn create<T: PolicyModel>(config: StrRef, out: *mut *mut c_void, err: StrSink) -> i32 {
+unsafe extern "C" fn create<T: PolicyModel>(
+    config: StrRef,
+    out: *mut *mut c_void,
+    err: StrSink,
+) -> i32 {
     // SAFETY: the host passes a live sink, a valid string and a writable `out`.
     unsafe {
         guard(err, || {
             let m = T::new(text(config, "model config")?)?;
-            *slice_mut(out, 1, "model handle")?.first_mut().ok_or("no handle slot")? = into_handle(m);
+            *slice_mut(out, 1, "model handle")?.first_mut().ok_or("no handle slot")? =
+                into_handle(m);
             Ok(())
         })
     }

@@ -121,7 +121,11 @@ impl ObjectiveRef {
     /// `self` must come from a live host objective for the duration of the call.
     pub unsafe fn next_value(&self, q: QView<'_>, out: &mut [f32]) -> Result<(), PluginError> {
         if out.len() != q.rows {
-            return Err(PluginError(format!("next_value: {} outputs for {} rows", out.len(), q.rows)));
+            return Err(PluginError(format!(
+                "next_value: {} outputs for {} rows",
+                out.len(),
+                q.rows
+            )));
         }
         let mut msg = String::new();
         // SAFETY: the caller guarantees the table and handle are live; buffers are checked.
@@ -190,9 +194,15 @@ pub const fn vtable<T: Objective>() -> ObjectiveVTable {
     }
 }
 
-use crate::shim::{drop_handle, guard, guard_quiet, handle_ref, into_handle, slice, slice_mut, text};
+use crate::shim::{
+    drop_handle, guard, guard_quiet, handle_ref, into_handle, slice, slice_mut, text,
+};
 
-unsafe extern "C" fn create<T: Objective>(config: StrRef, out: *mut *mut c_void, err: StrSink) -> i32 {
+unsafe extern "C" fn create<T: Objective>(
+    config: StrRef,
+    out: *mut *mut c_void,
+    err: StrSink,
+) -> i32 {
     // SAFETY: the host passes a live sink, a valid string and a writable `out`.
     unsafe {
         guard(err, || {
@@ -231,7 +241,9 @@ unsafe extern "C" fn next_value<T: Objective>(
 
 unsafe extern "C" fn has_regularizer<T: Objective>(handle: *mut c_void) -> u8 {
     // SAFETY: the host passes a live handle.
-    guard_quiet(0, || unsafe { handle_ref::<T>(handle) }.map_or(0, |o| u8::from(o.has_regularizer())))
+    guard_quiet(0, || {
+        unsafe { handle_ref::<T>(handle) }.map_or(0, |o| u8::from(o.has_regularizer()))
+    })
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -1,4 +1,5 @@
 //! The plugin contract end to end: real libraries loaded with libloading, checked, called.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use std::path::Path;
 use std::process::Command;
@@ -28,7 +29,8 @@ fn soft_q_through_the_library_matches_the_formula_and_its_limits() {
     let v = objective("murmur_objective_soft_q", "tau = 1.0").next_value(&Q, 2, 3).unwrap();
     for (row, got) in Q.chunks(3).zip(v) {
         let w: Vec<f64> = row.iter().map(|&q| f64::from(q).exp()).collect();
-        let want = row.iter().zip(&w).map(|(&q, w)| f64::from(q) * w).sum::<f64>() / w.iter().sum::<f64>();
+        let want =
+            row.iter().zip(&w).map(|(&q, w)| f64::from(q) * w).sum::<f64>() / w.iter().sum::<f64>();
         assert!((f64::from(got) - want).abs() < 1e-5, "{got} vs {want}");
     }
     let cold = objective("murmur_objective_soft_q", "tau = 1e-6").next_value(&Q, 2, 3).unwrap();
@@ -113,7 +115,10 @@ fn a_plugin_of_the_wrong_kind_is_refused_by_the_typed_loader() {
 }
 
 fn murmur(args: &[&str]) -> std::process::Output {
-    Command::new(plugin_dir().join("murmur")).args(args).output().expect("run murmur (cargo build --workspace first)")
+    Command::new(plugin_dir().join("murmur"))
+        .args(args)
+        .output()
+        .expect("run murmur (cargo build --workspace first)")
 }
 
 #[test]
@@ -128,7 +133,8 @@ fn murmur_plugins_lists_names_kinds_versions_paths_and_refusals() {
         assert_eq!(r["contract"], 1);
         assert!(r["path"].as_str().unwrap().ends_with(".so"));
     }
-    let refused = rows.iter().find(|r| r["path"].as_str().unwrap().contains("bad_contract")).unwrap();
+    let refused =
+        rows.iter().find(|r| r["path"].as_str().unwrap().contains("bad_contract")).unwrap();
     assert_eq!(refused["ok"], false);
     assert!(refused["error"].as_str().unwrap().contains("contract v999"));
 }

@@ -134,7 +134,12 @@ mod tests {
     use super::*;
 
     fn quiet() -> RobotConfig {
-        RobotConfig { process_noise: 0.0, position_noise: 0.0, velocity_noise: 0.0, ..Default::default() }
+        RobotConfig {
+            process_noise: 0.0,
+            position_noise: 0.0,
+            velocity_noise: 0.0,
+            ..Default::default()
+        }
     }
 
     #[test]

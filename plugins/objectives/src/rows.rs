@@ -17,7 +17,11 @@ pub fn soft_weights(q: &[f32], tau: f64, out: &mut Vec<f64>) -> f64 {
     out.clear();
     out.extend(q.iter().map(|&v| {
         let z = (f64::from(v) - m) / tau;
-        if z.is_nan() { 1.0 } else { z.exp() }
+        if z.is_nan() {
+            1.0
+        } else {
+            z.exp()
+        }
     }));
     out.iter().sum()
 }

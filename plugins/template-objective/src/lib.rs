@@ -11,9 +11,13 @@ pub struct MedianQ;
 impl Objective for MedianQ {
     /// This objective takes no settings; refuse any so a typo is not silently ignored.
     fn new(config: &str) -> Result<Self, PluginError> {
-        let meaningful = config.lines().map(str::trim).any(|l| !l.is_empty() && !l.starts_with('#'));
+        let meaningful =
+            config.lines().map(str::trim).any(|l| !l.is_empty() && !l.starts_with('#'));
         if meaningful {
-            return Err(PluginError::msg(format!("median-q takes no settings, got `{}`", config.trim())));
+            return Err(PluginError::msg(format!(
+                "median-q takes no settings, got `{}`",
+                config.trim()
+            )));
         }
         Ok(MedianQ)
     }
@@ -28,7 +32,11 @@ impl Objective for MedianQ {
             row_buf.extend_from_slice(row);
             row_buf.sort_by(f32::total_cmp);
             let n = row_buf.len();
-            *o = if n % 2 == 1 { row_buf[n / 2] } else { 0.5 * (row_buf[n / 2 - 1] + row_buf[n / 2]) };
+            *o = if n % 2 == 1 {
+                row_buf[n / 2]
+            } else {
+                0.5 * (row_buf[n / 2 - 1] + row_buf[n / 2])
+            };
         }
         Ok(())
     }
@@ -48,7 +56,8 @@ mod tests {
     fn median_of_odd_and_even_rows() {
         let m = MedianQ::new("").unwrap();
         let mut out = [0.0; 2];
-        m.next_value(QView::new(&[3.0, 1.0, 2.0, 9.0, -1.0, 4.0], 2, 3).unwrap(), &mut out).unwrap();
+        m.next_value(QView::new(&[3.0, 1.0, 2.0, 9.0, -1.0, 4.0], 2, 3).unwrap(), &mut out)
+            .unwrap();
         assert_eq!(out, [2.0, 4.0]);
         let mut out = [0.0];
         m.next_value(QView::new(&[1.0, 2.0, 3.0, 100.0], 1, 4).unwrap(), &mut out).unwrap();

@@ -25,7 +25,9 @@ pub fn search_path(extra: &[PathBuf]) -> Vec<PathBuf> {
     if let Some(env) = std::env::var_os(PLUGIN_PATH_ENV) {
         dirs.extend(std::env::split_paths(&env).filter(|p| !p.as_os_str().is_empty()));
     }
-    if let Some(exe_dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) {
+    if let Some(exe_dir) =
+        std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf))
+    {
         dirs.push(exe_dir.join("../lib/murmur/plugins"));
         // Test binaries live in target/<profile>/deps; plugins one level up.
         if exe_dir.ends_with("deps") {

@@ -64,8 +64,10 @@ impl PluginLibrary {
         }
         // SAFETY: loading a library runs its initialisers. murmur plugins have none beyond
         // Rust's own; any other library found in the plugin path is the operator's choice.
-        let lib = unsafe { Library::new(path) }
-            .map_err(|e| LoadError::NotALibrary { path: path_buf.clone(), reason: e.to_string() })?;
+        let lib = unsafe { Library::new(path) }.map_err(|e| LoadError::NotALibrary {
+            path: path_buf.clone(),
+            reason: e.to_string(),
+        })?;
         // SAFETY: the symbol's type is fixed by the contract (`EntryFn`); a library that
         // exports the name with another type is caught by the magic check below.
         let entry: EntryFn = match unsafe { lib.get::<EntryFn>(ENTRY_SYMBOL) } {
@@ -93,7 +95,11 @@ impl PluginLibrary {
 
     /// The kind-specific table, if the plugin is of `kind` and its table is at least
     /// `needed` bytes.
-    pub(crate) fn table(&self, kind: PluginKind, needed: usize) -> Result<*const c_void, LoadError> {
+    pub(crate) fn table(
+        &self,
+        kind: PluginKind,
+        needed: usize,
+    ) -> Result<*const c_void, LoadError> {
         let _keep_alive = &self.lib;
         let info = &self.info;
         if info.kind != Ok(kind) {
@@ -164,7 +170,11 @@ fn check_versions(info: &PluginInfo) -> Result<(), LoadError> {
     if mismatches.is_empty() {
         Ok(())
     } else {
-        Err(LoadError::Incompatible { path: info.path.clone(), name: info.name.clone(), mismatches })
+        Err(LoadError::Incompatible {
+            path: info.path.clone(),
+            name: info.name.clone(),
+            mismatches,
+        })
     }
 }
 

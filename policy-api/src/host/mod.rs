@@ -11,9 +11,9 @@ mod objective;
 pub use discover::{discover, search_path, Discovered, PLUGIN_PATH_ENV};
 pub use encoder::{EncoderInstance, ProbeInstance};
 pub use error::{CallError, LoadError, Mismatch};
-pub use objective::InstanceError;
 pub use library::{PluginInfo, PluginLibrary};
 pub use model::ModelInstance;
+pub use objective::InstanceError;
 pub use objective::ObjectiveInstance;
 
 use crate::abi::{status_result, StrSink};

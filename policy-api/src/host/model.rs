@@ -21,8 +21,9 @@ unsafe impl Send for ModelInstance {}
 impl ModelInstance {
     /// Create a fresh model from a TOML config.
     pub fn create(lib: &Arc<PluginLibrary>, config: &str) -> Result<Self, InstanceError> {
-        let vtable =
-            lib.table(PluginKind::PolicyModel, std::mem::size_of::<ModelVTable>())?.cast::<ModelVTable>();
+        let vtable = lib
+            .table(PluginKind::PolicyModel, std::mem::size_of::<ModelVTable>())?
+            .cast::<ModelVTable>();
         let mut handle = std::ptr::null_mut();
         // SAFETY: the table was checked for kind and size.
         call(&lib.info().name, |err| unsafe {
@@ -50,7 +51,9 @@ impl ModelInstance {
         batch: &TrainBatchView<'_>,
         objective: &ObjectiveInstance,
     ) -> Result<String, CallError> {
-        batch.validate().map_err(|e| CallError { plugin: self.name().to_string(), message: e.0 })?;
+        batch
+            .validate()
+            .map_err(|e| CallError { plugin: self.name().to_string(), message: e.0 })?;
         let raw = batch.to_raw();
         let mut metrics = String::new();
         let msink = StrSink::collect(&mut metrics);
@@ -92,13 +95,17 @@ impl ModelInstance {
     /// Save weights and resolved config into `dir`.
     pub fn save(&self, dir: &str) -> Result<(), CallError> {
         // SAFETY: live handle and string.
-        call(self.name(), |err| unsafe { ((*self.vtable).save)(self.handle, StrRef::new(dir), err) })
+        call(self.name(), |err| unsafe {
+            ((*self.vtable).save)(self.handle, StrRef::new(dir), err)
+        })
     }
 
     /// Load weights from `dir`.
     pub fn load(&mut self, dir: &str) -> Result<(), CallError> {
         // SAFETY: live handle and string.
-        call(self.name(), |err| unsafe { ((*self.vtable).load)(self.handle, StrRef::new(dir), err) })
+        call(self.name(), |err| unsafe {
+            ((*self.vtable).load)(self.handle, StrRef::new(dir), err)
+        })
     }
 }
 

@@ -46,7 +46,12 @@ impl ObjectiveInstance {
     }
 
     /// `V(s')` per row of `[rows, actions]` next-state Q values.
-    pub fn next_value(&self, q: &[f32], rows: usize, actions: usize) -> Result<Vec<f32>, CallError> {
+    pub fn next_value(
+        &self,
+        q: &[f32],
+        rows: usize,
+        actions: usize,
+    ) -> Result<Vec<f32>, CallError> {
         let mut out = vec![0.0; rows];
         let view = crate::QView::new(q, rows, actions).map_err(|e| self.err(e))?;
         // SAFETY: `self` is live and owns the handle.
