@@ -38,8 +38,10 @@ mod tests {
 
     #[test]
     fn logsumexp_is_stable_for_huge_values() {
+        let big = f64::from(1e30f32);
         let v = logsumexp(&[1e30, 1e30]);
-        assert!((v - (1e30 + 2f64.ln())).abs() / 1e30 < 1e-12);
+        assert!(v.is_finite() && (v - (big + 2f64.ln())).abs() / big < 1e-12, "{v}");
+        assert!(logsumexp(&[3e38, 3e38, 3e38]).is_finite());
         assert!((logsumexp(&[0.0, 0.0]) - 2f64.ln()).abs() < 1e-12);
     }
 }
