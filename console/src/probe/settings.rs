@@ -3,10 +3,11 @@
 //! learning rate, epochs and the seed of each ensemble member.
 
 /// The defaults as chosen on leave-one-template-out validation folds of the training tasks
-/// (`murmur probe --validate`; see docs/encoder.md). The test tasks played no part.
-pub const DEFAULT_LR: f64 = 1e-3;
+/// (`murmur probe --validate --lrs 1e-4,1e-3,3e-3 --epochs 300`: best mean fold error
+/// 0.171 m at lr 3e-3, epoch 270; docs/encoder.md). The test tasks played no part.
+pub const DEFAULT_LR: f64 = 3e-3;
 /// See [`DEFAULT_LR`].
-pub const DEFAULT_EPOCHS: usize = 200;
+pub const DEFAULT_EPOCHS: usize = 270;
 /// Ensemble members (seeds 0..N) trained and saved by `murmur probe`.
 pub const DEFAULT_SEEDS: usize = 5;
 

@@ -81,7 +81,7 @@ impl BertSentenceEncoder {
             batch_size: cfg.batch_size.unwrap_or(DEFAULT_BATCH),
             describe,
             one_thread: OneThread::new().map_err(EncoderError::Config)?,
-            always_one_thread: cfg.threads == Some(1),
+            always_one_thread: cfg.threads.unwrap_or(1) == 1,
         })
     }
 

@@ -18,8 +18,9 @@ pub struct EncoderConfig {
     pub normalize: Option<bool>,
     /// Sentences per forward pass (default 32); larger inputs are split.
     pub batch_size: Option<usize>,
-    /// 1: every forward pass on one thread (fastest on a busy machine); 0 or absent:
-    /// small passes on one thread, batches on all cores.
+    /// 1 (default): every forward pass on one thread; 0: small passes on one thread,
+    /// batches on all cores. One thread was faster for both on a busy 2-core machine
+    /// (docs/encoder.md, Benchmark).
     pub threads: Option<usize>,
 }
 

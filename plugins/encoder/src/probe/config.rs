@@ -6,7 +6,7 @@ use crate::error::EncoderError;
 
 /// Decoder shape and training schedule. Defaults: the paper's decoder (three
 /// Linear-LayerNorm-LeakyReLU blocks of 256, then a linear output) trained with AdamW on MSE;
-/// lr and epochs as chosen on a validation fold of the training tasks (docs/encoder.md).
+/// lr and epochs as chosen on validation folds of the training tasks (docs/encoder.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ProbeConfig {
@@ -40,9 +40,9 @@ impl Default for ProbeConfig {
         Self {
             hidden: 256,
             blocks: 3,
-            lr: 1e-3,
+            lr: 3e-3,
             weight_decay: 0.01,
-            epochs: 200,
+            epochs: 270,
             batch_size: 32,
             seed: 0,
             leaky_slope: 0.01,
