@@ -240,8 +240,8 @@ unsafe extern "C" fn next_value<T: Objective>(
 }
 
 unsafe extern "C" fn has_regularizer<T: Objective>(handle: *mut c_void) -> u8 {
-    // SAFETY: the host passes a live handle.
     guard_quiet(0, || {
+        // SAFETY: the host passes a live handle.
         unsafe { handle_ref::<T>(handle) }.map_or(0, |o| u8::from(o.has_regularizer()))
     })
 }
