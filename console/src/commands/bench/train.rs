@@ -7,10 +7,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use murmur_policy_api::host::{ModelInstance, ObjectiveInstance};
-use murmur_policy_api::{PluginKind, TrainBatchView};
+use murmur_policy_api::PluginKind;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::batch::Batch;
 use crate::training::TrainConfig;
 
 /// Distinct task vectors the synthetic batches draw from (the size of the train split).
@@ -62,61 +63,31 @@ fn configs(choice: &str) -> anyhow::Result<Vec<(String, TrainConfig)>> {
     }
 }
 
-/// One synthetic batch, owned.
-struct Synthetic {
+/// A synthetic batch in the pipeline's own `Batch` type: states in the arena, one-second
+/// moves, tasks from a fixed pool of unit vectors, uniform actions, rewards in [-1, 1], 5%
+/// terminal.
+fn synthetic_batch(
     batch: usize,
     agents: usize,
     task_dim: usize,
-    obs: Vec<f32>,
-    next_obs: Vec<f32>,
-    tasks: Vec<f32>,
-    actions: Vec<u32>,
-    rewards: Vec<f32>,
-    dones: Vec<f32>,
-}
-
-impl Synthetic {
-    /// States in the arena, one-second moves, tasks from a fixed pool of unit vectors,
-    /// uniform actions, rewards in [-1, 1], 5% terminal.
-    fn new(
-        batch: usize,
-        agents: usize,
-        task_dim: usize,
-        actions: u32,
-        rng: &mut ChaCha8Rng,
-        pool: &[Vec<f32>],
-    ) -> Self {
-        let rows = batch * agents;
-        let obs: Vec<f32> = (0..rows * 4).map(|_| rng.gen_range(-1.9..1.9)).collect();
-        let next_obs = obs.iter().map(|x| x + rng.gen_range(-0.3..0.3)).collect();
-        Self {
-            batch,
-            agents,
-            task_dim,
-            obs,
-            next_obs,
-            tasks: (0..rows)
-                .flat_map(|_| pool[rng.gen_range(0..pool.len())].iter().copied())
-                .collect(),
-            actions: (0..rows).map(|_| rng.gen_range(0..actions)).collect(),
-            rewards: (0..rows).map(|_| rng.gen_range(-1.0..1.0)).collect(),
-            dones: (0..rows).map(|_| f32::from(u8::from(rng.gen_bool(0.05)))).collect(),
-        }
-    }
-
-    fn view(&self) -> TrainBatchView<'_> {
-        TrainBatchView {
-            batch: self.batch,
-            agents: self.agents,
-            obs_dim: 4,
-            task_dim: self.task_dim,
-            obs: &self.obs,
-            next_obs: &self.next_obs,
-            tasks: &self.tasks,
-            actions: &self.actions,
-            rewards: &self.rewards,
-            dones: &self.dones,
-        }
+    actions: u32,
+    rng: &mut ChaCha8Rng,
+    pool: &[Vec<f32>],
+) -> Batch {
+    let rows = batch * agents;
+    let obs: Vec<f32> = (0..rows * 4).map(|_| rng.gen_range(-1.9..1.9)).collect();
+    let next_obs = obs.iter().map(|x| x + rng.gen_range(-0.3..0.3)).collect();
+    Batch {
+        batch,
+        agents,
+        task_dim,
+        obs,
+        next_obs,
+        tasks: (0..rows).flat_map(|_| pool[rng.gen_range(0..pool.len())].iter().copied()).collect(),
+        actions: (0..rows).map(|_| rng.gen_range(0..actions)).collect(),
+        rewards: (0..rows).map(|_| rng.gen_range(-1.0..1.0)).collect(),
+        dones: (0..rows).map(|_| f32::from(u8::from(rng.gen_bool(0.05)))).collect(),
+        task_ids: Vec::new(),
     }
 }
 
@@ -191,9 +162,9 @@ fn measure(
 
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let pool: Vec<Vec<f32>> = (0..TASK_POOL).map(|_| unit_vector(task_dim, &mut rng)).collect();
-    let batches: Vec<Synthetic> = (0..4)
+    let batches: Vec<Batch> = (0..4)
         .map(|_| {
-            Synthetic::new(
+            synthetic_batch(
                 cfg.batch.size,
                 cfg.batch.agents,
                 task_dim,
