@@ -8,9 +8,7 @@
 //! File: `MMEMB001`, dim (u32 LE), text length (u32 LE), text, dim x f32 LE, then the first
 //! 8 bytes of the SHA-256 of everything before.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use sha2::{Digest, Sha256};
 
@@ -44,7 +42,7 @@ impl EmbeddingCache {
         let label = cache.dir.join("key.json");
         if !label.is_file() {
             if let Err(e) = std::fs::create_dir_all(&cache.dir)
-                .and_then(|()| atomic_write(&label, describe.as_bytes()))
+                .and_then(|()| crate::files::replace(&label, describe.as_bytes()))
             {
                 cache.warn(format!(
                     "cannot write to the embedding cache {} ({e}); embeddings will not be cached",
@@ -94,7 +92,7 @@ impl EmbeddingCache {
     pub fn put(&mut self, text: &str, vector: &[f32]) {
         let path = self.path(text);
         let result = std::fs::create_dir_all(&self.dir)
-            .and_then(|()| atomic_write(&path, &encode(text, vector)));
+            .and_then(|()| crate::files::replace(&path, &encode(text, vector)));
         if let Err(e) = result {
             self.warn(format!("cannot write embedding cache file {} ({e})", path.display()));
         }
@@ -144,25 +142,6 @@ fn decode(bytes: &[u8], text: &str, dim: usize) -> Result<Vec<f32>, String> {
     }
     let floats = &body[16 + text.len()..];
     Ok(floats.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
-}
-
-/// Write `bytes` to a unique temp file beside `path`, then rename it into place, so readers
-/// (other processes too) see the old file or the new one, never half of one.
-pub(crate) fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("entry");
-    let tmp = path.with_file_name(format!(".{name}.tmp.{}.{n}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }
 
 #[cfg(test)]

@@ -15,7 +15,6 @@ use murmur_policy_api::PluginKind;
 
 use crate::plugins::Registry;
 
-pub(crate) use cache::atomic_write;
 pub use cache::EmbeddingCache;
 pub use error::EmbedError;
 pub use info::EncoderInfo;

@@ -144,8 +144,7 @@ impl GoalDecoder {
         }
         let json = serde_json::to_string_pretty(&self.manifest)
             .map_err(|e| ProbeError::Invalid(e.to_string()))?;
-        crate::embedding::atomic_write(&fresh.join(MANIFEST), json.as_bytes())
-            .map_err(|e| io(&fresh, e))?;
+        crate::files::replace(&fresh.join(MANIFEST), json.as_bytes()).map_err(|e| io(&fresh, e))?;
         let _ = std::fs::remove_dir_all(&old);
         if dir.exists() {
             std::fs::rename(dir, &old).map_err(|e| io(dir, e))?;
