@@ -12,8 +12,9 @@ use serde::Serialize;
 use crate::embedding::{EmbedderOptions, TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
 use crate::plugins::Registry;
 use crate::probe::{
-    default_probe_dir, leave_one_template_out, score, validate, GoalData, GoalDecoder, Manifest,
-    ProbeSettings, SplitScore, Validation, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS,
+    default_probe_dir, fold_families, plain_fold_data, score, validate_families, GoalData,
+    GoalDecoder, Manifest, ProbeSettings, SplitScore, Validation, DEFAULT_EPOCHS, DEFAULT_LR,
+    DEFAULT_SEEDS,
 };
 use crate::tasks::{load_tsv, Catalogue, Task};
 
@@ -41,8 +42,8 @@ pub struct Args {
     /// Training epochs (with --validate: the longest schedule tried).
     #[arg(long, default_value_t = DEFAULT_EPOCHS)]
     pub epochs: usize,
-    /// Choose lr and epochs on leave-one-template-out folds of the training tasks first (the
-    /// test tasks play no part), then train with the choice.
+    /// Choose lr and epochs on leave-one-template-out and leave-one-location-out folds of the
+    /// training tasks first (the test tasks play no part), then train with the choice.
     #[arg(long)]
     pub validate: bool,
     /// Learning rates tried by --validate.
@@ -114,7 +115,10 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     let train = GoalData { dim, x: &splits[0].x, goals: &train_goals };
     let mut settings = ProbeSettings { lr: args.lr, epochs: args.epochs, ..Default::default() };
     let validation = if args.validate {
-        let v = validate(&lib, &settings, &args.lrs, &leave_one_template_out(&cat), train, 0)?;
+        let families = fold_families(&cat, None, None);
+        let v = validate_families(&lib, &settings, &args.lrs, &families, 0, &mut |f| {
+            Ok(plain_fold_data(train, f))
+        })?;
         settings.lr = v.best_lr;
         settings.epochs = v.best_epochs;
         Some(v)
@@ -180,7 +184,8 @@ fn print_text(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     if let Some(v) = &r.validation {
         writeln!(
             out,
-            "validation ({} leave-one-template-out folds of the training tasks):",
+            "validation ({} folds of the training tasks: leave-one-template-out and \
+             leave-one-location-out; score = mean over the two families):",
             v.folds.len()
         )?;
         for c in &v.curves {
@@ -197,10 +202,15 @@ fn print_text(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
                 c.lr
             )?;
         }
+        let fams: Vec<String> =
+            v.best_per_family.iter().map(|(f, m)| format!("{f} {m:.3} m")).collect();
         writeln!(
             out,
-            "  chosen: lr {:e}, {} epochs ({:.3} m)",
-            v.best_lr, v.best_epochs, v.best_val_m
+            "  chosen: lr {:e}, {} epochs ({:.3} m: {})",
+            v.best_lr,
+            v.best_epochs,
+            v.best_val_m,
+            fams.join(", ")
         )?;
     }
     writeln!(out, "decoder: {} seeds, lr {:e}, {} epochs", r.seeds.len(), r.lr, r.epochs)?;

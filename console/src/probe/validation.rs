@@ -1,6 +1,10 @@
-//! Choosing the learning rate and epochs without the test tasks: leave-one-template-out
-//! folds of the training tasks (train on all but one template, score on that template's
-//! sentences), because the test split's hard part is an unseen template.
+//! Choosing the learning rate and epochs (and, in the variant benchmark, the representation)
+//! without the test tasks: folds carved from the training tasks only. Two families, because
+//! the test split holds out both a template ("go to the {}") and a location phrase ("north
+//! east corner"): leave-one-template-out (train on all but one template, score that template's
+//! sentences) and leave-one-location-out (train on all but one location phrase, score its
+//! sentences; other phrases for the same direction stay in training, as in the test split).
+//! The validation score is the mean over the families of each family's mean fold error.
 
 use std::sync::Arc;
 
@@ -10,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::decoder::{GoalData, GoalDecoder, Manifest};
 use super::scoring::mean;
 use super::{ProbeError, ProbeSettings};
-use crate::tasks::Catalogue;
+use crate::tasks::{Catalogue, Origin};
 
 /// Train rows and held-out rows (indices into the catalogue's training tasks).
 #[derive(Debug, Clone, PartialEq)]
@@ -23,31 +27,105 @@ pub struct Fold {
     pub val: Vec<usize>,
 }
 
-/// One fold per template that occurs in the training split.
-pub fn leave_one_template_out(cat: &Catalogue) -> Vec<Fold> {
+/// Folds of one kind (e.g. every leave-one-template-out fold).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FoldFamily {
+    /// `template` or `location`.
+    pub name: String,
+    /// Its folds.
+    pub folds: Vec<Fold>,
+}
+
+/// One fold per distinct value of `key` over the training origins.
+fn leave_one_out(
+    cat: &Catalogue,
+    key: impl Fn(&Origin) -> usize,
+    name: impl Fn(usize) -> String,
+) -> Vec<Fold> {
     let origins = cat.train_origins();
-    let mut templates: Vec<usize> = origins.iter().map(|o| o.template).collect();
-    templates.sort_unstable();
-    templates.dedup();
-    templates
+    let mut values: Vec<usize> = origins.iter().map(&key).collect();
+    values.sort_unstable();
+    values.dedup();
+    values
         .into_iter()
-        .map(|t| {
+        .map(|v| {
             let (val, train): (Vec<usize>, Vec<usize>) =
-                (0..origins.len()).partition(|&i| origins[i].template == t);
-            Fold { name: format!("template \"{}\"", cat.templates()[t]), train, val }
+                (0..origins.len()).partition(|&i| key(&origins[i]) == v);
+            Fold { name: name(v), train, val }
         })
         .collect()
 }
 
-/// Mean validation error over folds, sampled every `eval_every` epochs, for one lr.
+/// One fold per template that occurs in the training split.
+pub fn leave_one_template_out(cat: &Catalogue) -> Vec<Fold> {
+    leave_one_out(cat, |o| o.template, |t| format!("template \"{}\"", cat.templates()[t]))
+}
+
+/// One fold per location phrase that occurs in the training split (all its sentences held
+/// out; other phrases naming the same direction stay in training).
+pub fn leave_one_location_out(cat: &Catalogue) -> Vec<Fold> {
+    leave_one_out(cat, |o| o.location, |l| format!("location \"{}\"", cat.locations()[l].phrase))
+}
+
+/// Merge `folds` into at most `groups` folds (fold i joins group i mod groups), each holding
+/// out the union of its members' rows: fewer, larger folds for a quicker benchmark.
+pub fn grouped(folds: Vec<Fold>, groups: usize) -> Vec<Fold> {
+    if groups == 0 || groups >= folds.len() {
+        return folds;
+    }
+    let rows = folds.first().map_or(0, |f| f.train.len() + f.val.len());
+    (0..groups)
+        .map(|g| {
+            let members: Vec<&Fold> = folds.iter().skip(g).step_by(groups).collect();
+            let mut held = vec![false; rows];
+            members.iter().flat_map(|f| &f.val).for_each(|&i| held[i] = true);
+            let names: Vec<&str> = members.iter().map(|f| f.name.as_str()).collect();
+            Fold {
+                name: names.join(" + "),
+                train: (0..rows).filter(|&i| !held[i]).collect(),
+                val: (0..rows).filter(|&i| held[i]).collect(),
+            }
+        })
+        .collect()
+}
+
+/// Both families; `Some(n)` merges a family into n folds (see [`grouped`]), `None` keeps one
+/// fold per template / location.
+pub fn fold_families(
+    cat: &Catalogue,
+    template_groups: Option<usize>,
+    location_groups: Option<usize>,
+) -> Vec<FoldFamily> {
+    let family = |name: &str, folds: Vec<Fold>, groups: Option<usize>| FoldFamily {
+        name: name.into(),
+        folds: groups.map_or_else(|| folds.clone(), |g| grouped(folds.clone(), g)),
+    };
+    vec![
+        family("template", leave_one_template_out(cat), template_groups),
+        family("location", leave_one_location_out(cat), location_groups),
+    ]
+}
+
+/// One family's mean fold error at each sample epoch.
+#[derive(Debug, Clone, Serialize)]
+pub struct FamilyCurve {
+    /// Family name.
+    pub family: String,
+    /// Mean over its folds, metres.
+    pub val_mean_m: Vec<f64>,
+}
+
+/// Mean validation error over families, sampled every `eval_every` epochs, for one lr.
 #[derive(Debug, Clone, Serialize)]
 pub struct Curve {
     /// Learning rate.
     pub lr: f64,
     /// Sample epochs.
     pub epochs: Vec<usize>,
-    /// Mean over folds of the validation goal error at each sample, metres.
+    /// Mean over families of each family's mean fold error at each sample, metres.
     pub val_mean_m: Vec<f64>,
+    /// Per family.
+    pub per_family: Vec<FamilyCurve>,
 }
 
 /// The result of a validation sweep.
@@ -63,6 +141,8 @@ pub struct Validation {
     pub best_epochs: usize,
     /// See `best_lr`.
     pub best_val_m: f64,
+    /// Each family's mean fold error at the best point, `(family, metres)`.
+    pub best_per_family: Vec<(String, f64)>,
 }
 
 #[derive(Deserialize)]
@@ -71,12 +151,39 @@ struct Report {
     val_mean_dist: Vec<f64>,
 }
 
+/// A fold's training and held-out data, as the caller prepares it (e.g. augmented and
+/// post-processed with what was fitted on the fold's train rows only).
+#[derive(Debug, Clone, Default)]
+pub struct FoldData {
+    /// Vector width.
+    pub dim: usize,
+    /// `[n_train, dim]`.
+    pub train_x: Vec<f32>,
+    /// `n_train` goals.
+    pub train_goals: Vec<[f64; 2]>,
+    /// `[n_val, dim]`.
+    pub val_x: Vec<f32>,
+    /// `n_val` goals.
+    pub val_goals: Vec<[f64; 2]>,
+}
+
 /// Rows `idx` of the flat `[n, dim]` matrix `x`.
 pub fn select_rows(x: &[f32], dim: usize, idx: &[usize]) -> Vec<f32> {
     idx.iter().flat_map(|&i| x[i * dim..(i + 1) * dim].iter().copied()).collect()
 }
 
-/// Sweep `lrs` over `folds`, up to `settings.epochs`, with one seed.
+/// The plain fold data: `train`'s rows as they are.
+pub fn plain_fold_data(train: GoalData<'_>, fold: &Fold) -> FoldData {
+    FoldData {
+        dim: train.dim,
+        train_x: select_rows(train.x, train.dim, &fold.train),
+        train_goals: fold.train.iter().map(|&i| train.goals[i]).collect(),
+        val_x: select_rows(train.x, train.dim, &fold.val),
+        val_goals: fold.val.iter().map(|&i| train.goals[i]).collect(),
+    }
+}
+
+/// Sweep `lrs` over `folds` (one family), up to `settings.epochs`, with one seed.
 pub fn validate(
     lib: &Arc<PluginLibrary>,
     settings: &ProbeSettings,
@@ -85,52 +192,101 @@ pub fn validate(
     train: GoalData<'_>,
     seed: u64,
 ) -> Result<Validation, ProbeError> {
-    if folds.is_empty() || lrs.is_empty() {
+    let family = FoldFamily { name: "folds".into(), folds: folds.to_vec() };
+    validate_families(lib, settings, lrs, &[family], seed, &mut |f| Ok(plain_fold_data(train, f)))
+}
+
+/// Sweep `lrs` over every fold of `families` with one seed; `data` prepares each fold's
+/// data (called once per fold). The score is the mean over families of the mean fold error.
+pub fn validate_families(
+    lib: &Arc<PluginLibrary>,
+    settings: &ProbeSettings,
+    lrs: &[f64],
+    families: &[FoldFamily],
+    seed: u64,
+    data: &mut dyn FnMut(&Fold) -> Result<FoldData, ProbeError>,
+) -> Result<Validation, ProbeError> {
+    if families.iter().all(|f| f.folds.is_empty()) || lrs.is_empty() {
         return Err(ProbeError::Invalid(
             "validation needs at least one fold and one learning rate".into(),
         ));
     }
-    let mut curves = Vec::new();
-    for &lr in lrs {
-        let s = ProbeSettings { lr, ..settings.clone() };
-        let mut per_fold: Vec<Report> = Vec::new();
-        for f in folds {
-            let (tx, vx) = (
-                select_rows(train.x, train.dim, &f.train),
-                select_rows(train.x, train.dim, &f.val),
-            );
-            let tg: Vec<[f64; 2]> = f.train.iter().map(|&i| train.goals[i]).collect();
-            let vg: Vec<[f64; 2]> = f.val.iter().map(|&i| train.goals[i]).collect();
-            let (_, reports) = GoalDecoder::fit(
-                lib,
-                &s,
-                &[seed],
-                GoalData { dim: train.dim, x: &tx, goals: &tg },
-                Some(GoalData { dim: train.dim, x: &vx, goals: &vg }),
-                blank_manifest(),
-            )?;
-            let r: Report = serde_json::from_str(&reports[0])
-                .map_err(|e| ProbeError::Plugin(format!("probe report: {e}")))?;
-            per_fold.push(r);
+    // reports[family][lr][fold]
+    let mut reports: Vec<Vec<Vec<Report>>> = Vec::new();
+    for fam in families.iter().filter(|f| !f.folds.is_empty()) {
+        let mut per_lr: Vec<Vec<Report>> = lrs.iter().map(|_| Vec::new()).collect();
+        for fold in &fam.folds {
+            let d = data(fold)?;
+            for (j, &lr) in lrs.iter().enumerate() {
+                per_lr[j].push(fit_fold(lib, &ProbeSettings { lr, ..settings.clone() }, &d, seed)?);
+            }
         }
-        let epochs = per_fold[0].epochs.clone();
-        let val_mean_m = (0..epochs.len())
-            .map(|j| mean(per_fold.iter().filter_map(|r| r.val_mean_dist.get(j).copied())))
-            .collect();
-        curves.push(Curve { lr, epochs, val_mean_m });
+        reports.push(per_lr);
     }
-    let (best_lr, best_epochs, best_val_m) = curves
+    let names: Vec<&FoldFamily> = families.iter().filter(|f| !f.folds.is_empty()).collect();
+    let curves: Vec<Curve> = lrs
         .iter()
-        .flat_map(|c| c.epochs.iter().zip(&c.val_mean_m).map(move |(e, v)| (c.lr, *e, *v)))
-        .min_by(|a, b| a.2.total_cmp(&b.2))
+        .enumerate()
+        .map(|(j, &lr)| {
+            let epochs = reports[0][j][0].epochs.clone();
+            let per_family: Vec<FamilyCurve> = names
+                .iter()
+                .zip(&reports)
+                .map(|(fam, r)| FamilyCurve {
+                    family: fam.name.clone(),
+                    val_mean_m: fold_mean(&r[j], epochs.len()),
+                })
+                .collect();
+            let val_mean_m = (0..epochs.len())
+                .map(|k| mean(per_family.iter().map(|f| f.val_mean_m[k])))
+                .collect();
+            Curve { lr, epochs, val_mean_m, per_family }
+        })
+        .collect();
+    let (ci, k) = curves
+        .iter()
+        .enumerate()
+        .flat_map(|(ci, c)| (0..c.epochs.len()).map(move |k| (ci, k)))
+        .min_by(|a, b| curves[a.0].val_mean_m[a.1].total_cmp(&curves[b.0].val_mean_m[b.1]))
         .ok_or_else(|| ProbeError::Invalid("no validation samples".into()))?;
+    let best = &curves[ci];
     Ok(Validation {
-        folds: folds.iter().map(|f| f.name.clone()).collect(),
+        folds: names.iter().flat_map(|f| f.folds.iter().map(|x| x.name.clone())).collect(),
+        best_lr: best.lr,
+        best_epochs: best.epochs[k],
+        best_val_m: best.val_mean_m[k],
+        best_per_family: best
+            .per_family
+            .iter()
+            .map(|f| (f.family.clone(), f.val_mean_m[k]))
+            .collect(),
         curves,
-        best_lr,
-        best_epochs,
-        best_val_m,
     })
+}
+
+/// Mean over folds at each of `samples` sample points.
+fn fold_mean(per_fold: &[Report], samples: usize) -> Vec<f64> {
+    (0..samples)
+        .map(|k| mean(per_fold.iter().filter_map(|r| r.val_mean_dist.get(k).copied())))
+        .collect()
+}
+
+/// Train one member on a fold and return its validation curve.
+fn fit_fold(
+    lib: &Arc<PluginLibrary>,
+    settings: &ProbeSettings,
+    d: &FoldData,
+    seed: u64,
+) -> Result<Report, ProbeError> {
+    let (_, reports) = GoalDecoder::fit(
+        lib,
+        settings,
+        &[seed],
+        GoalData { dim: d.dim, x: &d.train_x, goals: &d.train_goals },
+        Some(GoalData { dim: d.dim, x: &d.val_x, goals: &d.val_goals }),
+        blank_manifest(),
+    )?;
+    serde_json::from_str(&reports[0]).map_err(|e| ProbeError::Plugin(format!("probe report: {e}")))
 }
 
 /// A manifest for fold models that are never saved.
@@ -166,5 +322,39 @@ mod tests {
         let mut all: Vec<usize> = folds.iter().flat_map(|f| f.val.clone()).collect();
         all.sort_unstable();
         assert_eq!(all, (0..396).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn location_folds_hold_out_each_phrase_once() {
+        let cat = Catalogue::builtin();
+        let folds = leave_one_location_out(&cat);
+        assert_eq!(folds.len(), 36);
+        let o = cat.train_origins();
+        for f in &folds {
+            assert_eq!(f.val.len(), 11);
+            assert_eq!(f.train.len(), 385);
+            let held = o[f.val[0]].location;
+            assert!(f.val.iter().all(|&i| o[i].location == held));
+            assert!(f.train.iter().all(|&i| o[i].location != held));
+        }
+        assert!(folds.iter().all(|f| !f.name.contains("north east corner")));
+    }
+
+    #[test]
+    fn grouping_partitions_the_held_out_rows() {
+        let cat = Catalogue::builtin();
+        let folds = grouped(leave_one_location_out(&cat), 6);
+        assert_eq!(folds.len(), 6);
+        let mut all: Vec<usize> = folds.iter().flat_map(|f| f.val.clone()).collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..396).collect::<Vec<_>>());
+        for f in &folds {
+            assert_eq!(f.val.len(), 66);
+            assert!(f.train.iter().all(|i| !f.val.contains(i)));
+            assert_eq!(f.train.len() + f.val.len(), 396);
+        }
+        assert_eq!(grouped(leave_one_template_out(&cat), 0).len(), 11);
+        let fams = fold_families(&cat, None, Some(4));
+        assert_eq!((fams[0].folds.len(), fams[1].folds.len()), (11, 4));
     }
 }
