@@ -10,9 +10,10 @@ use candle_transformers::models::bert::BertModel;
 use murmur_policy_api::{Encoder, PluginError};
 use tokenizers::{Tokenizer, TruncationParams};
 
-use crate::config::EncoderConfig;
+use crate::config::{EncoderConfig, LayerMix};
 use crate::error::EncoderError;
 use crate::files::{self, ModelFiles};
+use crate::layered::LayeredBert;
 use crate::model_id::{hex, model_id};
 use crate::pooling::{l2_normalize, Pooling};
 use crate::threads::OneThread;
@@ -23,9 +24,16 @@ const DEFAULT_BATCH: usize = 32;
 /// sentence 9 ms single-threaded against 13 ms with two threads, release, 2 cores).
 const SINGLE_THREAD_TOKENS: usize = 64;
 
+/// The transformer: candle's `BertModel` for the last layer (the default, and fastest), or
+/// the layered forward pass when chosen layers are pooled.
+enum Backbone {
+    Last(BertModel),
+    Layers { model: LayeredBert, layers: Vec<usize>, mix: LayerMix },
+}
+
 /// A loaded model directory.
 pub struct BertSentenceEncoder {
-    model: BertModel,
+    model: Backbone,
     tokenizer: Tokenizer,
     device: Device,
     dim: usize,
@@ -51,22 +59,33 @@ impl BertSentenceEncoder {
             .unwrap_or(files.max_seq_length)
             .min(files.bert.max_position_embeddings);
         let tokenizer = load_tokenizer(&dir.join(files::TOKENIZER), max_seq_length)?;
-        let model = load_weights(&dir.join(files::WEIGHTS), &files, &device)?;
+        let model = load_weights(&dir.join(files::WEIGHTS), &files, &device, &cfg)?;
         let pooling = cfg.pooling.unwrap_or(files.pooling);
         let normalize = cfg.normalize.unwrap_or(files.normalize);
         let id = model_id(dir, &files::identity_files(&files))?;
-        let representation = serde_json::json!({ "pooling": pooling, "normalize": normalize, "max_seq_length": max_seq_length });
+        let mut representation = serde_json::json!({ "pooling": pooling, "normalize": normalize, "max_seq_length": max_seq_length });
+        let mut dim = files.bert.hidden_size;
+        if let Backbone::Layers { layers, mix, .. } = &model {
+            // Only when set, so the default key (and every cache built with it) stays valid.
+            representation["layers"] = serde_json::json!(layers);
+            representation["layer_mix"] = serde_json::json!(mix);
+            if *mix == LayerMix::Concat {
+                dim *= layers.len();
+            }
+        }
         let key = hex(&<sha2::Sha256 as sha2::Digest>::digest(format!("{id}:{representation}")));
         let describe = serde_json::json!({
             "model_id": id,
             "embedding_key": key,
-            "dim": files.bert.hidden_size,
+            "dim": dim,
             "max_seq_length": max_seq_length,
             "pooling": pooling,
             "normalize": normalize,
             "model_dir": dir.display().to_string(),
             "model_type": "bert",
-            "layers": files.bert.num_hidden_layers,
+            "depth": files.bert.num_hidden_layers,
+            "layers": representation.get("layers"),
+            "layer_mix": representation.get("layer_mix"),
         })
         .to_string();
         Ok(Self {
@@ -74,7 +93,7 @@ impl BertSentenceEncoder {
             pad_id: files.bert.pad_token_id as u32,
             tokenizer,
             device,
-            dim: files.bert.hidden_size,
+            dim,
             pooling,
             normalize,
             max_seq_length,
@@ -105,14 +124,49 @@ impl BertSentenceEncoder {
         }
         let input = Tensor::from_vec(flat_ids, (ids.len(), len), &self.device)?;
         let mask = Tensor::from_vec(flat_mask, (ids.len(), len), &self.device)?;
-        let types = input.zeros_like()?;
-        let states = self.model.forward(&input, &types, Some(&mask))?;
-        let pooled = self.pooling.apply(&states, &mask)?;
+        let pooled = match &self.model {
+            Backbone::Last(model) => {
+                let types = input.zeros_like()?;
+                self.pooling.apply(&model.forward(&input, &types, Some(&mask))?, &mask)?
+            }
+            Backbone::Layers { model, layers, mix } => {
+                let upto = layers.iter().copied().max().unwrap_or(0);
+                let states = model.states(&input, &mask, upto)?;
+                self.mix_layers(&states, layers, *mix, &mask)?
+            }
+        };
         if self.normalize {
             l2_normalize(&pooled)
         } else {
             Ok(pooled)
         }
+    }
+
+    /// Pool each chosen layer, then combine. With normalisation on, each layer's vector is
+    /// normalised first, so layers of different scale (the embedding layer's states are
+    /// larger) weigh the same.
+    fn mix_layers(
+        &self,
+        states: &[Tensor],
+        layers: &[usize],
+        mix: LayerMix,
+        mask: &Tensor,
+    ) -> Result<Tensor, EncoderError> {
+        let pooled = layers
+            .iter()
+            .map(|&l| {
+                let p = self.pooling.apply(&states[l], mask)?;
+                if self.normalize && layers.len() > 1 {
+                    l2_normalize(&p)
+                } else {
+                    Ok(p)
+                }
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(match mix {
+            LayerMix::Mean => (Tensor::stack(&pooled, 0)?.sum(0)? / pooled.len() as f64)?,
+            LayerMix::Concat => Tensor::cat(&pooled, 1)?,
+        })
     }
 
     /// The longest sequence this encoder keeps, in tokens.
@@ -137,13 +191,26 @@ fn load_weights(
     path: &Path,
     files: &ModelFiles,
     device: &Device,
-) -> Result<BertModel, EncoderError> {
+    cfg: &EncoderConfig,
+) -> Result<Backbone, EncoderError> {
     let corrupt = |msg: String| EncoderError::Corrupt { path: path.to_path_buf(), msg };
     let bytes = std::fs::read(path).map_err(|e| corrupt(format!("cannot read: {e}")))?;
     let vb = VarBuilder::from_buffered_safetensors(bytes, DType::F32, device)
         .map_err(|e| corrupt(format!("not a safetensors file: {e}")))?;
-    BertModel::load(vb, &files.bert)
-        .map_err(|e| corrupt(format!("does not hold the BERT described by {}: {e}", files::CONFIG)))
+    let wrong = |e: candle_core::Error| {
+        corrupt(format!("does not hold the BERT described by {}: {e}", files::CONFIG))
+    };
+    let Some(layers) = cfg.layers.clone() else {
+        return Ok(Backbone::Last(BertModel::load(vb, &files.bert).map_err(wrong)?));
+    };
+    let depth = files.bert.num_hidden_layers;
+    if let Some(bad) = layers.iter().find(|&&l| l > depth) {
+        return Err(EncoderError::Config(format!(
+            "layers: {bad} is past the model's {depth} layers (0 = embeddings, {depth} = last)"
+        )));
+    }
+    let model = LayeredBert::load(vb, &files.bert).map_err(wrong)?;
+    Ok(Backbone::Layers { model, layers, mix: cfg.layer_mix.unwrap_or_default() })
 }
 
 impl Encoder for BertSentenceEncoder {

@@ -1,7 +1,7 @@
 //! The encoder plugin's own settings (the TOML string the host passes to `create`). Every
 //! key is optional; the defaults come from the model directory.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::EncoderError;
 use crate::pooling::Pooling;
@@ -22,6 +22,24 @@ pub struct EncoderConfig {
     /// batches on all cores. One thread was faster for both on a busy 2-core machine
     /// (docs/encoder.md, Benchmark).
     pub threads: Option<usize>,
+    /// Pool these layers instead of the last: 0 = the embedding layer's output (the
+    /// non-contextual input token embeddings after its LayerNorm), N = after encoder layer N.
+    /// Unset: the last layer (the model's own sentence vector).
+    pub layers: Option<Vec<usize>>,
+    /// How several `layers` combine: `mean` (default) averages the pooled layer vectors,
+    /// `concat` joins them (width = hidden x layers).
+    pub layer_mix: Option<LayerMix>,
+}
+
+/// How pooled vectors of several layers are combined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LayerMix {
+    /// Element-wise mean (width stays `hidden`).
+    #[default]
+    Mean,
+    /// Concatenation in the listed order (width `hidden * layers`).
+    Concat,
 }
 
 impl EncoderConfig {
@@ -32,6 +50,18 @@ impl EncoderConfig {
             return Err(EncoderError::Config(
                 "batch_size and max_seq_length must be positive".into(),
             ));
+        }
+        if let Some(layers) = &cfg.layers {
+            let mut sorted = layers.clone();
+            sorted.sort_unstable();
+            sorted.dedup();
+            if layers.is_empty() || sorted.len() != layers.len() {
+                return Err(EncoderError::Config(format!(
+                    "layers = {layers:?}: list one or more distinct layers (0 = embeddings)"
+                )));
+            }
+        } else if cfg.layer_mix.is_some() {
+            return Err(EncoderError::Config("layer_mix needs `layers` (two or more)".into()));
         }
         Ok(cfg)
     }

@@ -7,6 +7,7 @@ pub mod bert;
 pub mod config;
 pub mod error;
 pub mod files;
+pub mod layered;
 pub mod model_id;
 pub mod pooling;
 pub mod probe;
