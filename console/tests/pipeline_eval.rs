@@ -7,8 +7,8 @@ use murmur_console::batch::TaskTable;
 use murmur_console::collect::SimLink;
 use murmur_console::dataset::{load, DatasetWriter, Meta, Session};
 use murmur_console::evaluation::{
-    evaluate, plot_trajectories, EvalSettings, LearnedSim, LinearDynamics, QPolicy, RobotSim,
-    Simulator,
+    evaluate, plot_trajectories, EvalSettings, GoalDraw, LearnedSim, LinearDynamics, QPolicy,
+    RobotSim, Simulator,
 };
 use murmur_robot_model::RobotConfig;
 use rand::SeedableRng;
@@ -70,6 +70,7 @@ fn settings() -> EvalSettings {
         success_distance: 0.25,
         start_limit: 1.5,
         seed: 7,
+        goals: GoalDraw::Distinct,
     }
 }
 

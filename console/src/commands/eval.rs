@@ -8,7 +8,8 @@ use murmur_policy_api::host::ModelInstance;
 use murmur_policy_api::PluginKind;
 
 use crate::evaluation::{
-    evaluate, plot_trajectories, LearnedSim, ModelPolicy, RobotSim, SimKind, Simulator, SplitReport,
+    evaluate, plot_trajectories, GoalDraw, LearnedSim, ModelPolicy, RobotSim, SimKind, Simulator,
+    SplitReport,
 };
 use crate::training::{
     eval_settings, load_transition, resolve_checkpoint, robot_config_for, task_tables, TrainState,
@@ -35,6 +36,10 @@ pub struct Args {
     /// Boltzmann temperature for acting (default: the training config's, 0.01; 0 = greedy).
     #[arg(long)]
     pub tau: Option<f64>,
+    /// How tasks are drawn: goals kept apart where the split allows, or any (default: the
+    /// training config's `[eval] goals`, distinct).
+    #[arg(long, value_enum)]
+    pub goals: Option<GoalDraw>,
     /// Seed of starts, task draws and action sampling.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
@@ -59,6 +64,7 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
     eval.episodes = args.episodes.unwrap_or(eval.episodes);
     eval.sim = args.sim.unwrap_or(eval.sim);
     eval.tau = args.tau.unwrap_or(eval.tau);
+    eval.goals = args.goals.unwrap_or(eval.goals);
     let model_lib = registry.load(PluginKind::PolicyModel, &cfg.model_plugin)?;
     let mut model = ModelInstance::create(&model_lib, &cfg.model_toml()?)
         .with_context(|| format!("rebuilding the model of {}", dir.display()))?;

@@ -10,7 +10,7 @@ mod sim;
 mod solve;
 mod transition;
 
-pub use episode::{evaluate, run_episode, EpisodeResult, EvalSettings};
+pub use episode::{evaluate, run_episode, EpisodeResult, EvalSettings, GoalDraw};
 pub use plots::{plot_learning_curves, plot_trajectories};
 pub use policy::{boltzmann, ModelPolicy, QPolicy};
 pub use report::SplitReport;

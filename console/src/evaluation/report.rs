@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::{EpisodeResult, EvalSettings};
+use super::{EpisodeResult, EvalSettings, GoalDraw};
 
 /// Scores over a split's episodes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -23,6 +23,13 @@ pub struct SplitReport {
     pub final_distance: f64,
     /// Colliding agent pairs summed over steps, per episode.
     pub collisions_per_episode: f64,
+    /// Fraction of agents (over all episodes) ending within the success distance of their own
+    /// goal: the per-robot count the paper's real-world table uses.
+    pub agent_success_rate: f64,
+    /// Episodes in which two goals were closer than the collision radius.
+    pub shared_goal_episodes: usize,
+    /// How tasks were drawn.
+    pub goals: GoalDraw,
 }
 
 impl SplitReport {
@@ -44,21 +51,26 @@ impl SplitReport {
             mean_distance: avg(&|e| e.mean_distance),
             final_distance: avg(&|e| e.final_distance),
             collisions_per_episode: avg(&|e| e.collisions as f64),
+            agent_success_rate: avg(&|e| e.agents_at_goal as f64) / set.agents.max(1) as f64,
+            shared_goal_episodes: episodes.iter().filter(|e| e.shared_goal).count(),
+            goals: set.goals,
         }
     }
 
     /// One line for people.
     pub fn line(&self) -> String {
         format!(
-            "{:<6} success {:>5.1}%  mean distance {:.3} m  final {:.3} m  collisions/episode {:.2}  ({} episodes x {} agents, {} tasks)",
+            "{:<6} success {:>5.1}% (agents {:>5.1}%)  mean distance {:.3} m  final {:.3} m  collisions/episode {:.2}  ({} episodes x {} agents, {} tasks, {} with shared goals)",
             self.split,
             self.success_rate * 100.0,
+            self.agent_success_rate * 100.0,
             self.mean_distance,
             self.final_distance,
             self.collisions_per_episode,
             self.episodes,
             self.agents,
-            self.tasks
+            self.tasks,
+            self.shared_goal_episodes
         )
     }
 }

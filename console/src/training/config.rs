@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::SimKind;
+use crate::evaluation::{GoalDraw, SimKind};
 
 /// A whole training config.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -133,6 +133,8 @@ pub struct EvalConfig {
     pub robot_config: Option<PathBuf>,
     /// Seed of evaluation episodes.
     pub seed: u64,
+    /// `distinct` (goals kept a collision radius apart where the split allows) or `any`.
+    pub goals: GoalDraw,
 }
 
 impl Default for EvalConfig {
@@ -146,6 +148,7 @@ impl Default for EvalConfig {
             sim: SimKind::Robot,
             robot_config: None,
             seed: 1,
+            goals: GoalDraw::Distinct,
         }
     }
 }

@@ -95,5 +95,6 @@ pub fn eval_settings(
         success_distance: eval.success_distance,
         start_limit: robot.arena.half() - robot.radius - 0.1,
         seed,
+        goals: eval.goals,
     }
 }

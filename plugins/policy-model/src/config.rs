@@ -39,6 +39,11 @@ pub struct ModelConfig {
     pub weight_decay: f64,
     /// Updates of linear learning-rate warm-up.
     pub warmup: u64,
+    /// Update at which a linear decay after warm-up reaches `lr * lr_final`; 0 = no decay
+    /// (the paper's constant rate). A decaying rate settles the Q values a short run ends on.
+    pub decay_until: u64,
+    /// Fraction of `lr` left at `decay_until` (and kept after it).
+    pub lr_final: f64,
     /// Seed of the weight initialisation.
     pub seed: u64,
     /// Negative slope of LeakyReLU.
@@ -70,6 +75,8 @@ impl Default for ModelConfig {
             lr: 1e-4,
             weight_decay: 1e-4,
             warmup: 1000,
+            decay_until: 0,
+            lr_final: 1.0,
             seed: 0,
             leaky_slope: 0.01,
             loss: LossKind::Huber,
@@ -94,6 +101,19 @@ impl ModelConfig {
         };
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    /// The learning rate of update number `step` (1-based): linear warm-up to `lr`, then
+    /// (with `decay_until`) linear decay to `lr * lr_final`.
+    pub fn lr_at(&self, step: u64) -> f64 {
+        let warm = if self.warmup == 0 { 1.0 } else { (step as f64 / self.warmup as f64).min(1.0) };
+        let decay = if self.decay_until > self.warmup && step > self.warmup {
+            let t = (step - self.warmup) as f64 / (self.decay_until - self.warmup) as f64;
+            1.0 - t.min(1.0) * (1.0 - self.lr_final)
+        } else {
+            1.0
+        };
+        self.lr * warm * decay
     }
 
     /// Refuse values the network cannot work with, saying which key and what is allowed.
@@ -124,6 +144,12 @@ impl ModelConfig {
         if !(self.lr > 0.0 && self.lr.is_finite()) {
             return bad("lr", "must be a positive number");
         }
+        if !(self.lr_final > 0.0 && self.lr_final <= 1.0) {
+            return bad("lr_final", "must be in (0, 1] (a fraction of `lr`)");
+        }
+        if self.decay_until != 0 && self.decay_until <= self.warmup {
+            return bad("decay_until", "must be 0 (no decay) or later than `warmup`");
+        }
         if !(self.weight_decay >= 0.0 && self.weight_decay.is_finite()) {
             return bad("weight_decay", "must be >= 0");
         }
@@ -150,9 +176,13 @@ impl ModelConfig {
     /// Keys whose values differ between two resolved configs, as `key: ours vs theirs`.
     pub fn differences(&self, other: &serde_json::Value) -> Vec<String> {
         let ours = self.to_json();
-        let (Some(a), Some(b)) = (ours.as_object(), other.as_object()) else {
+        let (Some(a), Some(given)) = (ours.as_object(), other.as_object()) else {
             return vec!["(not a JSON object)".into()];
         };
+        // A key the checkpoint lacks was added later, with a default that keeps the older
+        // behaviour: compare against that default, so older checkpoints still load.
+        let mut b = Self::default().to_json().as_object().cloned().unwrap_or_default();
+        b.extend(given.iter().map(|(k, v)| (k.clone(), v.clone())));
         let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
         keys.sort();
         keys.dedup();
@@ -185,6 +215,32 @@ mod tests {
             (c.hidden, c.ensemble, c.task_dim, c.actions, c.warmup),
             (1024, 2, 384, 9, 1000)
         );
+    }
+
+    #[test]
+    fn learning_rate_warms_up_then_decays_linearly() {
+        let c = ModelConfig::parse("lr = 1.0\nwarmup = 10\ndecay_until = 110\nlr_final = 0.1")
+            .expect("config");
+        let at = |s| c.lr_at(s);
+        assert!((at(5) - 0.5).abs() < 1e-12);
+        assert!((at(10) - 1.0).abs() < 1e-12);
+        assert!((at(60) - 0.55).abs() < 1e-12);
+        assert!((at(110) - 0.1).abs() < 1e-12);
+        assert!((at(5000) - 0.1).abs() < 1e-12);
+        let flat = ModelConfig::parse("lr = 1.0\nwarmup = 10").expect("config");
+        assert!((flat.lr_at(5000) - 1.0).abs() < 1e-12);
+        assert!(ModelConfig::parse("warmup = 10\ndecay_until = 5").is_err());
+        assert!(ModelConfig::parse("lr_final = 0").is_err());
+    }
+
+    #[test]
+    fn keys_added_later_compare_as_their_defaults() {
+        let c = ModelConfig::parse("hidden = 64").expect("config");
+        let mut old = c.to_json();
+        old.as_object_mut().expect("object").remove("lr_final");
+        assert!(c.differences(&old).is_empty());
+        let d = ModelConfig::parse("hidden = 64\nlr_final = 0.5\ndecay_until = 5000").expect("c");
+        assert_eq!(d.differences(&old).len(), 2, "{:?}", d.differences(&old));
     }
 
     #[test]

@@ -140,12 +140,9 @@ impl GraphQModel {
         online_tensors(&self.vars)
     }
 
-    /// The learning rate of update number `step` (1-based): linear warm-up to `lr`.
+    /// The learning rate of update number `step` (1-based).
     pub fn lr_at(&self, step: u64) -> f64 {
-        if self.cfg.warmup == 0 {
-            return self.cfg.lr;
-        }
-        self.cfg.lr * (step as f64 / self.cfg.warmup as f64).min(1.0)
+        self.cfg.lr_at(step)
     }
 
     fn check_batch(&self, b: &TrainBatchView<'_>) -> Result<(), ModelError> {
