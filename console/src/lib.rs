@@ -12,5 +12,6 @@ pub mod files;
 pub mod plugins;
 pub mod probe;
 pub mod progress;
+pub mod representation;
 pub mod tasks;
 pub mod training;

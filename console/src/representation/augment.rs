@@ -1,0 +1,202 @@
+//! Catalogue augmentation: more training sentences made only from the training catalogue's
+//! own templates and location phrases, each inheriting its location's goal. They teach the
+//! decoder that the goal lives in the location words, not in the template words that
+//! dominate a sentence vector (an unseen template otherwise decodes by its nearest seen
+//! template). Nothing here knows what any word means: the sentences are recombinations.
+
+use std::collections::BTreeSet;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::tasks::{Catalogue, Task};
+
+/// One kind of augmented sentence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Augment {
+    /// The location phrase alone: `west edge`.
+    Location,
+    /// The prefix and the phrase: `Agent, west edge`.
+    PrefixedLocation,
+    /// A template with one of its words dropped: `Agent, navigate the west edge`.
+    DropWord,
+    /// A template with two neighbouring words swapped: `Agent, to navigate the west edge`.
+    SwapWords,
+    /// One template's first word in front of another's remaining words:
+    /// `Agent, navigate towards the west edge`.
+    Recombine,
+}
+
+/// The training templates and locations an augmentation may use (indices into the
+/// catalogue), e.g. a validation fold's own.
+#[derive(Debug, Clone, Default)]
+pub struct Vocabulary {
+    /// Template indices.
+    pub templates: BTreeSet<usize>,
+    /// Location indices.
+    pub locations: BTreeSet<usize>,
+}
+
+impl Vocabulary {
+    /// The templates and locations of the given training rows.
+    pub fn of_rows(cat: &Catalogue, rows: &[usize]) -> Self {
+        let o = cat.train_origins();
+        Self {
+            templates: rows.iter().map(|&i| o[i].template).collect(),
+            locations: rows.iter().map(|&i| o[i].location).collect(),
+        }
+    }
+
+    /// Everything the training split uses.
+    pub fn of_train(cat: &Catalogue) -> Self {
+        Self::of_rows(cat, &(0..cat.train().len()).collect::<Vec<_>>())
+    }
+}
+
+/// Augmented tasks of `kinds` from `vocab`, without duplicates or sentences of the catalogue
+/// grid itself; each sentence is kept when a hash of its text falls below `fraction` (so a
+/// subset vocabulary gives a subset of the full set's sentences: folds stay consistent).
+pub fn augment(cat: &Catalogue, vocab: &Vocabulary, kinds: &[Augment], fraction: f64) -> Vec<Task> {
+    let templates: Vec<&str> =
+        vocab.templates.iter().map(|&t| cat.templates()[t].as_str()).collect();
+    let mut variants: BTreeSet<String> = BTreeSet::new();
+    for kind in kinds {
+        variants.extend(template_variants(*kind, &templates));
+    }
+    let mut seen = BTreeSet::new();
+    let mut out = Vec::new();
+    for &l in &vocab.locations {
+        let loc = &cat.locations()[l];
+        let goal = loc.direction.map(|d| d * cat.goal_offset());
+        for v in &variants {
+            let command = v.replace("{prefix}", cat.prefix()).replacen("{}", &loc.phrase, 1);
+            if cat.goal_of(&command).is_none()
+                && keep(&command, fraction)
+                && seen.insert(command.clone())
+            {
+                out.push(Task { command, goal });
+            }
+        }
+    }
+    out
+}
+
+/// Sentence patterns (`{prefix}` and `{}` for the location) of one kind.
+fn template_variants(kind: Augment, templates: &[&str]) -> Vec<String> {
+    let words = |t: &str| t.split_whitespace().map(str::to_string).collect::<Vec<_>>();
+    let join = |w: &[String]| format!("{{prefix}}{}", w.join(" "));
+    match kind {
+        Augment::Location => vec!["{}".into()],
+        Augment::PrefixedLocation => vec!["{prefix}{}".into()],
+        Augment::DropWord => templates
+            .iter()
+            .flat_map(|t| {
+                let w = words(t);
+                (0..w.len())
+                    .filter(|&i| w[i] != "{}" && w.len() > 2)
+                    .map(|i| {
+                        let mut v = w.clone();
+                        v.remove(i);
+                        join(&v)
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect(),
+        Augment::SwapWords => templates
+            .iter()
+            .flat_map(|t| {
+                let w = words(t);
+                (0..w.len().saturating_sub(1))
+                    .filter(|&i| w[i] != "{}" && w[i + 1] != "{}")
+                    .map(|i| {
+                        let mut v = w.clone();
+                        v.swap(i, i + 1);
+                        join(&v)
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect(),
+        Augment::Recombine => {
+            let split: Vec<Vec<String>> = templates.iter().map(|t| words(t)).collect();
+            let mut out = Vec::new();
+            for a in &split {
+                for b in &split {
+                    if a != b && a[0] != "{}" && b[0] != "{}" && b.len() > 2 {
+                        let mut v = b.clone();
+                        v[0] = a[0].clone();
+                        out.push(join(&v));
+                    }
+                }
+            }
+            out
+        }
+    }
+}
+
+/// Whether `text` is in the kept `fraction` (by a hash of the text, not a random draw).
+fn keep(text: &str, fraction: f64) -> bool {
+    if fraction >= 1.0 {
+        return true;
+    }
+    let h = Sha256::digest(text.as_bytes());
+    let v = u32::from_le_bytes([h[0], h[1], h[2], h[3]]);
+    f64::from(v) / f64::from(u32::MAX) < fraction
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sentences_come_from_the_vocabulary_with_their_locations_goals() {
+        let cat = Catalogue::builtin();
+        let vocab = Vocabulary::of_train(&cat);
+        assert_eq!((vocab.templates.len(), vocab.locations.len()), (11, 36));
+        let all = [
+            Augment::Location,
+            Augment::PrefixedLocation,
+            Augment::DropWord,
+            Augment::SwapWords,
+            Augment::Recombine,
+        ];
+        let tasks = augment(&cat, &vocab, &all, 1.0);
+        assert!(tasks.len() > 1000, "{} augmented tasks", tasks.len());
+        assert!(tasks.iter().any(|t| t.command == "west edge" && t.goal == [0.0, -1.1]));
+        assert!(tasks.iter().any(|t| t.command == "Agent, west edge"));
+        assert!(tasks.iter().any(|t| t.command == "Agent, navigate the west edge"));
+        assert!(tasks.iter().any(|t| t.command == "Agent, to navigate the west edge"));
+        assert!(tasks.iter().any(|t| t.command == "Agent, navigate towards the west edge"));
+        // Held-out words never appear: the test location and the test template.
+        assert!(tasks.iter().all(|t| !t.command.contains("north east corner")));
+        assert!(tasks.iter().all(|t| !t.command.contains("go ")));
+        assert!(tasks.iter().all(|t| cat.goal_of(&t.command).is_none()));
+    }
+
+    #[test]
+    fn a_fold_vocabulary_gives_a_subset_without_its_held_out_words() {
+        let cat = Catalogue::builtin();
+        let o = cat.train_origins();
+        // Hold out the template "reach the {}" (its words must not come back).
+        let reach = cat.templates().iter().position(|t| t == "reach the {}").unwrap();
+        let rows: Vec<usize> = (0..o.len()).filter(|&i| o[i].template != reach).collect();
+        let fold = augment(
+            &cat,
+            &Vocabulary::of_rows(&cat, &rows),
+            &[Augment::Recombine, Augment::DropWord],
+            0.5,
+        );
+        let full = augment(
+            &cat,
+            &Vocabulary::of_train(&cat),
+            &[Augment::Recombine, Augment::DropWord],
+            0.5,
+        );
+        assert!(fold.iter().all(|t| !t.command.contains("reach")));
+        assert!(fold.iter().all(|t| full.contains(t)));
+        assert!(fold.len() < full.len() && !fold.is_empty());
+        let half = augment(&cat, &Vocabulary::of_train(&cat), &[Augment::DropWord], 0.5).len();
+        let whole = augment(&cat, &Vocabulary::of_train(&cat), &[Augment::DropWord], 1.0).len();
+        assert!(half > whole / 4 && half < whole * 3 / 4, "{half} of {whole}");
+    }
+}

@@ -1,0 +1,206 @@
+//! The representation stage's configuration: which encoder settings make the vectors, which
+//! augmentation the fitted parts see, which post-processing is fitted, and what the stage
+//! outputs. TOML, every key optional (the default is the plain encoder vector).
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use super::augment::Augment;
+use super::post::PostConfig;
+use super::RepresentationError;
+use crate::embedding::EmbedderOptions;
+use crate::probe::{DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
+
+/// The encoder plugin settings that change the vectors (passed to the `bert` plugin).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EncoderSettings {
+    /// `mean`, `cls`, `max` or `mean_sqrt_len` (default: the model's own, MiniLM: mean).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pooling: Option<String>,
+    /// Layers to pool: 0 = the input token embeddings, N = after encoder layer N (default:
+    /// the last).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layers: Option<Vec<usize>>,
+    /// `mean` or `concat` for several layers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layer_mix: Option<String>,
+}
+
+impl EncoderSettings {
+    /// The plugin's TOML.
+    pub fn to_plugin_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+}
+
+/// Which augmented sentences the fitted parts (post-processing, decoder) also see.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AugmentConfig {
+    /// Kinds: `location`, `prefixed_location`, `drop_word`, `swap_words`, `recombine`.
+    #[serde(default)]
+    pub kinds: Vec<Augment>,
+    /// Keep this fraction of the generated sentences (by a hash of the text), 0..=1.
+    #[serde(default = "one")]
+    pub fraction: f64,
+}
+
+impl Default for AugmentConfig {
+    fn default() -> Self {
+        Self { kinds: Vec::new(), fraction: 1.0 }
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// What the stage hands to the policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Output {
+    /// The (post-processed) sentence vector.
+    #[default]
+    Vector,
+    /// The goal decoder ensemble's estimate: `[north_m, east_m, spread_m]`.
+    Goal,
+}
+
+/// The goal decoder trained when `output = "goal"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DecoderConfig {
+    /// AdamW learning rate.
+    #[serde(default = "default_lr")]
+    pub lr: f64,
+    /// Epochs.
+    #[serde(default = "default_epochs")]
+    pub epochs: usize,
+    /// Ensemble members (seeds 0..N).
+    #[serde(default = "default_seeds")]
+    pub seeds: usize,
+}
+
+impl Default for DecoderConfig {
+    fn default() -> Self {
+        Self { lr: DEFAULT_LR, epochs: DEFAULT_EPOCHS, seeds: DEFAULT_SEEDS }
+    }
+}
+
+fn default_lr() -> f64 {
+    DEFAULT_LR
+}
+fn default_epochs() -> usize {
+    DEFAULT_EPOCHS
+}
+fn default_seeds() -> usize {
+    DEFAULT_SEEDS
+}
+
+/// The whole stage's settings.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RepresentationConfig {
+    /// Encoder plugin settings.
+    #[serde(default)]
+    pub encoder: EncoderSettings,
+    /// Training-catalogue augmentation for the fitted parts.
+    #[serde(default)]
+    pub augment: AugmentConfig,
+    /// Post-processing fitted on the training vectors.
+    #[serde(default)]
+    pub post: PostConfig,
+    /// `vector` (default) or `goal`.
+    #[serde(default)]
+    pub output: Output,
+    /// The goal decoder (used when `output = "goal"`).
+    #[serde(default)]
+    pub decoder: DecoderConfig,
+}
+
+impl RepresentationConfig {
+    /// Parse TOML (empty = defaults) and check ranges.
+    pub fn parse(text: &str) -> Result<Self, RepresentationError> {
+        let c: Self =
+            toml::from_str(text).map_err(|e| RepresentationError::Config(e.to_string()))?;
+        c.check()?;
+        Ok(c)
+    }
+
+    /// Check ranges.
+    pub fn check(&self) -> Result<(), RepresentationError> {
+        self.post.check()?;
+        if !(self.augment.fraction > 0.0 && self.augment.fraction <= 1.0) {
+            return Err(RepresentationError::Config(format!(
+                "augment.fraction = {} must be in (0, 1]",
+                self.augment.fraction
+            )));
+        }
+        if self.decoder.seeds == 0 || self.decoder.epochs == 0 || !(self.decoder.lr > 0.0) {
+            return Err(RepresentationError::Config(
+                "decoder: seeds and epochs must be at least 1 and lr positive".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// How to open the embedder this stage reads.
+    pub fn embedder_options(&self, model_dir: Option<PathBuf>) -> EmbedderOptions {
+        EmbedderOptions {
+            model_dir,
+            encoder_config: self.encoder.to_plugin_toml(),
+            ..Default::default()
+        }
+    }
+
+    /// A hash of the settings (with the encoder's embedding key and the catalogue it is
+    /// fitted on): what a probe dir or policy checkpoint can be keyed by.
+    pub fn key(&self, embedding_key: &str, catalogue: &str) -> String {
+        let json = serde_json::to_string(self).unwrap_or_default();
+        let h = Sha256::digest(format!("{embedding_key}\n{catalogue}\n{json}"));
+        h.iter().map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_every_key_and_refuses_unknown_ones() {
+        let c = RepresentationConfig::parse(
+            "output = \"goal\"\n[encoder]\nlayers = [0]\n[augment]\nkinds = [\"location\", \"drop_word\"]\nfraction = 0.5\n\
+             [post]\ncenter = true\nwhiten = true\nshrinkage = 0.2\nremove_within_goal = 4\n[decoder]\nlr = 1e-3\nepochs = 9\nseeds = 2\n",
+        )
+        .unwrap();
+        assert_eq!(c.output, Output::Goal);
+        assert_eq!(c.encoder.to_plugin_toml().trim(), "layers = [0]");
+        assert_eq!(c.augment.kinds, vec![Augment::Location, Augment::DropWord]);
+        assert_eq!(c.post.remove_within_goal, 4);
+        assert_eq!(c.decoder.seeds, 2);
+        assert_eq!(RepresentationConfig::parse("").unwrap(), RepresentationConfig::default());
+        for bad in [
+            "colour = 1",
+            "[post]\nwhitening = true",
+            "[augment]\nkinds = [\"shout\"]",
+            "[augment]\nfraction = 0",
+            "[post]\nshrinkage = -1",
+        ] {
+            let e = RepresentationConfig::parse(bad).unwrap_err().to_string();
+            assert!(e.starts_with("representation:"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn key_changes_with_every_setting() {
+        let a = RepresentationConfig::default();
+        let mut b = a.clone();
+        b.post.center = true;
+        assert_ne!(a.key("k", "builtin"), b.key("k", "builtin"));
+        assert_ne!(a.key("k", "builtin"), a.key("other", "builtin"));
+        assert_eq!(a.key("k", "builtin"), a.clone().key("k", "builtin"));
+    }
+}

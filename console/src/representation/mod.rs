@@ -1,0 +1,18 @@
+//! The task-representation stage between the sentence encoder and the policy: encoder
+//! settings (pooling, layers), catalogue augmentation, post-processing fitted on the training
+//! vectors, and optionally the goal decoder's estimate as the output. The policy sees a task
+//! only through this stage's vector, so training, evaluation, the probe and the console must
+//! all use the same fitted stage: it is described by a [`RepresentationConfig`], fitted on
+//! the training catalogue, saved beside what uses it and keyed by [`Representation::key`].
+
+mod augment;
+mod config;
+mod error;
+mod post;
+mod stage;
+
+pub use augment::{augment, Augment, Vocabulary};
+pub use config::{AugmentConfig, DecoderConfig, EncoderSettings, Output, RepresentationConfig};
+pub use error::RepresentationError;
+pub use post::{Affine, PostConfig};
+pub use stage::{FitInput, Representation, DECODER_DIR, STAGE_FILE};
