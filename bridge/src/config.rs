@@ -214,8 +214,9 @@ impl BridgeConfig {
         Ok(cfg)
     }
 
-    /// Check every value; the first problem is reported by its key.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    /// The configured ROS 2 distribution must be the one ros2-client was built for.
+    #[cfg(feature = "ros2")]
+    fn check_distro(&self) -> Result<(), ConfigError> {
         let compiled = ros2_client::COMPILED_ROS_DISTRO.as_str();
         if self.ros.distro != compiled {
             return Err(ConfigError::Invalid {
@@ -227,6 +228,18 @@ impl BridgeConfig {
                 ),
             });
         }
+        Ok(())
+    }
+
+    /// Without the ROS 2 side there is no distribution to disagree with.
+    #[cfg(not(feature = "ros2"))]
+    fn check_distro(&self) -> Result<(), ConfigError> {
+        Ok(())
+    }
+
+    /// Check every value; the first problem is reported by its key.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.check_distro()?;
         if self.ros.domain_id > 232 {
             return Err(ConfigError::Invalid {
                 key: "ros.domain_id".into(),

@@ -2,7 +2,9 @@
 //! key and payload conventions of zenoh-bridge-ros2dds, a per-robot deadman, speed limit and
 //! geofence, a console-side fleet API, and simulated Freyja robots. See `docs/bridge.md`.
 
+#[cfg(feature = "ros2")]
 pub mod bench;
+#[cfg(feature = "ros2")]
 pub mod bridge;
 pub mod config;
 pub mod core;
@@ -11,11 +13,14 @@ pub mod frames;
 pub mod msg;
 pub mod names;
 pub mod netguard;
+#[cfg(feature = "ros2")]
 pub mod ros;
+#[cfg(feature = "ros2")]
 pub mod sim;
 pub mod status;
 pub mod zsession;
 
+#[cfg(feature = "ros2")]
 pub use bridge::{Bridge, BridgeError, BridgeHandle, Source};
 pub use config::BridgeConfig;
 pub use fleet::{Fleet, FleetConfig, RobotLink, RobotSample};

@@ -128,10 +128,13 @@ impl ReferenceState {
 }
 
 // ros2-client requires its `Message` marker for typed publishers and subscriptions.
+#[cfg(feature = "ros2")]
 impl ros2_client::Message for CurrentState {}
+#[cfg(feature = "ros2")]
 impl ros2_client::Message for ReferenceState {}
 
 /// The ROS 2 package and message names, as ros2-client wants them.
+#[cfg(feature = "ros2")]
 pub trait FreyjaType {
     /// Message name inside `freyja_msgs`.
     const NAME: &'static str;
@@ -141,10 +144,12 @@ pub trait FreyjaType {
     }
 }
 
+#[cfg(feature = "ros2")]
 impl FreyjaType for CurrentState {
     const NAME: &'static str = "CurrentState";
 }
 
+#[cfg(feature = "ros2")]
 impl FreyjaType for ReferenceState {
     const NAME: &'static str = "ReferenceState";
 }

@@ -6,7 +6,9 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::collect::{drive, load_robot_config, DriveOptions, RobotLink, SimLink};
+use crate::collect::{
+    drive, load_robot_config, BridgeLink, BridgeOptions, DriveOptions, RobotLink, SimLink,
+};
 use crate::dataset::{DatasetWriter, Meta, Session};
 
 /// Options of `murmur collect`.
@@ -30,9 +32,33 @@ pub struct Args {
     /// Add a session to an existing dataset instead of refusing to touch it.
     #[arg(long)]
     pub append: bool,
-    /// Where the robot is: `sim` (the simulated robot model; the bridge link comes later).
-    #[arg(long, default_value = "sim", value_parser = ["sim"])]
-    pub source: String,
+    /// Where the robot is: `sim` (the simulated robot model, simulated time) or `bridge` (a
+    /// robot behind murmur-bridge or zenoh-bridge-ros2dds, over Zenoh, in real time).
+    #[arg(long, value_enum, default_value_t = Source::Sim)]
+    pub source: Source,
+    /// `--source bridge`: the robot's namespace.
+    #[arg(long, default_value = "robomaster_1")]
+    pub robot: String,
+    /// `--source bridge`: Zenoh endpoint to connect to (repeatable; default
+    /// tcp/127.0.0.1:7447, murmur-bridge's default listener).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// `--source bridge`: fleet settings (TOML: zenoh session, namespace pattern, mode; see
+    /// docs/bridge.md); `--connect` overrides its endpoints.
+    #[arg(long, value_name = "FILE")]
+    pub fleet_config: Option<PathBuf>,
+    /// `--source bridge`: seconds to wait for the robot's first state.
+    #[arg(long, default_value_t = 10.0)]
+    pub wait_state: f64,
+}
+
+/// Where `murmur collect` gets its robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Source {
+    /// The simulated robot model.
+    Sim,
+    /// A robot over Zenoh (murmur-bridge).
+    Bridge,
 }
 
 /// Run the command.
@@ -47,7 +73,14 @@ pub fn run(args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<
         anyhow::bail!("--minutes must be positive, got {}", args.minutes);
     }
     let cfg = load_robot_config(args.robot_config.as_deref())?;
-    let mut link = SimLink::new(cfg.clone(), args.seed)?;
+    let mut link: Box<dyn RobotLink> = match args.source {
+        Source::Sim => Box::new(SimLink::new(cfg.clone(), args.seed)?),
+        Source::Bridge => {
+            let mut opts = BridgeOptions::new(fleet_config(args)?, &args.robot);
+            opts.first_state_timeout = std::time::Duration::from_secs_f64(args.wait_state.max(0.0));
+            Box::new(BridgeLink::open(opts)?)
+        }
+    };
     let steps = (args.minutes * 60.0 * args.rate).round() as usize;
     let meta = Meta::current(args.rate, cfg.arena.size);
     let session = Session {
@@ -68,7 +101,7 @@ pub fn run(args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<
     // A different stream per appended session, so appending with the same seed adds new data.
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ (before as u64).rotate_left(32));
     drive(
-        &mut link,
+        link.as_mut(),
         &mut writer,
         DriveOptions { steps, rate_hz: args.rate },
         &mut rng,
@@ -85,4 +118,21 @@ pub fn run(args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<
         total
     );
     Ok(())
+}
+
+/// The fleet settings for `--source bridge`: the file's, with `--connect` on top.
+fn fleet_config(args: &Args) -> anyhow::Result<murmur_bridge::FleetConfig> {
+    let mut cfg = match &args.fleet_config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| anyhow::anyhow!("fleet config {}: {e}", path.display()))?;
+            toml::from_str(&text)
+                .map_err(|e| anyhow::anyhow!("fleet config {}: {e}", path.display()))?
+        }
+        None => murmur_bridge::FleetConfig::default(),
+    };
+    if !args.connect.is_empty() {
+        cfg.zenoh.connect = Some(args.connect.clone());
+    }
+    Ok(cfg)
 }
