@@ -6,4 +6,5 @@ pub mod embed;
 pub mod eval;
 pub mod plugins;
 pub mod probe;
+pub mod probe_variants;
 pub mod train;

@@ -12,9 +12,9 @@ use serde::Serialize;
 use crate::embedding::{EmbedderOptions, TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
 use crate::plugins::Registry;
 use crate::probe::{
-    default_probe_dir, fold_families, plain_fold_data, score, validate_families, GoalData,
-    GoalDecoder, Manifest, ProbeSettings, SplitScore, Validation, DEFAULT_EPOCHS, DEFAULT_LR,
-    DEFAULT_SEEDS,
+    calibrate, default_probe_dir, fold_families, plain_fold_data, score, validate_families,
+    Calibration, FlagCounts, GoalData, GoalDecoder, Manifest, ProbeSettings, SplitScore,
+    Validation, BAD_ERROR_M, CONFIDENCE_FILE, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS,
 };
 use crate::tasks::{load_tsv, Catalogue, Task};
 
@@ -55,6 +55,22 @@ pub struct Args {
     /// Do not save the ensemble.
     #[arg(long)]
     pub no_save: bool,
+    /// Choose a spread threshold for flagging sentences on validation folds of the training
+    /// tasks (an ensemble of --seeds members per fold; needs --seeds >= 2), print a `flag`
+    /// column and how often it flags bad (> 0.5 m off) and good decodes.
+    #[arg(long)]
+    pub calibrate: bool,
+    /// Folds per family for --calibrate (merged leave-one-template/location-out; 0 = all).
+    #[arg(long, default_value_t = 3)]
+    pub calibrate_folds: usize,
+    /// Flag sentences whose ensemble spread exceeds this many metres (instead of --calibrate).
+    #[arg(long, value_name = "M")]
+    pub flag_spread: Option<f64>,
+    /// Benchmark the representation variants in this TOML file (see
+    /// configs/probe-variants.toml) instead: validation chooses lr/epochs per variant, then
+    /// train, validation, test and paraphrase (--tasks, or the file's own) error per variant.
+    #[arg(long, value_name = "FILE")]
+    pub variants: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -67,6 +83,9 @@ struct Report {
     lr: f64,
     epochs: usize,
     validation: Option<Validation>,
+    calibration: Option<Calibration>,
+    flag_threshold_m: Option<f64>,
+    flags: Vec<(String, FlagCounts)>,
     splits: Vec<SplitScore>,
     saved: Option<String>,
     seconds: f64,
@@ -93,10 +112,17 @@ fn goals(e: &Embedded) -> Vec<[f64; 2]> {
 pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     anyhow::ensure!(args.seeds > 0, "--seeds must be at least 1");
+    anyhow::ensure!(
+        !args.calibrate || args.seeds >= 2,
+        "--calibrate needs --seeds 2 or more (the flag is the ensemble's spread)"
+    );
     let cat = match &args.catalogue {
         Some(dir) => Catalogue::from_dir(dir)?,
         None => Catalogue::builtin(),
     };
+    if let Some(file) = &args.variants {
+        return super::probe_variants::run(file, args, &cat, registry);
+    }
     let opts = EmbedderOptions { model_dir: args.model.clone(), ..Default::default() };
     let mut embedder = TaskEmbedder::open_with(registry, &opts)?;
     let lib = registry.load(PluginKind::Encoder, DEFAULT_ENCODER_PLUGIN)?;
@@ -143,6 +169,16 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         .iter()
         .map(|s| score(&s.name, &mut decoder, &s.tasks, &s.x))
         .collect::<Result<Vec<_>, _>>()?;
+    let calibration = if args.calibrate {
+        let families = fold_families(&cat, Some(args.calibrate_folds), Some(args.calibrate_folds));
+        Some(calibrate(&lib, &settings, &seeds, &families, &mut |f| Ok(plain_fold_data(train, f)))?)
+    } else {
+        None
+    };
+    let threshold = args.flag_spread.or(calibration.as_ref().map(|c| c.threshold_m));
+    let flags = threshold.map_or_else(Vec::new, |t| {
+        scores.iter().skip(1).map(|s| (s.name.clone(), FlagCounts::of_split(s, t))).collect()
+    });
     let saved = if args.no_save {
         None
     } else {
@@ -150,6 +186,10 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         decoder
             .save(&dir)
             .with_context(|| format!("saving the goal probe to {}", dir.display()))?;
+        if let Some(c) = &calibration {
+            let path = dir.join(CONFIDENCE_FILE);
+            crate::files::replace_named(&path, serde_json::to_string_pretty(c)?.as_bytes())?;
+        }
         Some(dir.display().to_string())
     };
     let report = Report {
@@ -161,6 +201,9 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         lr: settings.lr,
         epochs: settings.epochs,
         validation,
+        calibration,
+        flag_threshold_m: threshold,
+        flags,
         splits: scores,
         saved,
         seconds: started.elapsed().as_secs_f64(),
@@ -236,15 +279,35 @@ fn print_text(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     for s in r.splits.iter().skip(1) {
         writeln!(
             out,
-            "\n{}: error (mean over seeds), goal -> ensemble estimate +- spread",
+            "\n{}: error (mean over seeds), goal -> ensemble estimate +- spread, flag",
             s.name
         )?;
         for t in &s.per_task {
             let e = &t.estimate;
+            let flag = match r.flag_threshold_m {
+                Some(th) if e.spread_m > th => "FLAG",
+                Some(_) => "ok  ",
+                None => "-   ",
+            };
             writeln!(
                 out,
-                "  {:>6.3} m  ({:+.2}, {:+.2}) -> ({:+.2}, {:+.2}) +- {:.2}  {}",
+                "  {:>6.3} m  ({:+.2}, {:+.2}) -> ({:+.2}, {:+.2}) +- {:.2}  {flag}  {}",
                 t.mean_error_m, t.goal[0], t.goal[1], e.goal[0], e.goal[1], e.spread_m, t.command
+            )?;
+        }
+    }
+    if let Some(th) = r.flag_threshold_m {
+        writeln!(out, "\nflag: ensemble spread > {th:.3} m")?;
+        let mut rows: Vec<(String, FlagCounts)> = Vec::new();
+        if let Some(c) = &r.calibration {
+            rows.push(("validation folds (chose it)".into(), c.validation));
+        }
+        rows.extend(r.flags.iter().cloned());
+        for (name, c) in rows {
+            writeln!(
+                out,
+                "  {name}: of {} decoding > {BAD_ERROR_M} m off, {} flagged; of {} decoding well, {} flagged",
+                c.bad, c.bad_flagged, c.good, c.good_flagged
             )?;
         }
     }

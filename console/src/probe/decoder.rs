@@ -45,6 +45,23 @@ pub struct Manifest {
     pub train_tasks: usize,
 }
 
+impl Manifest {
+    /// For an ensemble that is scored but never saved (validation folds, benchmarks).
+    pub fn unsaved(dim: usize, trained_on: &str) -> Self {
+        Self {
+            format: 1,
+            embedding_key: String::new(),
+            model_id: String::new(),
+            dim,
+            seeds: Vec::new(),
+            lr: 0.0,
+            epochs: 0,
+            trained_on: trained_on.into(),
+            train_tasks: 0,
+        }
+    }
+}
+
 /// Manifest file name in a probe directory.
 pub const MANIFEST: &str = "probe.json";
 

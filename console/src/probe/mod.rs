@@ -4,6 +4,7 @@
 //! before anything moves. Training and inference run in the encoder plugin (candle); this
 //! side holds the data, the ensemble over seeds, scoring and validation.
 
+mod confidence;
 mod decoder;
 mod error;
 mod locator;
@@ -11,6 +12,9 @@ mod scoring;
 mod settings;
 mod validation;
 
+pub use confidence::{
+    calibrate, choose_threshold, Calibration, FlagCounts, BAD_ERROR_M, CONFIDENCE_FILE,
+};
 pub use decoder::{combine, distance, GoalData, GoalDecoder, GoalEstimate, Manifest, MANIFEST};
 pub use error::ProbeError;
 pub use locator::{default_probe_dir, SentenceLocator};

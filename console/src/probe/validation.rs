@@ -284,24 +284,9 @@ fn fit_fold(
         &[seed],
         GoalData { dim: d.dim, x: &d.train_x, goals: &d.train_goals },
         Some(GoalData { dim: d.dim, x: &d.val_x, goals: &d.val_goals }),
-        blank_manifest(),
+        Manifest::unsaved(d.dim, "validation fold"),
     )?;
     serde_json::from_str(&reports[0]).map_err(|e| ProbeError::Plugin(format!("probe report: {e}")))
-}
-
-/// A manifest for fold models that are never saved.
-fn blank_manifest() -> Manifest {
-    Manifest {
-        format: 1,
-        embedding_key: String::new(),
-        model_id: String::new(),
-        dim: 0,
-        seeds: Vec::new(),
-        lr: 0.0,
-        epochs: 0,
-        trained_on: "validation fold".into(),
-        train_tasks: 0,
-    }
 }
 
 #[cfg(test)]

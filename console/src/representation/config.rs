@@ -139,7 +139,11 @@ impl RepresentationConfig {
                 self.augment.fraction
             )));
         }
-        if self.decoder.seeds == 0 || self.decoder.epochs == 0 || !(self.decoder.lr > 0.0) {
+        if self.decoder.seeds == 0
+            || self.decoder.epochs == 0
+            || self.decoder.lr.is_nan()
+            || self.decoder.lr <= 0.0
+        {
             return Err(RepresentationError::Config(
                 "decoder: seeds and epochs must be at least 1 and lr positive".into(),
             ));

@@ -6,12 +6,14 @@
 //! the training catalogue, saved beside what uses it and keyed by [`Representation::key`].
 
 mod augment;
+mod benchmark;
 mod config;
 mod error;
 mod post;
 mod stage;
 
 pub use augment::{augment, Augment, Vocabulary};
+pub use benchmark::{run_variant, BenchmarkConfig, Split, Variant, VariantResult, VariantsFile};
 pub use config::{AugmentConfig, DecoderConfig, EncoderSettings, Output, RepresentationConfig};
 pub use error::RepresentationError;
 pub use post::{Affine, PostConfig};

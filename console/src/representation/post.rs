@@ -118,7 +118,7 @@ impl Affine {
 
     /// Apply to `x` (`[n, dim]`).
     pub fn apply(&self, x: &[f32]) -> Result<Vec<f32>, RepresentationError> {
-        if x.len() % self.dim.max(1) != 0 {
+        if !x.len().is_multiple_of(self.dim.max(1)) {
             return Err(RepresentationError::Dim { expected: self.dim, got: x.len() });
         }
         Ok(x.chunks_exact(self.dim)

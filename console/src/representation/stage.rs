@@ -153,7 +153,7 @@ impl Representation {
     /// Map `x` (`[n, input_dim]`) to `[n, dim]`.
     pub fn apply(&mut self, x: &[f32]) -> Result<Vec<f32>, RepresentationError> {
         let d = self.input_dim();
-        if x.len() % d != 0 {
+        if !x.len().is_multiple_of(d) {
             return Err(RepresentationError::Dim { expected: d, got: x.len() });
         }
         let mapped = self.saved.post.apply(x)?;

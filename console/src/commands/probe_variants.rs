@@ -1,0 +1,104 @@
+//! `murmur probe --variants FILE`: the representation variant benchmark, printed as a
+//! markdown table (or JSON): validation (chooses lr, epochs), then train / test / paraphrase
+//! mean goal error over the seed ensemble's members (mean ± std over seeds).
+
+use std::io::Write;
+use std::path::Path;
+
+use murmur_policy_api::PluginKind;
+use serde::Serialize;
+
+use crate::embedding::{TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
+use crate::plugins::Registry;
+use crate::representation::{run_variant, Split, VariantResult, VariantsFile};
+use crate::tasks::{load_tsv, Catalogue};
+
+#[derive(Serialize)]
+struct Report<'a> {
+    variants_file: String,
+    benchmark: &'a crate::representation::BenchmarkConfig,
+    results: Vec<VariantResult>,
+}
+
+/// Run every variant of `file` and print the table.
+pub fn run(
+    file: &Path,
+    args: &super::probe::Args,
+    cat: &Catalogue,
+    registry: &Registry,
+) -> anyhow::Result<()> {
+    let vf = VariantsFile::load(file)?;
+    let lib = registry.load(PluginKind::Encoder, DEFAULT_ENCODER_PLUGIN)?;
+    let para_path = args.tasks.clone().or_else(|| vf.benchmark.paraphrases.clone());
+    let extra: Vec<Split> = match &para_path {
+        Some(p) => vec![Split { name: "paraphrases".into(), tasks: load_tsv(p)? }],
+        None => Vec::new(),
+    };
+    let mut results = Vec::new();
+    for v in &vf.variants {
+        let opts = v.representation.embedder_options(args.model.clone());
+        let mut embedder = TaskEmbedder::open_with(registry, &opts)?;
+        eprintln!("murmur: variant {} ...", v.name);
+        let r = run_variant(&lib, cat, &vf.benchmark, v, &mut embedder, &extra)?;
+        for w in embedder.take_warnings() {
+            eprintln!("murmur: warning: {w}");
+        }
+        eprintln!("murmur: variant {} done in {:.0} s", v.name, r.seconds);
+        results.push(r);
+    }
+    let report =
+        Report { variants_file: file.display().to_string(), benchmark: &vf.benchmark, results };
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        print_table(&mut out, &report)?;
+    }
+    Ok(())
+}
+
+fn print_table(out: &mut impl Write, r: &Report<'_>) -> std::io::Result<()> {
+    let b = r.benchmark;
+    writeln!(
+        out,
+        "Mean goal error (m), mean ± std over {} seeds; validation = mean of the template and \
+         location fold families (seed 0), which chose lr and epochs.\n",
+        b.seeds
+    )?;
+    writeln!(
+        out,
+        "| variant | aug rows | lr | epochs | val | val template | val location | train | test | paraphrases |"
+    )?;
+    writeln!(out, "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")?;
+    for v in &r.results {
+        let fam = |name: &str| {
+            v.validation
+                .best_per_family
+                .iter()
+                .find(|(f, _)| f == name)
+                .map_or("-".to_string(), |(_, m)| format!("{m:.3}"))
+        };
+        let split = |name: &str| {
+            v.splits
+                .iter()
+                .find(|s| s.name == name)
+                .map_or("-".to_string(), |s| format!("{:.3} ± {:.3}", s.mean_m, s.std_m))
+        };
+        writeln!(
+            out,
+            "| {} | {} | {:e} | {} | {:.3} | {} | {} | {} | {} | {} |",
+            v.name,
+            v.augmented_rows,
+            v.validation.best_lr,
+            v.validation.best_epochs,
+            v.validation.best_val_m,
+            fam("template"),
+            fam("location"),
+            split("train"),
+            split("test"),
+            split("paraphrases")
+        )?;
+    }
+    Ok(())
+}

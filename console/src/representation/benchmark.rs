@@ -1,0 +1,243 @@
+//! The variant benchmark behind `murmur probe --variants FILE`: for each named
+//! representation, choose lr and epochs on validation folds of the training tasks (both
+//! families; augmentation and post-processing fitted on each fold's own training rows
+//! only), then train the seed ensemble on the whole training split and score train,
+//! validation, test and a paraphrase file. The test tasks and paraphrases are only scored.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use murmur_policy_api::host::PluginLibrary;
+use serde::{Deserialize, Serialize};
+
+use super::augment::{augment, Vocabulary};
+use super::config::RepresentationConfig;
+use super::post::Affine;
+use super::RepresentationError;
+use crate::embedding::TaskEmbedder;
+use crate::probe::{
+    fold_families, score, select_rows, validate_families, FoldData, GoalData, GoalDecoder,
+    Manifest, ProbeError, ProbeSettings, SplitScore, Validation,
+};
+use crate::tasks::{Catalogue, Task};
+
+/// The `[benchmark]` table: how much work each variant gets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BenchmarkConfig {
+    /// Ensemble members (seeds 0..N) trained on the whole training split per variant.
+    #[serde(default = "three")]
+    pub seeds: usize,
+    /// Learning rates validation chooses from.
+    #[serde(default = "default_lrs")]
+    pub lrs: Vec<f64>,
+    /// Longest schedule validation tries (epochs, sampled every `eval_every`).
+    #[serde(default = "default_max_epochs")]
+    pub max_epochs: usize,
+    /// Validation sampling interval, epochs.
+    #[serde(default = "ten")]
+    pub eval_every: usize,
+    /// Leave-one-template-out folds merged into this many (0 = one per template).
+    #[serde(default)]
+    pub template_folds: usize,
+    /// Leave-one-location-out folds merged into this many (0 = one per location phrase).
+    #[serde(default)]
+    pub location_folds: usize,
+    /// Paraphrase file (TSV, relative to the variants file), reported only.
+    #[serde(default)]
+    pub paraphrases: Option<PathBuf>,
+}
+
+fn three() -> usize {
+    3
+}
+fn ten() -> usize {
+    10
+}
+fn default_lrs() -> Vec<f64> {
+    vec![1e-3, 3e-3]
+}
+fn default_max_epochs() -> usize {
+    300
+}
+
+impl Default for BenchmarkConfig {
+    fn default() -> Self {
+        Self {
+            seeds: 3,
+            lrs: default_lrs(),
+            max_epochs: default_max_epochs(),
+            eval_every: 10,
+            template_folds: 0,
+            location_folds: 0,
+            paraphrases: None,
+        }
+    }
+}
+
+/// One named variant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    /// Name in the table.
+    pub name: String,
+    /// Overrides `benchmark.max_epochs` (augmented variants have more rows per epoch).
+    #[serde(default)]
+    pub max_epochs: Option<usize>,
+    /// The representation.
+    #[serde(default)]
+    pub representation: RepresentationConfig,
+}
+
+/// A variants file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariantsFile {
+    /// Work per variant.
+    #[serde(default)]
+    pub benchmark: BenchmarkConfig,
+    /// The variants, in table order.
+    #[serde(rename = "variant")]
+    pub variants: Vec<Variant>,
+}
+
+impl VariantsFile {
+    /// Read and check `path`; the paraphrase path becomes relative to the file's directory.
+    pub fn load(path: &Path) -> Result<Self, RepresentationError> {
+        let bad = |msg: String| RepresentationError::File { path: path.to_path_buf(), msg };
+        let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let mut f: Self = toml::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        let b = &f.benchmark;
+        if f.variants.is_empty() || b.seeds == 0 || b.lrs.is_empty() || b.max_epochs == 0 {
+            return Err(bad(
+                "needs at least one [[variant]], seeds >= 1, lrs and max_epochs".into()
+            ));
+        }
+        for v in &f.variants {
+            v.representation.check().map_err(|e| bad(format!("variant {}: {e}", v.name)))?;
+        }
+        if let Some(p) = &f.benchmark.paraphrases {
+            let base = path.parent().unwrap_or(Path::new("."));
+            f.benchmark.paraphrases = Some(base.join(p));
+        }
+        Ok(f)
+    }
+}
+
+/// A variant's scores.
+#[derive(Debug, Clone, Serialize)]
+pub struct VariantResult {
+    /// Variant name.
+    pub name: String,
+    /// Its representation.
+    pub representation: RepresentationConfig,
+    /// Augmented rows added to the full training split.
+    pub augmented_rows: usize,
+    /// The validation sweep (chooses lr, epochs).
+    pub validation: Validation,
+    /// train (the 396 catalogue tasks), test, paraphrases.
+    pub splits: Vec<SplitScore>,
+    /// Wall time, seconds.
+    pub seconds: f64,
+}
+
+/// Already-embedded evaluation splits (plain encoder vectors).
+pub struct Split {
+    /// `train`, `test`, `paraphrases`.
+    pub name: String,
+    /// Its tasks.
+    pub tasks: Vec<Task>,
+}
+
+fn embed_tasks(embedder: &mut TaskEmbedder, tasks: &[Task]) -> Result<Vec<f32>, ProbeError> {
+    let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
+    Ok(embedder.embed_checked(&texts)?.concat())
+}
+
+fn rep_err(e: RepresentationError) -> ProbeError {
+    ProbeError::Invalid(e.to_string())
+}
+
+/// Training rows `rows` plus the augmentation from their own vocabulary, embedded.
+fn training_rows(
+    cat: &Catalogue,
+    rep: &RepresentationConfig,
+    embedder: &mut TaskEmbedder,
+    train_x: &[f32],
+    rows: &[usize],
+) -> Result<(Vec<f32>, Vec<[f64; 2]>), ProbeError> {
+    let dim = embedder.dim();
+    let aug =
+        augment(cat, &Vocabulary::of_rows(cat, rows), &rep.augment.kinds, rep.augment.fraction);
+    let mut x = select_rows(train_x, dim, rows);
+    x.extend(embed_tasks(embedder, &aug)?);
+    let mut goals: Vec<[f64; 2]> = rows.iter().map(|&i| cat.train()[i].goal).collect();
+    goals.extend(aug.iter().map(|t| t.goal));
+    Ok((x, goals))
+}
+
+/// Run one variant. `embedder` must be opened with the variant's encoder settings;
+/// `extra` are splits scored after train and test (e.g. paraphrases).
+pub fn run_variant(
+    lib: &Arc<PluginLibrary>,
+    cat: &Catalogue,
+    bench: &BenchmarkConfig,
+    variant: &Variant,
+    embedder: &mut TaskEmbedder,
+    extra: &[Split],
+) -> Result<VariantResult, ProbeError> {
+    let started = std::time::Instant::now();
+    let rep = &variant.representation;
+    let dim = embedder.dim();
+    let train_x = embed_tasks(embedder, cat.train())?;
+    let families = fold_families(cat, Some(bench.template_folds), Some(bench.location_folds));
+    let settings = ProbeSettings {
+        epochs: variant.max_epochs.unwrap_or(bench.max_epochs),
+        eval_every: bench.eval_every,
+        ..Default::default()
+    };
+    let validation = validate_families(lib, &settings, &bench.lrs, &families, 0, &mut |fold| {
+        let (x, goals) = training_rows(cat, rep, embedder, &train_x, &fold.train)?;
+        let post = Affine::fit(&rep.post, &x, dim, &goals).map_err(rep_err)?;
+        Ok(FoldData {
+            dim,
+            train_x: post.apply(&x).map_err(rep_err)?,
+            train_goals: goals,
+            val_x: post.apply(&select_rows(&train_x, dim, &fold.val)).map_err(rep_err)?,
+            val_goals: fold.val.iter().map(|&i| cat.train()[i].goal).collect(),
+        })
+    })?;
+    let all: Vec<usize> = (0..cat.train().len()).collect();
+    let (x, goals) = training_rows(cat, rep, embedder, &train_x, &all)?;
+    let post = Affine::fit(&rep.post, &x, dim, &goals).map_err(rep_err)?;
+    let chosen =
+        ProbeSettings { lr: validation.best_lr, epochs: validation.best_epochs, ..settings };
+    let seeds: Vec<u64> = (0..bench.seeds as u64).collect();
+    let mapped = post.apply(&x).map_err(rep_err)?;
+    let (mut decoder, _) = GoalDecoder::fit(
+        lib,
+        &chosen,
+        &seeds,
+        GoalData { dim, x: &mapped, goals: &goals },
+        None,
+        Manifest::unsaved(dim, "variant benchmark"),
+    )?;
+    let mut splits = Vec::new();
+    let named = [("train", cat.train()), ("test", cat.test())];
+    let all_splits = named
+        .iter()
+        .map(|(n, t)| (n.to_string(), *t))
+        .chain(extra.iter().map(|s| (s.name.clone(), s.tasks.as_slice())));
+    for (name, tasks) in all_splits {
+        let xs = post.apply(&embed_tasks(embedder, tasks)?).map_err(rep_err)?;
+        splits.push(score(&name, &mut decoder, tasks, &xs)?);
+    }
+    Ok(VariantResult {
+        name: variant.name.clone(),
+        representation: rep.clone(),
+        augmented_rows: goals.len() - cat.train().len(),
+        validation,
+        splits,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}

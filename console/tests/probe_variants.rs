@@ -1,0 +1,47 @@
+//! `murmur probe --variants` on a CI-sized file (tests/data/probe-variants-ci.toml): the real
+//! encoder and probe, both fold families, augmentation and post-processing per fold.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
+
+use std::process::Command;
+
+#[test]
+fn variant_benchmark_reports_every_split_per_variant() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/probe-variants-ci.toml");
+    let tmp = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_murmur"))
+        .args(["probe", "--variants", file, "--json"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "murmur probe --variants failed: {stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let results = v["results"].as_array().unwrap();
+    assert_eq!(results.len(), 2);
+    for r in results {
+        let names: Vec<&str> =
+            r["splits"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
+        assert_eq!(names, ["train", "test", "paraphrases"]);
+        let fams = r["validation"]["best_per_family"].as_array().unwrap();
+        assert_eq!(fams.len(), 2, "template and location families");
+        assert_eq!(r["validation"]["folds"].as_array().unwrap().len(), 4);
+        let train = r["splits"][0]["mean_m"].as_f64().unwrap();
+        let test = r["splits"][1]["mean_m"].as_f64().unwrap();
+        assert!(train < 0.3 && test.is_finite(), "{}: train {train}, test {test}", r["name"]);
+        assert_eq!(r["splits"][0]["per_seed_mean_m"].as_array().unwrap().len(), 2);
+    }
+    assert_eq!(results[0]["augmented_rows"], 0);
+    assert!(results[1]["augmented_rows"].as_u64().unwrap() > 50);
+    // Bad file: a clear error naming it.
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(&bad, "[[variant]]\nname = \"x\"\ncolour = 1\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_murmur"))
+        .args(["probe", "--variants", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("bad.toml") && stderr.contains("colour"),
+        "{stderr}"
+    );
+}

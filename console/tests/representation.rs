@@ -1,0 +1,90 @@
+//! The representation stage on the real catalogue and the real MiniLM through the real
+//! `bert` plugin: fit, apply, save/load round trips, the goal output, and bad input.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
+
+use std::sync::Arc;
+
+use murmur_console::embedding::TaskEmbedder;
+use murmur_console::plugins::Registry;
+use murmur_console::representation::{Representation, RepresentationConfig, STAGE_FILE};
+use murmur_console::tasks::Catalogue;
+use murmur_policy_api::host::PluginLibrary;
+use murmur_policy_api::PluginKind;
+
+const SENTENCES: [&str; 3] =
+    ["Agent, navigate to the west edge", "Agent, go to the upper left corner", "hello"];
+
+fn open(cfg: &RepresentationConfig, cache: &std::path::Path) -> (TaskEmbedder, Arc<PluginLibrary>) {
+    let registry = Registry::scan(&[]);
+    let mut opts = cfg.embedder_options(None);
+    opts.cache_dir = Some(cache.to_path_buf());
+    let embedder = TaskEmbedder::open_with(&registry, &opts).unwrap_or_else(|e| {
+        panic!("{e} (needs `scripts/setup` and `cargo build -p murmur-encoder`)")
+    });
+    (embedder, registry.load(PluginKind::Encoder, "bert").unwrap())
+}
+
+#[test]
+fn vector_stage_fits_applies_and_round_trips() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = RepresentationConfig::parse(
+        "[augment]\nkinds = [\"location\"]\n[post]\ncenter = true\nremove_within_goal = 3\n",
+    )
+    .unwrap();
+    let (mut emb, lib) = open(&cfg, tmp.path());
+    let cat = Catalogue::builtin();
+    let mut rep = Representation::fit(&cfg, &cat, &mut emb, &lib).unwrap();
+    assert_eq!((rep.input_dim(), rep.dim()), (384, 384));
+    let x = emb.embed(&SENTENCES).unwrap().concat();
+    let y = rep.apply(&x).unwrap();
+    assert_eq!(y.len(), 3 * 384);
+    assert_ne!(x, y, "centering and projection change the vectors");
+    let dir = tmp.path().join("stage");
+    rep.save(&dir).unwrap();
+    let mut back = Representation::load(&dir, &lib).unwrap();
+    assert_eq!(back.key(), rep.key());
+    assert_eq!(back.apply(&x).unwrap(), y);
+    // Another setting, another key.
+    let mut other = cfg.clone();
+    other.post.remove_within_goal = 2;
+    assert_ne!(other.key(emb.info().cache_key.as_str(), cat.source()), rep.key());
+    // Wrong width.
+    let e = rep.apply(&x[..100]).unwrap_err().to_string();
+    assert!(e.contains("width 384"), "{e}");
+    // A corrupt file names itself.
+    std::fs::write(dir.join(STAGE_FILE), "{ not json").unwrap();
+    let e = Representation::load(&dir, &lib).unwrap_err().to_string();
+    assert!(e.contains(STAGE_FILE) && e.contains("fit again"), "{e}");
+    let e = Representation::load(&tmp.path().join("nowhere"), &lib).unwrap_err().to_string();
+    assert!(e.contains("nowhere") && e.contains("fit the representation first"), "{e}");
+}
+
+#[test]
+fn goal_stage_outputs_the_decoded_goal_and_spread() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = RepresentationConfig::parse(
+        "output = \"goal\"\n[decoder]\nlr = 3e-3\nepochs = 60\nseeds = 2\n",
+    )
+    .unwrap();
+    let (mut emb, lib) = open(&cfg, tmp.path());
+    let mut rep = Representation::fit(&cfg, &Catalogue::builtin(), &mut emb, &lib).unwrap();
+    assert_eq!(rep.dim(), 3);
+    let x = emb.embed(&SENTENCES[..1]).unwrap().concat();
+    let y = rep.apply(&x).unwrap();
+    let err = (f64::from(y[0]) - 0.0).hypot(f64::from(y[1]) + 1.1);
+    assert!(err < 0.3, "a training sentence decodes near its goal: {y:?}");
+    assert!(y[2] >= 0.0, "spread is a distance");
+    let dir = tmp.path().join("goal-stage");
+    rep.save(&dir).unwrap();
+    let mut back = Representation::load(&dir, &lib).unwrap();
+    assert_eq!(back.apply(&x).unwrap(), y);
+    // The decoder belongs to its stage: a stage file from another fit is refused.
+    let mut cfg2 = cfg.clone();
+    cfg2.decoder.epochs = 5;
+    let other = Representation::fit(&cfg2, &Catalogue::builtin(), &mut emb, &lib).unwrap();
+    let dir2 = tmp.path().join("other");
+    other.save(&dir2).unwrap();
+    std::fs::copy(dir2.join(STAGE_FILE), dir.join(STAGE_FILE)).unwrap();
+    let e = Representation::load(&dir, &lib).unwrap_err().to_string();
+    assert!(e.contains("another stage"), "{e}");
+}
