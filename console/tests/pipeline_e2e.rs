@@ -61,20 +61,48 @@ fn collect(dir: &Path, minutes: &str) -> PathBuf {
     data
 }
 
-/// configs/ci.toml, shrunk for the mechanics tests (learning is not the point there).
-fn tiny_config(dir: &Path, updates: u64) -> PathBuf {
-    let text = std::fs::read_to_string(repo().join("configs/ci.toml")).unwrap();
-    let text = text
-        .replace("hidden = 128", "hidden = 32")
-        .replace("size = 64", "size = 16")
-        .replace("updates = 3000", &format!("updates = {updates}"))
-        .replace("checkpoint_every = 500", "checkpoint_every = 100")
-        .replace("eval_every = 1000", "eval_every = 0")
-        .replace("episodes = 10", "episodes = 2")
-        .replace("log_every = 50", "log_every = 10");
-    let path = dir.join("tiny.toml");
+/// `text` with the first `key = ...` line set to `key = value` (the key must be there).
+fn set(text: &str, key: &str, value: &str) -> String {
+    let prefix = format!("{key} = ");
+    let at = text.lines().position(|l| l.starts_with(&prefix)).unwrap_or_else(|| {
+        panic!("configs/ci.toml has no `{key} = ` line");
+    });
+    let lines: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| if i == at { format!("{prefix}{value}") } else { l.to_string() })
+        .collect();
+    lines.join("\n") + "\n"
+}
+
+/// configs/ci.toml with `changes` applied, written into `dir/name`.
+fn ci_config(dir: &Path, name: &str, changes: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(repo().join("configs/ci.toml")).unwrap();
+    for (k, v) in changes {
+        text = set(&text, k, v);
+    }
+    let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
     path
+}
+
+/// configs/ci.toml, shrunk for the mechanics tests (learning is not the point there).
+fn tiny_config(dir: &Path, updates: u64) -> PathBuf {
+    let updates = updates.to_string();
+    ci_config(
+        dir,
+        "tiny.toml",
+        &[
+            ("hidden", "32"),
+            ("size", "16"),
+            ("updates", &updates),
+            ("decay_until", "0"),
+            ("checkpoint_every", "100"),
+            ("eval_every", "0"),
+            ("episodes", "2"),
+            ("log_every", "10"),
+        ],
+    )
 }
 
 fn records(run: &Path) -> Vec<serde_json::Value> {
@@ -101,10 +129,11 @@ fn score(run: &Path, extra: &[&str]) -> (f64, f64, String) {
     (train["success_rate"].as_f64().unwrap(), train["final_distance"].as_f64().unwrap(), json)
 }
 
-/// The learning gate. The target is >= 90% success on train tasks; measured with this
-/// config it is ~35-40% (docs/pipeline.md), so the gate asserts what is achieved and proves
-/// learning against the untrained network of the same config, rather than a target it misses.
-const MIN_SUCCESS: &str = "0.2";
+/// The learning gate. The target is >= 90% success on train tasks (3 agents); with
+/// this config it measures 88-94% over 50 episodes on three datasets and seeds
+/// (docs/pipeline.md). The gate sits below that so a 20-episode score of another seed's run
+/// does not flake, and the run must also beat the untrained network of the same config.
+const MIN_SUCCESS: &str = "0.8";
 
 #[test]
 fn collect_train_eval_learns_the_ci_target() {
@@ -112,9 +141,8 @@ fn collect_train_eval_learns_the_ci_target() {
     let dir = tempfile::tempdir().unwrap();
     let data = collect(dir.path(), "20");
     let cfg = repo().join("configs/ci.toml");
-    let untrained_cfg = dir.path().join("untrained.toml");
-    let text = std::fs::read_to_string(&cfg).unwrap();
-    std::fs::write(&untrained_cfg, text.replace("updates = 3000", "updates = 1")).unwrap();
+    let untrained_cfg =
+        ci_config(dir.path(), "untrained.toml", &[("updates", "1"), ("decay_until", "0")]);
     let untrained = dir.path().join("untrained");
     ok(&[
         "train",
@@ -278,4 +306,47 @@ fn bad_input_is_refused_with_the_file_named_and_nothing_overwritten() {
     std::fs::write(&state, st.replace("hidden = 32", "hidden = 16")).unwrap();
     let e = fails(&["eval", "--checkpoint", s(&ckpt), "--episodes", "1"]);
     assert!(e.contains("step-00000100"), "{e}");
+}
+
+#[test]
+fn a_representation_stage_is_fitted_saved_with_the_checkpoint_and_reused() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let data = collect(dir.path(), "5");
+    let tiny = std::fs::read_to_string(tiny_config(dir.path(), 100)).unwrap();
+    let stage = "\n[tasks.representation]\noutput = \"goal\"\ndecoder = { lr = 3e-3, epochs = 20, seeds = 2 }\n";
+    // The policy must be told the stage's width: a 384-wide model is refused, naming the key.
+    let wrong = dir.path().join("wrong.toml");
+    std::fs::write(&wrong, format!("{tiny}{stage}")).unwrap();
+    let run = dir.path().join("run");
+    let e = fails(&["train", "--config", s(&wrong), "--dataset", s(&data), "--out", s(&run)]);
+    assert!(e.contains("task_dim") && e.contains("3"), "{e}");
+    assert!(!run.exists());
+
+    let cfg = dir.path().join("goal.toml");
+    std::fs::write(&cfg, format!("{}{stage}", set(&tiny, "task_dim", "3"))).unwrap();
+    ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"]);
+    let ckpt = run.join("checkpoints/step-00000100");
+    let saved = ckpt.join("representation/representation.json");
+    assert!(saved.is_file(), "the fitted stage is saved beside the checkpoint");
+    assert!(ckpt.join("representation/decoder/probe.json").is_file());
+    // Evaluation reuses it (a sentence of one's own goes through the same stage).
+    let tsv = dir.path().join("mine.tsv");
+    std::fs::write(&tsv, "Agent, please drive to the top right corner\t1.1\t1.1\n").unwrap();
+    let out = ok(&[
+        "eval",
+        "--checkpoint",
+        s(&run),
+        "--tasks",
+        s(&tsv),
+        "--agents",
+        "1",
+        "--episodes",
+        "1",
+    ]);
+    assert!(out.contains("mine"), "{out}");
+    // A stage that does not load is an error naming its file, not a silent refit.
+    std::fs::write(&saved, "{ not json").unwrap();
+    let e = fails(&["eval", "--checkpoint", s(&run), "--episodes", "1"]);
+    assert!(e.contains("representation.json"), "{e}");
 }

@@ -107,23 +107,22 @@ fn splits(
     cfg: &crate::training::TrainConfig,
     state: &TrainState,
 ) -> anyhow::Result<Vec<Split>> {
-    if let Some(file) = &args.tasks {
-        let tasks = crate::tasks::load_tsv(file)?;
-        let mut embedder =
-            crate::embedding::TaskEmbedder::open(registry, cfg.tasks.model_dir.as_deref())?;
-        check_encoder(&embedder, state)?;
-        let (mut table, commands) = crate::training::setup_table(&mut embedder, &tasks)?;
-        crate::training::load_task_transform(&args.checkpoint_dir()?)?.apply_table(&mut table);
-        let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
-        return Ok(vec![(name, table, commands)]);
-    }
-    let t = task_tables(registry, &cfg.tasks)?;
+    let dir = args.checkpoint_dir()?;
+    let t = task_tables(registry, &cfg.tasks, Some(&dir))?;
     if t.encoder_id != state.encoder_id {
         anyhow::bail!(
             "the checkpoint was trained with another sentence encoder (id {}), this one is {}",
             state.encoder_id,
             t.encoder_id
         );
+    }
+    if let Some(file) = &args.tasks {
+        let tasks = crate::tasks::load_tsv(file)?;
+        let mut encoder = t.encoder;
+        let (mut table, commands) = encoder.table(&tasks)?;
+        crate::training::load_task_transform(&dir)?.apply_table(&mut table);
+        let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
+        return Ok(vec![(name, table, commands)]);
     }
     Ok(vec![("train".into(), t.train, t.train_commands), ("test".into(), t.test, t.test_commands)])
 }
@@ -132,20 +131,6 @@ impl Args {
     fn checkpoint_dir(&self) -> anyhow::Result<PathBuf> {
         resolve_checkpoint(&self.checkpoint)
     }
-}
-
-fn check_encoder(
-    embedder: &crate::embedding::TaskEmbedder,
-    state: &TrainState,
-) -> anyhow::Result<()> {
-    if embedder.model_id() != state.encoder_id {
-        anyhow::bail!(
-            "the checkpoint was trained with another sentence encoder (id {}), this one is {}",
-            state.encoder_id,
-            embedder.model_id()
-        );
-    }
-    Ok(())
 }
 
 fn print(

@@ -10,6 +10,7 @@ use anyhow::Context;
 use murmur_policy_api::host::ModelInstance;
 use serde::{Deserialize, Serialize};
 
+use super::TaskEncoder;
 use crate::batch::TaskTransform;
 use crate::evaluation::LinearDynamics;
 
@@ -49,6 +50,7 @@ pub fn save_checkpoint(
     state: &TrainState,
     transition: &LinearDynamics,
     transform: &TaskTransform,
+    tasks: &TaskEncoder,
     keep: usize,
 ) -> anyhow::Result<PathBuf> {
     let root = out.join("checkpoints");
@@ -65,6 +67,7 @@ pub fn save_checkpoint(
         &serde_json::to_vec_pretty(transition)?,
     )?;
     crate::files::replace_named(&tmp.join(TASK_TRANSFORM_FILE), &serde_json::to_vec(transform)?)?;
+    tasks.save(&tmp)?;
     let dir = root.join(&name);
     if dir.exists() {
         std::fs::remove_dir_all(&dir).with_context(|| format!("replacing {}", dir.display()))?;

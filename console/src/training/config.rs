@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::{GoalDraw, SimKind};
+use crate::representation::RepresentationConfig;
 
 /// A whole training config.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,6 +58,11 @@ pub struct TasksConfig {
     /// Centre and scale task vectors by the training tasks' statistics (see
     /// `batch::TaskTransform`); default true.
     pub standardize: Option<bool>,
+    /// The task-representation stage between encoder and policy (encoder settings,
+    /// catalogue augmentation, post-processing, vector or decoded-goal output; see
+    /// `representation::RepresentationConfig` and docs/generalisation.md). Unset: the
+    /// encoder's sentence vector as it is.
+    pub representation: Option<RepresentationConfig>,
 }
 
 /// `[batch]`.

@@ -16,4 +16,7 @@ pub use config::{
 };
 pub use metrics::{read as read_metrics, MetricsLog};
 pub use run::{train, TrainOptions, TrainSummary};
-pub use setup::{eval_settings, robot_config_for, table as setup_table, task_tables, TaskTables};
+pub use setup::{
+    catalogue, eval_settings, robot_config_for, table as setup_table, task_tables, TaskEncoder,
+    TaskTables, REPRESENTATION_DIR,
+};

@@ -150,7 +150,8 @@ fn prepare(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<Prepared>
         .map_err(|e| anyhow::anyhow!("[model] in {}: {e}", opts.config.display()))?;
     let describe: Value =
         serde_json::from_str(&model.describe()?).context("the model's describe()")?;
-    let tables = task_tables(registry, &cfg.tasks)?;
+    // On resume the stage comes from the checkpoint, so the policy keeps its task vectors.
+    let tables = task_tables(registry, &cfg.tasks, prior.as_deref())?;
     check_dims(&describe, tables.train.dim, &opts.config)?;
     let robot = robot_config_for(&cfg.eval, Some(&dataset))?;
     let transition = LinearDynamics::fit(&dataset.rows, robot.arena.half() - robot.radius)
@@ -296,7 +297,16 @@ fn checkpoint(p: &Prepared, out: &Path) -> anyhow::Result<PathBuf> {
         config_toml: p.cfg.to_toml()?,
         model: p.describe.clone(),
     };
-    save_checkpoint(out, &p.model, &state, &p.transition, &p.tables.transform, p.cfg.schedule.keep)
+    let t = &p.tables;
+    save_checkpoint(
+        out,
+        &p.model,
+        &state,
+        &p.transition,
+        &t.transform,
+        &t.encoder,
+        p.cfg.schedule.keep,
+    )
 }
 
 /// Learning curves into `out/plots` (a failure to plot is reported, not fatal).

@@ -1,20 +1,24 @@
 //! What training and evaluation share: task tables (sentences through the encoder), the robot
 //! model for evaluation and the evaluation settings.
 
+use std::path::Path;
+
 use anyhow::Context;
+use murmur_policy_api::PluginKind;
 use murmur_robot_model::RobotConfig;
 
 use super::{EvalConfig, TasksConfig};
 use crate::batch::{TaskTable, TaskTransform};
 use crate::collect::load_robot_config;
 use crate::dataset::Dataset;
-use crate::embedding::TaskEmbedder;
+use crate::embedding::{TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
 use crate::evaluation::EvalSettings;
 use crate::plugins::Registry;
+use crate::representation::{Representation, STAGE_FILE};
 use crate::tasks::{Catalogue, Task};
 
 /// Train and test tasks with their vectors.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct TaskTables {
     /// Training tasks.
     pub train: TaskTable,
@@ -28,10 +32,85 @@ pub struct TaskTables {
     pub encoder_id: String,
     /// The standardisation applied to both tables (saved with checkpoints).
     pub transform: TaskTransform,
+    /// What turns any further sentence into a task vector the same way.
+    pub encoder: TaskEncoder,
 }
 
-/// Embed the catalogue's train and test tasks.
-pub fn task_tables(registry: &Registry, cfg: &TasksConfig) -> anyhow::Result<TaskTables> {
+/// Sentences to policy task vectors: the sentence encoder, then the representation stage
+/// when the config has one. Training, evaluation and the console share it, so a sentence
+/// means the same vector everywhere.
+#[derive(Debug)]
+pub struct TaskEncoder {
+    embedder: TaskEmbedder,
+    stage: Option<Representation>,
+}
+
+/// Sub-directory of a checkpoint holding the fitted representation stage.
+pub const REPRESENTATION_DIR: &str = "representation";
+
+impl TaskEncoder {
+    /// Open the encoder `cfg` names. With a representation stage: load it from `saved` (a
+    /// checkpoint's `representation/`) when that exists, else fit it on `cat`'s training split.
+    pub fn open(
+        registry: &Registry,
+        cfg: &TasksConfig,
+        cat: &Catalogue,
+        saved: Option<&Path>,
+    ) -> anyhow::Result<Self> {
+        let Some(rep) = &cfg.representation else {
+            let embedder = TaskEmbedder::open(registry, cfg.model_dir.as_deref())?;
+            return Ok(Self { embedder, stage: None });
+        };
+        let mut embedder =
+            TaskEmbedder::open_with(registry, &rep.embedder_options(cfg.model_dir.clone()))?;
+        let lib = registry.load(PluginKind::Encoder, DEFAULT_ENCODER_PLUGIN)?;
+        let stage = match saved.filter(|d| d.join(STAGE_FILE).is_file()) {
+            Some(dir) => {
+                let stage = Representation::load(dir, &lib)?;
+                if stage.config() != rep {
+                    anyhow::bail!(
+                        "{} was fitted with other [tasks.representation] settings than the config's",
+                        dir.display()
+                    );
+                }
+                stage
+            }
+            None => Representation::fit(rep, cat, &mut embedder, &lib)
+                .context("fitting the task representation on the training tasks")?,
+        };
+        Ok(Self { embedder, stage: Some(stage) })
+    }
+
+    /// The encoder's content hash.
+    pub fn model_id(&self) -> &str {
+        self.embedder.model_id()
+    }
+
+    /// The fitted stage, if any (saved beside checkpoints).
+    pub fn stage(&self) -> Option<&Representation> {
+        self.stage.as_ref()
+    }
+
+    /// Encode `tasks` into a table (and their sentences).
+    pub fn table(&mut self, tasks: &[Task]) -> anyhow::Result<(TaskTable, Vec<String>)> {
+        let (table, commands) = table(&mut self.embedder, tasks)?;
+        let Some(stage) = &mut self.stage else { return Ok((table, commands)) };
+        let x = stage.apply(&table.vectors).context("the task representation")?;
+        let vectors: Vec<Vec<f32>> = x.chunks(stage.dim()).map(<[f32]>::to_vec).collect();
+        Ok((TaskTable::new(&vectors, table.goals)?, commands))
+    }
+
+    /// Save the stage (if any) into `dir/representation`.
+    pub fn save(&self, dir: &Path) -> anyhow::Result<()> {
+        if let Some(stage) = &self.stage {
+            stage.save(&dir.join(REPRESENTATION_DIR))?;
+        }
+        Ok(())
+    }
+}
+
+/// The catalogue `cfg` names.
+pub fn catalogue(cfg: &TasksConfig) -> anyhow::Result<Catalogue> {
     let mut cat = match &cfg.catalogue {
         Some(dir) => Catalogue::from_dir(dir)?,
         None => Catalogue::builtin(),
@@ -39,9 +118,21 @@ pub fn task_tables(registry: &Registry, cfg: &TasksConfig) -> anyhow::Result<Tas
     if let Some(k) = cfg.goal_offset {
         cat = cat.with_goal_offset(k)?;
     }
-    let mut embedder = TaskEmbedder::open(registry, cfg.model_dir.as_deref())?;
-    let (mut train, train_commands) = table(&mut embedder, cat.train())?;
-    let (mut test, test_commands) = table(&mut embedder, cat.test())?;
+    Ok(cat)
+}
+
+/// Encode the catalogue's train and test tasks; a representation stage is loaded from
+/// `saved` (a checkpoint's directory) when it holds one, else fitted.
+pub fn task_tables(
+    registry: &Registry,
+    cfg: &TasksConfig,
+    saved: Option<&Path>,
+) -> anyhow::Result<TaskTables> {
+    let cat = catalogue(cfg)?;
+    let stage_dir = saved.map(|d| d.join(REPRESENTATION_DIR));
+    let mut encoder = TaskEncoder::open(registry, cfg, &cat, stage_dir.as_deref())?;
+    let (mut train, train_commands) = encoder.table(cat.train())?;
+    let (mut test, test_commands) = encoder.table(cat.test())?;
     let transform = if cfg.standardize.unwrap_or(true) {
         TaskTransform::fit(&train)
     } else {
@@ -49,8 +140,8 @@ pub fn task_tables(registry: &Registry, cfg: &TasksConfig) -> anyhow::Result<Tas
     };
     transform.apply_table(&mut train);
     transform.apply_table(&mut test);
-    let encoder_id = embedder.model_id().to_string();
-    Ok(TaskTables { train, train_commands, test, test_commands, encoder_id, transform })
+    let encoder_id = encoder.model_id().to_string();
+    Ok(TaskTables { train, train_commands, test, test_commands, encoder_id, transform, encoder })
 }
 
 /// Embed `tasks` into a table (and their sentences).
