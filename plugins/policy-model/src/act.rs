@@ -5,14 +5,42 @@
 
 use rayon::prelude::*;
 
+use crate::config::ActPrecision;
 use crate::ln_leaky::{forward_acc, Act, RowParams};
 use crate::matvec::{matmul_wt, F32Rows};
+use crate::matvec_bf16::{matmul_wt_bf16, Bf16Rows};
 use crate::network::GraphQ;
 
 /// Rows (batch x agents) up to which acting uses this path rather than candle's GEMM.
 pub const MAX_ROWS: usize = 32;
 
-/// One member's weights as flat row-major buffers.
+/// A block's `[H, H]` weight in the acting precision.
+#[derive(Debug, Clone)]
+enum BlockWeight {
+    /// Row-major f32.
+    F32(Vec<f32>),
+    /// bf16, packed for the bf16 kernel.
+    Bf16(Bf16Rows),
+}
+
+impl BlockWeight {
+    fn new(w: Vec<f32>, h: usize, precision: ActPrecision) -> Self {
+        match precision {
+            ActPrecision::F32 => Self::F32(w),
+            ActPrecision::Bf16 => Self::Bf16(Bf16Rows::pack(&w, h)),
+        }
+    }
+
+    /// `y = x W^T`.
+    fn apply(&self, x: &[f32], h: usize, y: &mut [f32]) {
+        match self {
+            Self::F32(w) => matmul_wt(x, &F32Rows { w, width: h }, y),
+            Self::Bf16(w) => matmul_wt_bf16(x, w, y),
+        }
+    }
+}
+
+/// One member's weights as flat row-major buffers (the blocks in the acting precision).
 #[derive(Debug, Clone)]
 struct Member {
     /// `[2H, obs_dim]`.
@@ -20,7 +48,7 @@ struct Member {
     /// `[3, H]`: bias, gamma, beta.
     pair_params: Vec<f32>,
     /// Per block: weight `[H, H]`, params `[3, H]`.
-    blocks: Vec<(Vec<f32>, Vec<f32>)>,
+    blocks: Vec<(BlockWeight, Vec<f32>)>,
     /// `[1 + actions, H]`.
     head_weight: Vec<f32>,
     /// `[1 + actions]`.
@@ -68,8 +96,9 @@ fn block_rows(x: &mut [f32], p: &[f32], h: usize, act: Act) {
 }
 
 impl Snapshot {
-    /// Copy the network's current weights.
-    pub fn of(net: &GraphQ) -> candle_core::Result<Self> {
+    /// Copy the network's current weights, the blocks (nearly all the bytes acting streams)
+    /// in `precision`.
+    pub fn of(net: &GraphQ, precision: ActPrecision) -> candle_core::Result<Self> {
         let (e, _, obs_dim) = net.pair_obs.dims3()?;
         let (_, a1, hidden) = net.head_weight.dims3()?;
         let members = (0..e)
@@ -87,7 +116,7 @@ impl Snapshot {
                         .iter()
                         .map(|b| {
                             Ok((
-                                flat(&b.weight.get(m)?)?,
+                                BlockWeight::new(flat(&b.weight.get(m)?)?, hidden, precision),
                                 params(&b.bias, &b.norm_weight, &b.norm_bias, m)?,
                             ))
                         })
@@ -144,7 +173,7 @@ impl Snapshot {
         let mut x = self.graph_layer(&p, &mem.pair_params, batch, agents);
         let mut y = vec![0f32; rows * h];
         for (wt, bp) in &mem.blocks {
-            matmul_wt(&x, &F32Rows { w: wt, width: h }, &mut y);
+            wt.apply(&x, h, &mut y);
             block_rows(&mut y, bp, h, self.act);
             std::mem::swap(&mut x, &mut y);
         }

@@ -15,6 +15,17 @@ pub enum LossKind {
     Mse,
 }
 
+/// Precision of the block weights on the acting path (training is always f32).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActPrecision {
+    /// The training weights as they are.
+    F32,
+    /// Weights and block inputs rounded to bf16, accumulated in f32: half the bytes per call
+    /// (acting is bound by streaming them); `vdpbf16ps` where the CPU has AVX-512 BF16.
+    Bf16,
+}
+
 /// Every knob of the graph Q network and its optimiser. Defaults are the paper's table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -60,6 +71,9 @@ pub struct ModelConfig {
     pub adam_eps: f64,
     /// LayerNorm epsilon.
     pub norm_eps: f32,
+    /// Precision of the acting path's block weights (`"f32"` or `"bf16"`); does not change
+    /// the trained weights, so checkpoints load whatever it is.
+    pub act_precision: ActPrecision,
 }
 
 impl Default for ModelConfig {
@@ -85,6 +99,7 @@ impl Default for ModelConfig {
             adam_beta2: 0.999,
             adam_eps: 1e-8,
             norm_eps: 1e-5,
+            act_precision: ActPrecision::Bf16,
         }
     }
 }
@@ -183,6 +198,12 @@ impl ModelConfig {
         // behaviour: compare against that default, so older checkpoints still load.
         let mut b = Self::default().to_json().as_object().cloned().unwrap_or_default();
         b.extend(given.iter().map(|(k, v)| (k.clone(), v.clone())));
+        // Keys that leave the weights alone: any value acts on the same checkpoint.
+        for k in RUNTIME_ONLY {
+            if let Some(v) = a.get(*k) {
+                b.insert((*k).into(), v.clone());
+            }
+        }
         let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
         keys.sort();
         keys.dedup();
@@ -199,6 +220,9 @@ impl ModelConfig {
         2 * self.hidden
     }
 }
+
+/// Config keys that change how the weights are used, not what they are.
+const RUNTIME_ONLY: &[&str] = &["act_precision"];
 
 fn show(v: Option<&serde_json::Value>) -> String {
     v.map_or_else(|| "absent".into(), |v| v.to_string())
@@ -241,6 +265,17 @@ mod tests {
         assert!(c.differences(&old).is_empty());
         let d = ModelConfig::parse("hidden = 64\nlr_final = 0.5\ndecay_until = 5000").expect("c");
         assert_eq!(d.differences(&old).len(), 2, "{:?}", d.differences(&old));
+    }
+
+    #[test]
+    fn act_precision_parses_and_does_not_block_checkpoints() {
+        let c = ModelConfig::parse("act_precision = \"f32\"").expect("config");
+        assert_eq!(c.act_precision, ActPrecision::F32);
+        let mut theirs = c.to_json();
+        theirs["act_precision"] = "bf16".into();
+        assert!(c.differences(&theirs).is_empty(), "{:?}", c.differences(&theirs));
+        let e = ModelConfig::parse("act_precision = \"f16\"").expect_err("unknown precision");
+        assert!(e.to_string().contains("f16"), "{e}");
     }
 
     #[test]

@@ -18,6 +18,7 @@ pub mod init;
 pub mod ln_leaky;
 pub mod loss;
 pub mod matvec;
+pub mod matvec_bf16;
 pub mod model;
 pub mod network;
 pub mod objective;

@@ -6,7 +6,7 @@
 /// Lanes per accumulator (one AVX-512 register).
 const LANES: usize = 16;
 /// Weight rows per register tile.
-const OUT_TILE: usize = 4;
+pub const OUT_TILE: usize = 4;
 /// Input rows per register tile at most: 4 x 5 accumulators + 4 weight vectors fit in the
 /// 32 vector registers.
 const ROW_TILE: usize = 5;
@@ -84,6 +84,19 @@ fn product<W: WeightRows>(x: &[f32], w: &W, y: &mut [f32], fused: bool) {
     let (inp, out) = (w.width(), w.rows());
     let rows: Vec<&[f32]> = x.chunks_exact(inp).collect();
     let mut scratch = vec![0f32; OUT_TILE * inp];
+    if inp < LANES {
+        // Narrower than a register (the observation product): the tiles would be all set-up
+        // and reduction, so plain dot products.
+        for o in (0..out).step_by(OUT_TILE) {
+            let wt = w.tile(o, &mut scratch);
+            for (r, xr) in rows.iter().enumerate() {
+                for (j, wr) in wt.iter().enumerate().take(out - o) {
+                    y[r * out + o + j] = wr.iter().zip(*xr).map(|(a, b)| a * b).sum();
+                }
+            }
+        }
+        return;
+    }
     for o in (0..out).step_by(OUT_TILE) {
         let wt = w.tile(o, &mut scratch);
         let mut r = 0;
@@ -156,14 +169,17 @@ mod tests {
 
     #[test]
     fn matches_naive_product_for_every_tile_shape() {
-        let (inp, out) = (37, 10);
-        let w: Vec<f32> = (0..out * inp).map(|i| ((i * 5 % 11) as f32 - 5.0) * 0.1).collect();
-        for rows in 1..=12 {
-            let x: Vec<f32> = (0..rows * inp).map(|i| ((i * 13 % 7) as f32 - 3.0) * 0.25).collect();
-            let mut y = vec![0.0; rows * out];
-            matmul_wt(&x, &F32Rows { w: &w, width: inp }, &mut y);
-            for (a, b) in y.iter().zip(naive(&x, &w, inp)) {
-                assert!((a - b).abs() < 1e-4, "{rows} rows: {a} vs {b}");
+        // 37 wide: register tiles plus a tail; 4 wide: the narrow path.
+        for (inp, out) in [(37, 10), (4, 10)] {
+            let w: Vec<f32> = (0..out * inp).map(|i| ((i * 5 % 11) as f32 - 5.0) * 0.1).collect();
+            for rows in 1..=12 {
+                let x: Vec<f32> =
+                    (0..rows * inp).map(|i| ((i * 13 % 7) as f32 - 3.0) * 0.25).collect();
+                let mut y = vec![0.0; rows * out];
+                matmul_wt(&x, &F32Rows { w: &w, width: inp }, &mut y);
+                for (a, b) in y.iter().zip(naive(&x, &w, inp)) {
+                    assert!((a - b).abs() < 1e-4, "{inp} wide, {rows} rows: {a} vs {b}");
+                }
             }
         }
     }

@@ -303,7 +303,7 @@ impl GraphQModel {
         let q = if rows <= act::MAX_ROWS && self.device.is_cpu() {
             let products = self.cached_products(tasks)?;
             if self.snapshot.is_none() {
-                self.snapshot = Some(Snapshot::of(&self.online)?);
+                self.snapshot = Some(Snapshot::of(&self.online, self.cfg.act_precision)?);
             }
             match &self.snapshot {
                 Some(s) => s.q_min(obs, &products, batch, agents),

@@ -43,7 +43,9 @@ fn dueling_head_is_value_plus_centred_advantage() {
 
 #[test]
 fn q_values_are_the_ensemble_min_and_the_acting_path_matches_candle() {
-    let mut model = GraphQModel::new(small_config("seed = 5")).expect("model");
+    // The f32 acting path is exact; bf16 has its own tolerance test (act_precision.rs).
+    let mut model =
+        GraphQModel::new(small_config("seed = 5\nact_precision = \"f32\"")).expect("model");
     let b = Batch::random(2, 3, 5, 8);
     let all = model.q_all(&b.obs, &b.tasks, 2, 3).expect("all").to_vec3::<f32>().expect("vec");
     let mut out = vec![0.0; 30];
