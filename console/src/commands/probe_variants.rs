@@ -100,5 +100,22 @@ fn print_table(out: &mut impl Write, r: &Report<'_>) -> std::io::Result<()> {
             split("paraphrases")
         )?;
     }
+    for v in &r.results {
+        let Some(c) = &v.calibration else { continue };
+        writeln!(
+            out,
+            "\n{}: flag when the ensemble spread > {:.3} m (chosen on the folds)",
+            v.name, c.threshold_m
+        )?;
+        let rows = std::iter::once(("validation folds".to_string(), c.validation))
+            .chain(v.flags.iter().cloned());
+        for (name, f) in rows {
+            writeln!(
+                out,
+                "  {name}: {}/{} decoding > 0.5 m off flagged; {}/{} decoding well flagged",
+                f.bad_flagged, f.bad, f.good_flagged, f.good
+            )?;
+        }
+    }
     Ok(())
 }

@@ -16,8 +16,8 @@ use super::post::Affine;
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
 use crate::probe::{
-    fold_families, score, select_rows, validate_families, FoldData, GoalData, GoalDecoder,
-    Manifest, ProbeError, ProbeSettings, SplitScore, Validation,
+    calibrate, fold_families, score, select_rows, validate_families, Calibration, FlagCounts, Fold,
+    FoldData, GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings, SplitScore, Validation,
 };
 use crate::tasks::{Catalogue, Task};
 
@@ -46,6 +46,10 @@ pub struct BenchmarkConfig {
     /// Paraphrase file (TSV, relative to the variants file), reported only.
     #[serde(default)]
     pub paraphrases: Option<PathBuf>,
+    /// Also choose a spread threshold for flagging on the folds (an ensemble of `seeds` per
+    /// fold at the chosen lr/epochs: `seeds` times the validation work) and report flags.
+    #[serde(default)]
+    pub calibrate: bool,
 }
 
 fn three() -> usize {
@@ -71,6 +75,7 @@ impl Default for BenchmarkConfig {
             template_folds: 0,
             location_folds: 0,
             paraphrases: None,
+            calibrate: false,
         }
     }
 }
@@ -137,6 +142,10 @@ pub struct VariantResult {
     pub validation: Validation,
     /// train (the 396 catalogue tasks), test, paraphrases.
     pub splits: Vec<SplitScore>,
+    /// The flag threshold chosen on the folds (`benchmark.calibrate`).
+    pub calibration: Option<Calibration>,
+    /// Flag counts on test and paraphrases at that threshold.
+    pub flags: Vec<(String, FlagCounts)>,
     /// Wall time, seconds.
     pub seconds: f64,
 }
@@ -176,6 +185,27 @@ fn training_rows(
     Ok((x, goals))
 }
 
+/// A fold's data: its train rows plus augmentation from its own vocabulary, and its
+/// held-out rows, both through post-processing fitted on the fold's train rows only.
+fn fold_data(
+    cat: &Catalogue,
+    rep: &RepresentationConfig,
+    embedder: &mut TaskEmbedder,
+    train_x: &[f32],
+    fold: &Fold,
+) -> Result<FoldData, ProbeError> {
+    let dim = embedder.dim();
+    let (x, goals) = training_rows(cat, rep, embedder, train_x, &fold.train)?;
+    let post = Affine::fit(&rep.post, &x, dim, &goals).map_err(rep_err)?;
+    Ok(FoldData {
+        dim,
+        train_x: post.apply(&x).map_err(rep_err)?,
+        train_goals: goals,
+        val_x: post.apply(&select_rows(train_x, dim, &fold.val)).map_err(rep_err)?,
+        val_goals: fold.val.iter().map(|&i| cat.train()[i].goal).collect(),
+    })
+}
+
 /// Run one variant. `embedder` must be opened with the variant's encoder settings;
 /// `extra` are splits scored after train and test (e.g. paraphrases).
 pub fn run_variant(
@@ -197,15 +227,7 @@ pub fn run_variant(
         ..Default::default()
     };
     let validation = validate_families(lib, &settings, &bench.lrs, &families, 0, &mut |fold| {
-        let (x, goals) = training_rows(cat, rep, embedder, &train_x, &fold.train)?;
-        let post = Affine::fit(&rep.post, &x, dim, &goals).map_err(rep_err)?;
-        Ok(FoldData {
-            dim,
-            train_x: post.apply(&x).map_err(rep_err)?,
-            train_goals: goals,
-            val_x: post.apply(&select_rows(&train_x, dim, &fold.val)).map_err(rep_err)?,
-            val_goals: fold.val.iter().map(|&i| cat.train()[i].goal).collect(),
-        })
+        fold_data(cat, rep, embedder, &train_x, fold)
     })?;
     let all: Vec<usize> = (0..cat.train().len()).collect();
     let (x, goals) = training_rows(cat, rep, embedder, &train_x, &all)?;
@@ -232,7 +254,23 @@ pub fn run_variant(
         let xs = post.apply(&embed_tasks(embedder, tasks)?).map_err(rep_err)?;
         splits.push(score(&name, &mut decoder, tasks, &xs)?);
     }
+    let calibration = if bench.calibrate {
+        Some(calibrate(lib, &chosen, &seeds, &families, &mut |fold| {
+            fold_data(cat, rep, embedder, &train_x, fold)
+        })?)
+    } else {
+        None
+    };
+    let flags = calibration.as_ref().map_or_else(Vec::new, |c| {
+        splits
+            .iter()
+            .skip(1)
+            .map(|s| (s.name.clone(), FlagCounts::of_split(s, c.threshold_m)))
+            .collect()
+    });
     Ok(VariantResult {
+        calibration,
+        flags,
         name: variant.name.clone(),
         representation: rep.clone(),
         augmented_rows: goals.len() - cat.train().len(),
