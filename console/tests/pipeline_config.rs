@@ -22,6 +22,12 @@ fn shipped_configs_parse_with_paths_relative_to_the_file() {
     assert_eq!(paper.model["polyak"].as_float(), Some(0.0005));
     // The model table goes to the plugin verbatim.
     assert!(paper.model_toml().unwrap().contains("hidden = 1024"));
+    // ci-language.toml is ci.toml plus the representation stage, with the policy told its width.
+    let lang = TrainConfig::load(&shipped("ci-language.toml")).unwrap();
+    let rep = lang.tasks.representation.as_ref().expect("a representation stage");
+    assert_eq!(rep.output, murmur_console::representation::Output::Goal);
+    assert_eq!(lang.model["task_dim"].as_integer(), Some(3));
+    assert_eq!((lang.batch.clone(), lang.objective.clone()), (ci.batch, ci.objective));
 }
 
 #[test]
@@ -32,7 +38,7 @@ fn unknown_keys_and_bad_values_name_the_file() {
     std::fs::write(&bad, text.replace("[batch]\n", "[batch]\nsizes = 3\n")).unwrap();
     let e = TrainConfig::load(&bad).unwrap_err().to_string();
     assert!(e.contains("bad.toml") && e.contains("sizes"), "{e}");
-    std::fs::write(&bad, text.replace("updates = 3000", "updates = 0")).unwrap();
+    std::fs::write(&bad, text.replace("updates = 25000", "updates = 0")).unwrap();
     let e = TrainConfig::load(&bad).unwrap_err().to_string();
     assert!(e.contains("bad.toml") && e.contains("updates"), "{e}");
     let e = TrainConfig::load(&dir.path().join("missing.toml")).unwrap_err().to_string();

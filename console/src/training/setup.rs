@@ -75,8 +75,23 @@ impl TaskEncoder {
                 }
                 stage
             }
-            None => Representation::fit(rep, cat, &mut embedder, &lib)
-                .context("fitting the task representation on the training tasks")?,
+            None => {
+                // Minutes at most, but silent work that long looks like a hang.
+                eprintln!(
+                    "murmur: fitting the task representation on {} training tasks (output {:?}, {} decoder members) ...",
+                    cat.train().len(),
+                    rep.output,
+                    rep.decoder.seeds
+                );
+                let t0 = std::time::Instant::now();
+                let stage = Representation::fit(rep, cat, &mut embedder, &lib)
+                    .context("fitting the task representation on the training tasks")?;
+                eprintln!(
+                    "murmur: task representation fitted in {:.0} s",
+                    t0.elapsed().as_secs_f64()
+                );
+                stage
+            }
         };
         Ok(Self { embedder, stage: Some(stage) })
     }
