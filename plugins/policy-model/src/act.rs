@@ -26,8 +26,10 @@ enum BlockWeight {
 impl BlockWeight {
     fn new(w: Vec<f32>, h: usize, precision: ActPrecision) -> Self {
         match precision {
-            ActPrecision::F32 => Self::F32(w),
-            ActPrecision::Bf16 => Self::Bf16(Bf16Rows::pack(&w, h)),
+            // Without the native bf16 dot product the rounded weights would only cost
+            // precision, not save time: such CPUs keep the exact f32 path.
+            ActPrecision::Bf16 if crate::matvec_bf16::native() => Self::Bf16(Bf16Rows::pack(&w, h)),
+            ActPrecision::F32 | ActPrecision::Bf16 => Self::F32(w),
         }
     }
 
