@@ -120,7 +120,7 @@ fn splits(
         let tasks = crate::tasks::load_tsv(file)?;
         let mut encoder = t.encoder;
         let (mut table, commands) = encoder.table(&tasks)?;
-        crate::training::load_task_transform(&dir)?.apply_table(&mut table);
+        t.transform.apply_table(&mut table);
         let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
         return Ok(vec![(name, table, commands)]);
     }

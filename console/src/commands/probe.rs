@@ -208,14 +208,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         saved,
         seconds: started.elapsed().as_secs_f64(),
     };
-    let mut out = std::io::stdout().lock();
-    if args.json {
-        serde_json::to_writer_pretty(&mut out, &report)?;
-        writeln!(out)?;
-    } else {
-        print_text(&mut out, &report)?;
-    }
-    Ok(())
+    super::print_report(args.json, &report, print_text)
 }
 
 fn print_text(out: &mut impl Write, r: &Report) -> std::io::Result<()> {

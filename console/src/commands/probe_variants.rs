@@ -48,14 +48,7 @@ pub fn run(
     }
     let report =
         Report { variants_file: file.display().to_string(), benchmark: &vf.benchmark, results };
-    let mut out = std::io::stdout().lock();
-    if args.json {
-        serde_json::to_writer_pretty(&mut out, &report)?;
-        writeln!(out)?;
-    } else {
-        print_table(&mut out, &report)?;
-    }
-    Ok(())
+    super::print_report(args.json, &report, print_table)
 }
 
 fn print_table(out: &mut impl Write, r: &Report<'_>) -> std::io::Result<()> {

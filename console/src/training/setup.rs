@@ -7,7 +7,7 @@ use anyhow::Context;
 use murmur_policy_api::PluginKind;
 use murmur_robot_model::RobotConfig;
 
-use super::{EvalConfig, TasksConfig};
+use super::{load_task_transform, EvalConfig, TasksConfig, TASK_TRANSFORM_FILE};
 use crate::batch::{TaskTable, TaskTransform};
 use crate::collect::load_robot_config;
 use crate::dataset::Dataset;
@@ -148,10 +148,12 @@ pub fn task_tables(
     let mut encoder = TaskEncoder::open(registry, cfg, &cat, stage_dir.as_deref())?;
     let (mut train, train_commands) = encoder.table(cat.train())?;
     let (mut test, test_commands) = encoder.table(cat.test())?;
-    let transform = if cfg.standardize.unwrap_or(true) {
-        TaskTransform::fit(&train)
-    } else {
-        TaskTransform::identity(train.dim)
+    // A checkpoint's own standardisation, else one fitted on the training tasks.
+    let saved_transform = saved.filter(|d| d.join(TASK_TRANSFORM_FILE).is_file());
+    let transform = match saved_transform {
+        Some(dir) => load_task_transform(dir)?,
+        None if cfg.standardize.unwrap_or(true) => TaskTransform::fit(&train),
+        None => TaskTransform::identity(train.dim),
     };
     transform.apply_table(&mut train);
     transform.apply_table(&mut test);
