@@ -1,5 +1,6 @@
 //! `murmur probe --variants` on a CI-sized file (tests/data/probe-variants-ci.toml): the real
-//! encoder and probe, both fold families, augmentation and post-processing per fold.
+//! encoder and probe, both fold families, augmentation, post-processing and the learned
+//! attention pool fitted per fold.
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use std::process::Command;
@@ -17,7 +18,7 @@ fn variant_benchmark_reports_every_split_per_variant() {
     assert!(out.status.success(), "murmur probe --variants failed: {stderr}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let results = v["results"].as_array().unwrap();
-    assert_eq!(results.len(), 2);
+    assert_eq!(results.len(), 3);
     for r in results {
         let names: Vec<&str> =
             r["splits"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use murmur_console::embedding::TaskEmbedder;
 use murmur_console::plugins::Registry;
-use murmur_console::representation::{Representation, RepresentationConfig, STAGE_FILE};
+use murmur_console::representation::{Representation, RepresentationConfig, POOL_DIR, STAGE_FILE};
 use murmur_console::tasks::Catalogue;
 use murmur_policy_api::host::PluginLibrary;
 use murmur_policy_api::PluginKind;
@@ -16,7 +16,7 @@ const SENTENCES: [&str; 3] =
 
 fn open(cfg: &RepresentationConfig, cache: &std::path::Path) -> (TaskEmbedder, Arc<PluginLibrary>) {
     let registry = Registry::scan(&[]);
-    let mut opts = cfg.embedder_options(None);
+    let mut opts = cfg.embedder_options(None, None);
     opts.cache_dir = Some(cache.to_path_buf());
     let embedder = TaskEmbedder::open_with(&registry, &opts).unwrap_or_else(|e| {
         panic!("{e} (needs `scripts/setup` and `cargo build -p murmur-encoder`)")
@@ -87,4 +87,45 @@ fn goal_stage_outputs_the_decoded_goal_and_spread() {
     std::fs::copy(dir2.join(STAGE_FILE), dir.join(STAGE_FILE)).unwrap();
     let e = Representation::load(&dir, &lib).unwrap_err().to_string();
     assert!(e.contains("another stage"), "{e}");
+}
+
+#[test]
+fn attention_stage_fits_its_pool_saves_it_and_needs_it_to_load() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg =
+        RepresentationConfig::parse("[encoder.attention]\nepochs = 2\nhidden = 16\n").unwrap();
+    let (mut emb, lib) = open(&cfg, tmp.path());
+    let plain_key = emb.info().cache_key.clone();
+    let plain = emb.embed(&SENTENCES).unwrap().concat();
+    let cat = Catalogue::builtin();
+    let rep = Representation::fit(&cfg, &cat, &mut emb, &lib).unwrap();
+    assert_ne!(emb.info().cache_key, plain_key, "fit hands back the pooled embedder");
+    assert_eq!(rep.embedding_key(), emb.info().cache_key);
+    let pooled = emb.embed(&SENTENCES).unwrap().concat();
+    assert_eq!(pooled.len(), plain.len());
+    assert_ne!(pooled, plain, "the learned pool is not mean pooling");
+    let cached = rep.pool().unwrap().to_path_buf();
+    assert!(cached.starts_with(tmp.path()), "pools live beside the embedder's cache");
+
+    let dir = tmp.path().join("stage");
+    rep.save(&dir).unwrap();
+    let back = Representation::load(&dir, &lib).unwrap();
+    assert_eq!(back.pool(), Some(dir.join(POOL_DIR).as_path()));
+    // The saved copy reproduces the vectors, also with the cache gone.
+    std::fs::remove_dir_all(&cached).unwrap();
+    let registry = Registry::scan(&[]);
+    let mut opts = cfg.embedder_options(None, back.pool());
+    opts.no_cache = true;
+    let mut again = TaskEmbedder::open_with(&registry, &opts).unwrap();
+    assert_eq!(again.info().cache_key, rep.embedding_key());
+    assert_eq!(again.embed(&SENTENCES).unwrap().concat(), pooled);
+    // A refit is deterministic (same seed, same sentences: the same pool).
+    let (mut emb2, _) = open(&cfg, tmp.path());
+    let refit = Representation::fit(&cfg, &cat, &mut emb2, &lib).unwrap();
+    assert_eq!(refit.key(), rep.key());
+    assert_eq!(emb2.info().cache_key, rep.embedding_key());
+    // Without its pool the stage does not load, and says what is missing.
+    std::fs::remove_file(dir.join(POOL_DIR).join("pool.json")).unwrap();
+    let e = Representation::load(&dir, &lib).unwrap_err().to_string();
+    assert!(e.contains("pool.json") && e.contains("fit the stage again"), "{e}");
 }

@@ -25,6 +25,21 @@ pub trait Encoder: Sized + Send + 'static {
     fn describe(&self) -> String;
     /// Encode `texts` into `out` (`texts.len() * dim` values).
     fn encode(&mut self, texts: &[&str], out: &mut [f32]) -> Result<(), PluginError>;
+
+    /// Learn a pooling of this encoder's token states (for example an attention pooling,
+    /// trained jointly with a decoder to `targets`, `texts.len()` rows of equal width) and
+    /// save it into directory `dir`, from which a config naming it loads it. Returns a JSON
+    /// training report. Encoders without a learned pooling keep this default.
+    fn fit_pool(
+        &mut self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &str,
+    ) -> Result<String, PluginError> {
+        let _ = (config, texts, targets, dir);
+        Err(PluginError("this encoder has no learned pooling".into()))
+    }
 }
 
 /// Training data for [`Probe::fit`]: `rows` inputs of width `in_dim` with targets of width
@@ -252,6 +267,20 @@ pub struct EncoderVTable {
     pub probe_describe: unsafe extern "C" fn(probe: *mut c_void, out: StrSink) -> i32,
     /// Save into a directory.
     pub probe_save: unsafe extern "C" fn(probe: *mut c_void, dir: StrRef, err: StrSink) -> i32,
+    // ---- appended: learned pooling (hosts check the size before calling it) ----
+    /// [`Encoder::fit_pool`]: `count` texts, `targets_len` target values, the report into
+    /// `report`.
+    pub pool_fit: unsafe extern "C" fn(
+        handle: *mut c_void,
+        config: StrRef,
+        texts: *const StrRef,
+        count: usize,
+        targets: *const f32,
+        targets_len: usize,
+        dir: StrRef,
+        report: StrSink,
+        err: StrSink,
+    ) -> i32,
 }
 
 /// The table for encoder `T` with probe `P` ([`NoProbe`] for none), used by
@@ -270,6 +299,7 @@ pub const fn vtable<T: Encoder, P: Probe>() -> EncoderVTable {
         probe_predict: probe_predict::<P>,
         probe_describe: probe_describe::<P>,
         probe_save: probe_save::<P>,
+        pool_fit: pool_fit::<T>,
     }
 }
 
@@ -329,13 +359,57 @@ unsafe extern "C" fn encode<T: Encoder>(
                     e.dim()
                 )));
             }
-            let refs = slice(texts, count, "texts")?;
-            let strs = refs
-                .iter()
-                .enumerate()
-                .map(|(i, s)| text(*s, &format!("text {i}")))
-                .collect::<Result<Vec<_>, _>>()?;
+            // SAFETY: forwarded contract.
+            let strs = texts_of(texts, count)?;
             e.encode(&strs, slice_mut(out, out_len, "encode output")?)
+        })
+    }
+}
+
+/// The host's `count` strings.
+///
+/// # Safety
+/// `texts` must be null (with `count` 0) or point to `count` valid [`StrRef`]s that outlive
+/// the call.
+unsafe fn texts_of<'a>(texts: *const StrRef, count: usize) -> Result<Vec<&'a str>, PluginError> {
+    // SAFETY: forwarded contract.
+    let refs = unsafe { slice(texts, count, "texts")? };
+    refs.iter()
+        .enumerate()
+        // SAFETY: each `StrRef` is valid for the call (forwarded contract).
+        .map(|(i, s)| unsafe { text(*s, &format!("text {i}")) })
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)] // the C signature: one pointer and length per buffer
+unsafe extern "C" fn pool_fit<T: Encoder>(
+    handle: *mut c_void,
+    config: StrRef,
+    texts: *const StrRef,
+    count: usize,
+    targets: *const f32,
+    targets_len: usize,
+    dir: StrRef,
+    report: StrSink,
+    err: StrSink,
+) -> i32 {
+    // SAFETY: the host passes a live handle, `count` valid strings, `targets_len` floats,
+    // valid strings and live sinks, all outliving the call.
+    unsafe {
+        guard(err, || {
+            let e = handle_ref::<T>(handle)?;
+            let strs = texts_of(texts, count)?;
+            if count == 0 || targets_len == 0 || !targets_len.is_multiple_of(count) {
+                return Err(PluginError(format!(
+                    "pool_fit: {targets_len} target values for {count} texts; give one row of \
+                     equal width per text"
+                )));
+            }
+            let y = slice(targets, targets_len, "targets")?;
+            let json =
+                e.fit_pool(text(config, "pool config")?, &strs, y, text(dir, "pool dir")?)?;
+            report.push(&json);
+            Ok(())
         })
     }
 }

@@ -36,7 +36,7 @@ pub fn run(
     };
     let mut results = Vec::new();
     for v in &vf.variants {
-        let opts = v.representation.embedder_options(args.model.clone());
+        let opts = v.representation.embedder_options(args.model.clone(), None);
         let mut embedder = TaskEmbedder::open_with(registry, &opts)?;
         eprintln!("murmur: variant {} ...", v.name);
         let r = run_variant(&lib, cat, &vf.benchmark, v, &mut embedder, &extra)?;

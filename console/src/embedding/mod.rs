@@ -9,8 +9,9 @@ mod paths;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-use murmur_policy_api::host::EncoderInstance;
+use murmur_policy_api::host::{EncoderInstance, PluginLibrary};
 use murmur_policy_api::PluginKind;
 
 use crate::plugins::Registry;
@@ -56,6 +57,8 @@ pub struct CacheStats {
 #[derive(Debug)]
 pub struct TaskEmbedder {
     encoder: EncoderInstance,
+    lib: Arc<PluginLibrary>,
+    opts: EmbedderOptions,
     info: EncoderInfo,
     model_dir: PathBuf,
     cache: Option<EmbeddingCache>,
@@ -79,19 +82,64 @@ impl TaskEmbedder {
         let lib = registry
             .load(PluginKind::Encoder, plugin)
             .map_err(|e| EmbedError::Plugin(e.to_string()))?;
+        Self::open_lib(lib, model_dir, opts)
+    }
+
+    /// The same encoder plugin and model with another plugin config (e.g. with a fitted
+    /// attention pool), and the same cache root.
+    pub fn reopen(&self, encoder_config: &str) -> Result<Self, EmbedError> {
+        let opts =
+            EmbedderOptions { encoder_config: encoder_config.to_string(), ..self.opts.clone() };
+        Self::open_lib(self.lib.clone(), self.model_dir.clone(), &opts)
+    }
+
+    /// Learn the plugin's pooling on `texts` -> `targets` into `dir` (see
+    /// [`EncoderInstance::fit_pool`]); returns its JSON report.
+    pub fn fit_pool(
+        &mut self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &Path,
+    ) -> Result<String, EmbedError> {
+        let d = dir.to_str().ok_or_else(|| {
+            EmbedError::Encode(format!("{}: the path is not valid UTF-8", dir.display()))
+        })?;
+        self.encoder
+            .fit_pool(config, texts, targets, d)
+            .map_err(|e| EmbedError::Encode(e.to_string()))
+    }
+
+    /// Where fitted pools are kept: `pools/` beside the embedding cache this embedder uses
+    /// (so a test's private cache keeps its pools private too).
+    pub fn pool_cache(&self) -> PathBuf {
+        match &self.opts.cache_dir {
+            Some(d) => d.join("pools"),
+            None => cache_root().join("pools"),
+        }
+    }
+
+    fn open_lib(
+        lib: Arc<PluginLibrary>,
+        model_dir: PathBuf,
+        opts: &EmbedderOptions,
+    ) -> Result<Self, EmbedError> {
+        let plugin = lib.info().name.clone();
         let dir_str = model_dir.to_str().ok_or_else(|| EmbedError::ModelDir {
             dir: model_dir.clone(),
             hint: "the path is not valid UTF-8".into(),
         })?;
         let encoder = EncoderInstance::create(&lib, dir_str, &opts.encoder_config)
             .map_err(|e| EmbedError::Encode(e.to_string()))?;
-        let info = EncoderInfo::from_instance(&encoder, plugin)?;
+        let info = EncoderInfo::from_instance(&encoder, &plugin)?;
         let cache = (!opts.no_cache).then(|| {
             let root = opts.cache_dir.clone().unwrap_or_else(default_embedding_cache);
             EmbeddingCache::open(&root, &info.cache_key, info.dim, &info.json)
         });
         let mut me = Self {
             encoder,
+            lib,
+            opts: opts.clone(),
             info,
             model_dir,
             cache,

@@ -12,12 +12,13 @@ use serde::{Deserialize, Serialize};
 
 use super::augment::{augment, Vocabulary};
 use super::config::RepresentationConfig;
+use super::pool::fit_pool;
 use super::post::Affine;
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
 use crate::probe::{
-    calibrate, fold_families, score, select_rows, validate_families, Calibration, FlagCounts, Fold,
-    FoldData, GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings, SplitScore, Validation,
+    calibrate, fold_families, score, validate_families, Calibration, FlagCounts, Fold, FoldData,
+    GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings, SplitScore, Validation,
 };
 use crate::tasks::{Catalogue, Task};
 
@@ -167,42 +168,49 @@ fn rep_err(e: RepresentationError) -> ProbeError {
     ProbeError::Invalid(e.to_string())
 }
 
-/// Training rows `rows` plus the augmentation from their own vocabulary, embedded.
-fn training_rows(
-    cat: &Catalogue,
-    rep: &RepresentationConfig,
-    embedder: &mut TaskEmbedder,
-    train_x: &[f32],
-    rows: &[usize],
-) -> Result<(Vec<f32>, Vec<[f64; 2]>), ProbeError> {
-    let dim = embedder.dim();
+/// Training rows `rows` plus the augmentation from their own vocabulary.
+fn training_tasks(cat: &Catalogue, rep: &RepresentationConfig, rows: &[usize]) -> Vec<Task> {
     let aug =
         augment(cat, &Vocabulary::of_rows(cat, rows), &rep.augment.kinds, rep.augment.fraction);
-    let mut x = select_rows(train_x, dim, rows);
-    x.extend(embed_tasks(embedder, &aug)?);
-    let mut goals: Vec<[f64; 2]> = rows.iter().map(|&i| cat.train()[i].goal).collect();
-    goals.extend(aug.iter().map(|t| t.goal));
-    Ok((x, goals))
+    rows.iter().map(|&i| cat.train()[i].clone()).chain(aug).collect()
+}
+
+/// With `encoder.attention`: an embedder whose pool was fitted on `tasks` alone (so a fold's
+/// held-out rows never shape it). Without: `None`, the plain embedder serves.
+fn pooled_embedder(
+    embedder: &mut TaskEmbedder,
+    rep: &RepresentationConfig,
+    tasks: &[Task],
+) -> Result<Option<TaskEmbedder>, ProbeError> {
+    let Some(a) = &rep.encoder.attention else { return Ok(None) };
+    let dir = fit_pool(embedder, a, tasks).map_err(rep_err)?;
+    let pooled = embedder.reopen(&rep.encoder.to_plugin_toml(Some(&dir)))?;
+    Ok(Some(pooled))
 }
 
 /// A fold's data: its train rows plus augmentation from its own vocabulary, and its
-/// held-out rows, both through post-processing fitted on the fold's train rows only.
+/// held-out rows, both through the pool (if any) and post-processing fitted on the fold's
+/// train rows only.
 fn fold_data(
     cat: &Catalogue,
     rep: &RepresentationConfig,
     embedder: &mut TaskEmbedder,
-    train_x: &[f32],
     fold: &Fold,
 ) -> Result<FoldData, ProbeError> {
-    let dim = embedder.dim();
-    let (x, goals) = training_rows(cat, rep, embedder, train_x, &fold.train)?;
+    let tasks = training_tasks(cat, rep, &fold.train);
+    let val: Vec<Task> = fold.val.iter().map(|&i| cat.train()[i].clone()).collect();
+    let mut pooled = pooled_embedder(embedder, rep, &tasks)?;
+    let emb = pooled.as_mut().unwrap_or(embedder);
+    let dim = emb.dim();
+    let x = embed_tasks(emb, &tasks)?;
+    let goals: Vec<[f64; 2]> = tasks.iter().map(|t| t.goal).collect();
     let post = Affine::fit(&rep.post, &x, dim, &goals).map_err(rep_err)?;
     Ok(FoldData {
         dim,
         train_x: post.apply(&x).map_err(rep_err)?,
         train_goals: goals,
-        val_x: post.apply(&select_rows(train_x, dim, &fold.val)).map_err(rep_err)?,
-        val_goals: fold.val.iter().map(|&i| cat.train()[i].goal).collect(),
+        val_x: post.apply(&embed_tasks(emb, &val)?).map_err(rep_err)?,
+        val_goals: val.iter().map(|t| t.goal).collect(),
     })
 }
 
@@ -218,8 +226,6 @@ pub fn run_variant(
 ) -> Result<VariantResult, ProbeError> {
     let started = std::time::Instant::now();
     let rep = &variant.representation;
-    let dim = embedder.dim();
-    let train_x = embed_tasks(embedder, cat.train())?;
     let families = fold_families(cat, Some(bench.template_folds), Some(bench.location_folds));
     let settings = ProbeSettings {
         epochs: variant.max_epochs.unwrap_or(bench.max_epochs),
@@ -227,10 +233,15 @@ pub fn run_variant(
         ..Default::default()
     };
     let validation = validate_families(lib, &settings, &bench.lrs, &families, 0, &mut |fold| {
-        fold_data(cat, rep, embedder, &train_x, fold)
+        fold_data(cat, rep, embedder, fold)
     })?;
     let all: Vec<usize> = (0..cat.train().len()).collect();
-    let (x, goals) = training_rows(cat, rep, embedder, &train_x, &all)?;
+    let tasks = training_tasks(cat, rep, &all);
+    let mut pooled = pooled_embedder(embedder, rep, &tasks)?;
+    let emb = pooled.as_mut().unwrap_or(&mut *embedder);
+    let dim = emb.dim();
+    let x = embed_tasks(emb, &tasks)?;
+    let goals: Vec<[f64; 2]> = tasks.iter().map(|t| t.goal).collect();
     let post = Affine::fit(&rep.post, &x, dim, &goals).map_err(rep_err)?;
     let chosen =
         ProbeSettings { lr: validation.best_lr, epochs: validation.best_epochs, ..settings };
@@ -251,12 +262,12 @@ pub fn run_variant(
         .map(|(n, t)| (n.to_string(), *t))
         .chain(extra.iter().map(|s| (s.name.clone(), s.tasks.as_slice())));
     for (name, tasks) in all_splits {
-        let xs = post.apply(&embed_tasks(embedder, tasks)?).map_err(rep_err)?;
+        let xs = post.apply(&embed_tasks(emb, tasks)?).map_err(rep_err)?;
         splits.push(score(&name, &mut decoder, tasks, &xs)?);
     }
     let calibration = if bench.calibrate {
         Some(calibrate(lib, &chosen, &seeds, &families, &mut |fold| {
-            fold_data(cat, rep, embedder, &train_x, fold)
+            fold_data(cat, rep, embedder, fold)
         })?)
     } else {
         None

@@ -2,7 +2,7 @@
 //! augmentation the fitted parts see, which post-processing is fitted, and what the stage
 //! outputs. TOML, every key optional (the default is the plain encoder vector).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -14,7 +14,7 @@ use crate::embedding::EmbedderOptions;
 use crate::probe::{DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 
 /// The encoder plugin settings that change the vectors (passed to the `bert` plugin).
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EncoderSettings {
     /// `mean`, `cls`, `max` or `mean_sqrt_len` (default: the model's own, MiniLM: mean).
@@ -27,12 +27,82 @@ pub struct EncoderSettings {
     /// `mean` or `concat` for several layers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layer_mix: Option<String>,
+    /// Learn an attention pooling over these layers' token states (jointly with a goal
+    /// decoder, on the training catalogue and its augmentation) instead of `pooling`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attention: Option<AttentionSettings>,
+}
+
+/// The learned attention pooling: the token-scoring network and its joint training.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AttentionSettings {
+    /// Hidden width of the token-scoring network.
+    #[serde(default = "attention_hidden")]
+    pub hidden: usize,
+    /// AdamW learning rate of the joint training.
+    #[serde(default = "attention_lr")]
+    pub lr: f64,
+    /// Passes over the training sentences.
+    #[serde(default = "attention_epochs")]
+    pub epochs: usize,
+    /// Seeds the initial weights and the shuffling.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn attention_hidden() -> usize {
+    128
+}
+fn attention_lr() -> f64 {
+    1e-3
+}
+fn attention_epochs() -> usize {
+    40
+}
+
+impl AttentionSettings {
+    /// The plugin's `fit_pool` TOML.
+    pub fn to_plugin_toml(&self) -> String {
+        format!(
+            "hidden = {}\n[train]\nlr = {:e}\nepochs = {}\nseed = {}\n",
+            self.hidden, self.lr, self.epochs, self.seed
+        )
+    }
+
+    fn check(&self) -> Result<(), RepresentationError> {
+        if self.hidden == 0 || self.epochs == 0 || !(self.lr.is_finite() && self.lr > 0.0) {
+            return Err(RepresentationError::Config(
+                "encoder.attention: hidden and epochs must be at least 1 and lr positive".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the encoder plugin itself reads (the stage's own keys stay on this side).
+#[derive(Serialize)]
+struct PluginSettings<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pooling: Option<&'a String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    layers: Option<&'a Vec<usize>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    layer_mix: Option<&'a String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    attention_pool: Option<String>,
 }
 
 impl EncoderSettings {
-    /// The plugin's TOML.
-    pub fn to_plugin_toml(&self) -> String {
-        toml::to_string(self).unwrap_or_default()
+    /// The plugin's TOML, with the fitted attention pool in `pool` when there is one.
+    pub fn to_plugin_toml(&self, pool: Option<&Path>) -> String {
+        let s = PluginSettings {
+            pooling: self.pooling.as_ref(),
+            layers: self.layers.as_ref(),
+            layer_mix: self.layer_mix.as_ref(),
+            attention_pool: pool.map(|p| p.display().to_string()),
+        };
+        toml::to_string(&s).unwrap_or_default()
     }
 }
 
@@ -133,6 +203,9 @@ impl RepresentationConfig {
     /// Check ranges.
     pub fn check(&self) -> Result<(), RepresentationError> {
         self.post.check()?;
+        if let Some(a) = &self.encoder.attention {
+            a.check()?;
+        }
         if !(self.augment.fraction > 0.0 && self.augment.fraction <= 1.0) {
             return Err(RepresentationError::Config(format!(
                 "augment.fraction = {} must be in (0, 1]",
@@ -151,11 +224,16 @@ impl RepresentationConfig {
         Ok(())
     }
 
-    /// How to open the embedder this stage reads.
-    pub fn embedder_options(&self, model_dir: Option<PathBuf>) -> EmbedderOptions {
+    /// How to open the embedder this stage reads: before a pool is fitted (or without
+    /// attention) `pool` is `None`; with it, the fitted pool's directory.
+    pub fn embedder_options(
+        &self,
+        model_dir: Option<PathBuf>,
+        pool: Option<&Path>,
+    ) -> EmbedderOptions {
         EmbedderOptions {
             model_dir,
-            encoder_config: self.encoder.to_plugin_toml(),
+            encoder_config: self.encoder.to_plugin_toml(pool),
             ..Default::default()
         }
     }
@@ -181,7 +259,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(c.output, Output::Goal);
-        assert_eq!(c.encoder.to_plugin_toml().trim(), "layers = [0]");
+        assert_eq!(c.encoder.to_plugin_toml(None).trim(), "layers = [0]");
         assert_eq!(c.augment.kinds, vec![Augment::Location, Augment::DropWord]);
         assert_eq!(c.post.remove_within_goal, 4);
         assert_eq!(c.decoder.seeds, 2);
@@ -192,10 +270,27 @@ mod tests {
             "[augment]\nkinds = [\"shout\"]",
             "[augment]\nfraction = 0",
             "[post]\nshrinkage = -1",
+            "[encoder.attention]\nepochs = 0",
+            "[encoder.attention]\nheads = 2",
         ] {
             let e = RepresentationConfig::parse(bad).unwrap_err().to_string();
             assert!(e.starts_with("representation:"), "{bad}: {e}");
         }
+    }
+
+    #[test]
+    fn attention_stays_on_this_side_and_the_pool_goes_to_the_plugin() {
+        let c = RepresentationConfig::parse(
+            "[encoder]\nlayers = [0, 6]\nlayer_mix = \"concat\"\n[encoder.attention]\nepochs = 5\n",
+        )
+        .unwrap();
+        let a = c.encoder.attention.as_ref().unwrap();
+        assert_eq!((a.hidden, a.epochs, a.seed), (128, 5, 0));
+        let plain = c.encoder.to_plugin_toml(None);
+        assert!(!plain.contains("attention"), "{plain}");
+        let pooled = c.encoder.to_plugin_toml(Some(Path::new("/x/pool")));
+        assert!(pooled.contains("attention_pool = \"/x/pool\""), "{pooled}");
+        assert!(a.to_plugin_toml().contains("epochs = 5"));
     }
 
     #[test]

@@ -9,12 +9,16 @@ mod augment;
 mod benchmark;
 mod config;
 mod error;
+mod pool;
 mod post;
 mod stage;
 
 pub use augment::{augment, Augment, Vocabulary};
 pub use benchmark::{run_variant, BenchmarkConfig, Split, Variant, VariantResult, VariantsFile};
-pub use config::{AugmentConfig, DecoderConfig, EncoderSettings, Output, RepresentationConfig};
+pub use config::{
+    AttentionSettings, AugmentConfig, DecoderConfig, EncoderSettings, Output, RepresentationConfig,
+};
 pub use error::RepresentationError;
+pub use pool::{fit_pool, POOL_DIR};
 pub use post::{Affine, PostConfig};
 pub use stage::{FitInput, Representation, DECODER_DIR, STAGE_FILE};

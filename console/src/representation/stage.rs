@@ -2,7 +2,7 @@
 //! decoder ensemble) fitted on the training catalogue, saved and loaded as a directory, and
 //! applied to encoder vectors before the policy sees them.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use murmur_policy_api::host::PluginLibrary;
@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::augment::{augment, Vocabulary};
 use super::config::{Output, RepresentationConfig};
+use super::pool::{copy_pool, fit_pool, saved_pool, POOL_DIR};
 use super::post::Affine;
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
@@ -38,6 +39,8 @@ struct Saved {
 pub struct Representation {
     saved: Saved,
     decoder: Option<GoalDecoder>,
+    /// The fitted attention pool's directory (`encoder.attention` only).
+    pool: Option<PathBuf>,
 }
 
 /// Training rows (already embedded) for [`Representation::fit_vectors`].
@@ -54,7 +57,8 @@ pub struct FitInput<'a> {
 impl Representation {
     /// Embed the training catalogue (plus the configured augmentation, built from the
     /// training split's own templates and locations) with `embedder` and fit on it.
-    /// `embedder` must have been opened with `config.embedder_options(..)`.
+    /// `embedder` must have been opened with `config.embedder_options(.., None)`; with
+    /// `encoder.attention` it is replaced by one with the pool fitted here.
     pub fn fit(
         config: &RepresentationConfig,
         cat: &Catalogue,
@@ -65,6 +69,14 @@ impl Representation {
         let mut tasks: Vec<Task> = cat.train().to_vec();
         let vocab = Vocabulary::of_train(cat);
         tasks.extend(augment(cat, &vocab, &config.augment.kinds, config.augment.fraction));
+        let pool = match &config.encoder.attention {
+            None => None,
+            Some(a) => {
+                let dir = fit_pool(embedder, a, &tasks)?;
+                *embedder = embedder.reopen(&config.encoder.to_plugin_toml(Some(&dir)))?;
+                Some(dir)
+            }
+        };
         let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
         let x = embedder.embed_checked(&texts)?.concat();
         let goals: Vec<[f64; 2]> = tasks.iter().map(|t| t.goal).collect();
@@ -74,7 +86,9 @@ impl Representation {
             catalogue: cat.source(),
             data: GoalData { dim: embedder.dim(), x: &x, goals: &goals },
         };
-        Self::fit_vectors(config, input, lib)
+        let mut rep = Self::fit_vectors(config, input, lib)?;
+        rep.pool = pool;
+        Ok(rep)
     }
 
     /// Fit on rows already embedded (e.g. a validation fold's own training rows).
@@ -119,7 +133,7 @@ impl Representation {
                 Some(GoalDecoder::fit(lib, &settings, &seeds, data, None, manifest)?.0)
             }
         };
-        Ok(Self { saved, decoder })
+        Ok(Self { saved, decoder, pool: None })
     }
 
     /// Width of the input vectors (the encoder's).
@@ -176,6 +190,9 @@ impl Representation {
             msg: e.to_string(),
         };
         std::fs::create_dir_all(dir).map_err(io)?;
+        if let Some(pool) = &self.pool {
+            copy_pool(pool, &dir.join(POOL_DIR))?;
+        }
         if let Some(dec) = &self.decoder {
             dec.save(&dir.join(DECODER_DIR))?;
         }
@@ -214,6 +231,16 @@ impl Representation {
                 Some(dec)
             }
         };
-        Ok(Self { saved, decoder })
+        let pool = match saved.config.encoder.attention {
+            None => None,
+            Some(_) => Some(saved_pool(dir)?),
+        };
+        Ok(Self { saved, decoder, pool })
+    }
+
+    /// The fitted attention pool's directory, if the stage has one (the embedder that
+    /// feeds this stage must be opened with it).
+    pub fn pool(&self) -> Option<&Path> {
+        self.pool.as_deref()
     }
 }

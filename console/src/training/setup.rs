@@ -61,10 +61,8 @@ impl TaskEncoder {
             let embedder = TaskEmbedder::open(registry, cfg.model_dir.as_deref())?;
             return Ok(Self { embedder, stage: None });
         };
-        let mut embedder =
-            TaskEmbedder::open_with(registry, &rep.embedder_options(cfg.model_dir.clone()))?;
         let lib = registry.load(PluginKind::Encoder, DEFAULT_ENCODER_PLUGIN)?;
-        let stage = match saved.filter(|d| d.join(STAGE_FILE).is_file()) {
+        let (embedder, stage) = match saved.filter(|d| d.join(STAGE_FILE).is_file()) {
             Some(dir) => {
                 let stage = Representation::load(dir, &lib)?;
                 if stage.config() != rep {
@@ -73,15 +71,31 @@ impl TaskEncoder {
                         dir.display()
                     );
                 }
-                stage
+                let opts = rep.embedder_options(cfg.model_dir.clone(), stage.pool());
+                let embedder = TaskEmbedder::open_with(registry, &opts)?;
+                if embedder.info().cache_key != stage.embedding_key() {
+                    anyhow::bail!(
+                        "{} was fitted on vectors of another encoder (key {:.12}, this one gives {:.12}): \
+                         use the model it was fitted with, or train again",
+                        dir.display(),
+                        stage.embedding_key(),
+                        embedder.info().cache_key
+                    );
+                }
+                (embedder, stage)
             }
             None => {
+                let mut embedder = TaskEmbedder::open_with(
+                    registry,
+                    &rep.embedder_options(cfg.model_dir.clone(), None),
+                )?;
                 // Minutes at most, but silent work that long looks like a hang.
                 eprintln!(
-                    "murmur: fitting the task representation on {} training tasks (output {:?}, {} decoder members) ...",
+                    "murmur: fitting the task representation on {} training tasks (output {:?}, {} decoder members{}) ...",
                     cat.train().len(),
                     rep.output,
-                    rep.decoder.seeds
+                    rep.decoder.seeds,
+                    if rep.encoder.attention.is_some() { ", attention pool" } else { "" }
                 );
                 let t0 = std::time::Instant::now();
                 let stage = Representation::fit(rep, cat, &mut embedder, &lib)
@@ -90,7 +104,7 @@ impl TaskEncoder {
                     "murmur: task representation fitted in {:.0} s",
                     t0.elapsed().as_secs_f64()
                 );
-                stage
+                (embedder, stage)
             }
         };
         Ok(Self { embedder, stage: Some(stage) })

@@ -10,6 +10,7 @@ use candle_transformers::models::bert::BertModel;
 use murmur_policy_api::{Encoder, PluginError};
 use tokenizers::{Tokenizer, TruncationParams};
 
+use crate::attention::{self, AttentionPool, PoolConfig, PoolFeatures, TokenStates};
 use crate::config::{EncoderConfig, LayerMix};
 use crate::error::EncoderError;
 use crate::files::{self, ModelFiles};
@@ -45,6 +46,10 @@ pub struct BertSentenceEncoder {
     describe: String,
     one_thread: OneThread,
     always_one_thread: bool,
+    /// The learned pooling in use (`attention_pool`), instead of `pooling`.
+    attention: Option<AttentionPool>,
+    /// What a pool fitted on this encoder is trained on.
+    features: PoolFeatures,
 }
 
 impl BertSentenceEncoder {
@@ -63,6 +68,12 @@ impl BertSentenceEncoder {
         let pooling = cfg.pooling.unwrap_or(files.pooling);
         let normalize = cfg.normalize.unwrap_or(files.normalize);
         let id = model_id(dir, &files::identity_files(&files))?;
+        let features = PoolFeatures {
+            model_id: id.clone(),
+            layers: cfg.layers.clone().unwrap_or_default(),
+            layer_mix: cfg.layer_mix.unwrap_or_default(),
+            normalize,
+        };
         let mut representation = serde_json::json!({ "pooling": pooling, "normalize": normalize, "max_seq_length": max_seq_length });
         let mut dim = files.bert.hidden_size;
         if let Backbone::Layers { layers, mix, .. } = &model {
@@ -73,6 +84,15 @@ impl BertSentenceEncoder {
                 dim *= layers.len();
             }
         }
+        let attention = match &cfg.attention_pool {
+            None => None,
+            Some(pool_dir) => {
+                let (pool, hash) = attention::load(Path::new(pool_dir), &features, &device)?;
+                // Only when set, like `layers`: the pool's weights make other vectors.
+                representation["attention_pool"] = serde_json::json!(hash);
+                Some(pool)
+            }
+        };
         let key = hex(&<sha2::Sha256 as sha2::Digest>::digest(format!("{id}:{representation}")));
         let describe = serde_json::json!({
             "model_id": id,
@@ -86,6 +106,7 @@ impl BertSentenceEncoder {
             "depth": files.bert.num_hidden_layers,
             "layers": representation.get("layers"),
             "layer_mix": representation.get("layer_mix"),
+            "attention_pool": representation.get("attention_pool"),
         })
         .to_string();
         Ok(Self {
@@ -101,6 +122,8 @@ impl BertSentenceEncoder {
             describe,
             one_thread: OneThread::new().map_err(EncoderError::Config)?,
             always_one_thread: cfg.threads.unwrap_or(1) == 1,
+            attention,
+            features,
         })
     }
 
@@ -113,9 +136,8 @@ impl BertSentenceEncoder {
         Ok(encodings.into_iter().map(|e| e.get_ids().to_vec()).collect())
     }
 
-    /// One forward pass over sequences padded to the longest: `[n, dim]` pooled vectors.
-    fn forward(&self, ids: &[&Vec<u32>]) -> Result<Tensor, EncoderError> {
-        let len = ids.iter().map(|v| v.len()).max().unwrap_or(0).max(1);
+    /// Ids and mask `[n, len]` of sequences padded to `len`.
+    fn padded(&self, ids: &[&Vec<u32>], len: usize) -> Result<(Tensor, Tensor), EncoderError> {
         let mut flat_ids = Vec::with_capacity(ids.len() * len);
         let mut flat_mask = Vec::with_capacity(ids.len() * len);
         for seq in ids {
@@ -124,49 +146,113 @@ impl BertSentenceEncoder {
         }
         let input = Tensor::from_vec(flat_ids, (ids.len(), len), &self.device)?;
         let mask = Tensor::from_vec(flat_mask, (ids.len(), len), &self.device)?;
-        let pooled = match &self.model {
-            Backbone::Last(model) => {
-                let types = input.zeros_like()?;
-                self.pooling.apply(&model.forward(&input, &types, Some(&mask))?, &mask)?
-            }
-            Backbone::Layers { model, layers, mix } => {
-                let upto = layers.iter().copied().max().unwrap_or(0);
-                let states = model.states(&input, &mask, upto)?;
-                self.mix_layers(&states, layers, *mix, &mask)?
-            }
-        };
-        if self.normalize {
-            l2_normalize(&pooled)
-        } else {
-            Ok(pooled)
-        }
+        Ok((input, mask))
     }
 
-    /// Pool each chosen layer, then combine. With normalisation on, each layer's vector is
-    /// normalised first, so layers of different scale (the embedding layer's states are
-    /// larger) weigh the same.
-    fn mix_layers(
+    /// The pooled layers' token states `[n, len, hidden]`, in the configured order.
+    fn layer_states(&self, input: &Tensor, mask: &Tensor) -> Result<Vec<Tensor>, EncoderError> {
+        Ok(match &self.model {
+            Backbone::Last(model) => {
+                vec![model.forward(input, &input.zeros_like()?, Some(mask))?]
+            }
+            Backbone::Layers { model, layers, .. } => {
+                let upto = layers.iter().copied().max().unwrap_or(0);
+                let states = model.states(input, mask, upto)?;
+                layers.iter().map(|&l| states[l].clone()).collect()
+            }
+        })
+    }
+
+    /// One forward pass over sequences padded to the longest: `[n, dim]` sentence vectors.
+    fn forward(&self, ids: &[&Vec<u32>]) -> Result<Tensor, EncoderError> {
+        let len = ids.iter().map(|v| v.len()).max().unwrap_or(0).max(1);
+        let (input, mask) = self.padded(ids, len)?;
+        let states = self.layer_states(&input, &mask)?;
+        self.sentence(&states, &mask, self.attention.as_ref())
+    }
+
+    /// Sentence vectors from the pooled layers' states: each layer pooled (by `attention`
+    /// when given, its token weights scored on all layers' states together, else by the
+    /// model's pooling), then combined and normalised. Shared by encoding and by the
+    /// pool's training, so a trained pool sees exactly what it was trained on.
+    fn sentence(
         &self,
         states: &[Tensor],
-        layers: &[usize],
-        mix: LayerMix,
         mask: &Tensor,
+        attention: Option<&AttentionPool>,
     ) -> Result<Tensor, EncoderError> {
-        let pooled = layers
+        let weights = match attention {
+            Some(pool) => Some(pool.weights(&Tensor::cat(states, 2)?, mask)?),
+            None => None,
+        };
+        let pooled = states
             .iter()
-            .map(|&l| {
-                let p = self.pooling.apply(&states[l], mask)?;
-                if self.normalize && layers.len() > 1 {
+            .map(|s| {
+                let p = match &weights {
+                    Some(w) => attention::weighted_sum(s, w)?,
+                    None => self.pooling.apply(s, mask)?,
+                };
+                // With normalisation on, each layer's vector is normalised first, so layers
+                // of different scale (the embedding layer's states are larger) weigh the same.
+                if self.normalize && states.len() > 1 {
                     l2_normalize(&p)
                 } else {
                     Ok(p)
                 }
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(match mix {
-            LayerMix::Mean => (Tensor::stack(&pooled, 0)?.sum(0)? / pooled.len() as f64)?,
-            LayerMix::Concat => Tensor::cat(&pooled, 1)?,
-        })
+        let mixed = match (&self.model, pooled.as_slice()) {
+            (_, [one]) => one.clone(),
+            (Backbone::Layers { mix: LayerMix::Concat, .. }, _) => Tensor::cat(&pooled, 1)?,
+            _ => (Tensor::stack(&pooled, 0)?.sum(0)? / pooled.len() as f64)?,
+        };
+        if self.normalize {
+            l2_normalize(&mixed)
+        } else {
+            Ok(mixed)
+        }
+    }
+
+    /// Token states of `texts` (all padded to the longest), for training a pool.
+    fn token_states(&self, texts: &[&str]) -> Result<TokenStates, EncoderError> {
+        let ids = self.tokenize(texts)?;
+        let len = ids.iter().map(Vec::len).max().unwrap_or(0).max(1);
+        let refs: Vec<&Vec<u32>> = ids.iter().collect();
+        let mut per_layer: Vec<Vec<Tensor>> = Vec::new();
+        let mut masks = Vec::new();
+        for chunk in refs.chunks(self.batch_size) {
+            let (input, mask) = self.padded(chunk, len)?;
+            let states = self.one_thread.run(|| self.layer_states(&input, &mask))?;
+            per_layer.resize_with(states.len(), Vec::new);
+            for (all, s) in per_layer.iter_mut().zip(states) {
+                all.push(s);
+            }
+            masks.push(mask);
+        }
+        let layers = per_layer.iter().map(|l| Tensor::cat(l, 0)).collect::<Result<Vec<_>, _>>()?;
+        Ok(TokenStates { layers, mask: Tensor::cat(&masks, 0)? })
+    }
+
+    /// Train an attention pool on `texts` -> `targets` and save it into `dir`.
+    pub fn fit_attention(
+        &self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &Path,
+    ) -> Result<String, EncoderError> {
+        let cfg = PoolConfig::parse(config)?;
+        let width = targets.len() / texts.len().max(1);
+        let y = Tensor::from_slice(targets, (texts.len(), width), &self.device)?;
+        let states = self.token_states(texts)?;
+        let sentence = |s: &[Tensor], m: &Tensor, p: &AttentionPool| self.sentence(s, m, Some(p));
+        let (pool, report) = crate::threads::limited(cfg.train.threads, || {
+            attention::fit(&cfg, &states, &y, &sentence, &self.device)
+        })?;
+        let json =
+            serde_json::to_value(&report).map_err(|e| EncoderError::Config(e.to_string()))?;
+        attention::save(&pool, &cfg, &self.features, json.clone(), dir)?;
+        Ok(json.to_string())
     }
 
     /// The longest sequence this encoder keeps, in tokens.
@@ -228,6 +314,16 @@ impl Encoder for BertSentenceEncoder {
 
     fn encode(&mut self, texts: &[&str], out: &mut [f32]) -> Result<(), PluginError> {
         Ok(self.encode_into(texts, out)?)
+    }
+
+    fn fit_pool(
+        &mut self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &str,
+    ) -> Result<String, PluginError> {
+        Ok(self.fit_attention(config, texts, targets, Path::new(dir))?)
     }
 }
 

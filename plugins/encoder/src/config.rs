@@ -29,6 +29,9 @@ pub struct EncoderConfig {
     /// How several `layers` combine: `mean` (default) averages the pooled layer vectors,
     /// `concat` joins them (width = hidden x layers).
     pub layer_mix: Option<LayerMix>,
+    /// A learned attention pooling (a directory `fit_pool` wrote) used instead of
+    /// `pooling`, over the same layers. Its token features must match these settings.
+    pub attention_pool: Option<String>,
 }
 
 /// How pooled vectors of several layers are combined.

@@ -3,6 +3,7 @@
 //! candle and tokenizers, plus the latent-space probe (a small decoder from task vectors to
 //! goals) trained with candle too, so the host links neither.
 
+pub mod attention;
 pub mod bert;
 pub mod config;
 pub mod error;

@@ -10,6 +10,8 @@ use crate::encoder::{EncoderVTable, ProbeDataView};
 /// The size of the encoder table before the probe entries were appended: an encoder-only
 /// host accepts plugins built before them.
 const ENCODE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, probe_fit);
+/// The size with the probe entries, before learned pooling was appended.
+const PROBE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, pool_fit);
 
 /// An encoder loaded from a model directory; destroyed (on its side) when dropped.
 #[derive(Debug)]
@@ -74,6 +76,39 @@ impl EncoderInstance {
         })?;
         Ok(out)
     }
+
+    /// Learn a pooling of the token states on `texts` -> `targets` (one row of equal width
+    /// per text) and save it into directory `dir` ([`crate::Encoder::fit_pool`]); returns
+    /// the plugin's JSON report. A plugin built before this entry existed is refused by
+    /// name, without calling it.
+    pub fn fit_pool(
+        &mut self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &str,
+    ) -> Result<String, InstanceError> {
+        self.lib.table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?;
+        let refs: Vec<StrRef> = texts.iter().map(|t| StrRef::new(t)).collect();
+        let mut report = String::new();
+        let rsink = StrSink::collect(&mut report);
+        // SAFETY: the table was checked for its full size just now; live handle; `refs`,
+        // `targets` and the strings borrow for the call; both sinks outlive it.
+        call(&self.lib.info().name, |err| unsafe {
+            ((*self.vtable).pool_fit)(
+                self.handle,
+                StrRef::new(config),
+                refs.as_ptr(),
+                refs.len(),
+                targets.as_ptr(),
+                targets.len(),
+                StrRef::new(dir),
+                rsink,
+                err,
+            )
+        })?;
+        Ok(report)
+    }
 }
 
 impl Drop for EncoderInstance {
@@ -98,9 +133,7 @@ unsafe impl Send for ProbeInstance {}
 
 impl ProbeInstance {
     fn table(lib: &Arc<PluginLibrary>) -> Result<*const EncoderVTable, InstanceError> {
-        Ok(lib
-            .table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?
-            .cast::<EncoderVTable>())
+        Ok(lib.table(PluginKind::Encoder, PROBE_TABLE_SIZE)?.cast::<EncoderVTable>())
     }
 
     fn wrap(lib: &Arc<PluginLibrary>, vtable: *const EncoderVTable, handle: *mut c_void) -> Self {
@@ -123,7 +156,7 @@ impl ProbeInstance {
         let mut handle = std::ptr::null_mut();
         let mut report = String::new();
         let rsink = StrSink::collect(&mut report);
-        // SAFETY: the table was checked for kind and full size; the data buffers were
+        // SAFETY: the table was checked for kind and the probe entries; the data buffers were
         // validated against their widths and outlive the call.
         call(name, |err| unsafe {
             ((*vtable).probe_fit)(StrRef::new(config), &raw, &mut handle, rsink, err)

@@ -37,11 +37,11 @@ impl Meta {
     }
 }
 
-fn io_err(path: &Path, what: &str, e: impl std::fmt::Display) -> EncoderError {
+pub(crate) fn io_err(path: &Path, what: &str, e: impl std::fmt::Display) -> EncoderError {
     EncoderError::Corrupt { path: path.to_path_buf(), msg: format!("{what}: {e}") }
 }
 
-fn tmp_name(p: &Path) -> PathBuf {
+pub(crate) fn tmp_name(p: &Path) -> PathBuf {
     let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("file");
     p.with_file_name(format!(".{name}.tmp.{}", std::process::id()))
 }

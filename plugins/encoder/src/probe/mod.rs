@@ -2,9 +2,9 @@
 //! and run here with candle (the host sees only flat buffers through the encoder contract).
 
 mod config;
-mod io;
-mod net;
-mod train;
+pub(crate) mod io;
+pub(crate) mod net;
+pub(crate) mod train;
 
 use candle_core::{Device, Tensor};
 use murmur_policy_api::encoder::{Probe, ProbeDataView};

@@ -19,14 +19,14 @@ const MAX_PARAM_ELEMS: usize = 65_535;
 
 /// A linear layer `y = x W^T + b`, `W` `[out, in]`, held as row blocks of `W` (see
 /// [`MAX_PARAM_ELEMS`]) whose outputs are concatenated.
-struct Linear {
+pub(crate) struct Linear {
     parts: Vec<Var>,
     b: Var,
     inp: usize,
 }
 
 impl Linear {
-    fn init(
+    pub(crate) fn init(
         rng: &mut ChaCha8Rng,
         inp: usize,
         out: usize,
@@ -37,6 +37,15 @@ impl Linear {
             |n: usize| (0..n).map(|_| rng.gen_range(-bound..bound)).collect::<Vec<f32>>();
         let w = Tensor::from_vec(draw(out * inp), (out, inp), dev)?;
         let b = Var::from_tensor(&Tensor::from_vec(draw(out), out, dev)?)?;
+        let mut lin = Self { parts: Vec::new(), b, inp };
+        lin.parts = lin.split(&w)?;
+        Ok(lin)
+    }
+
+    /// Weight and bias all zero (an output that starts at exactly 0).
+    pub(crate) fn zeros(inp: usize, out: usize, dev: &Device) -> Result<Self, EncoderError> {
+        let w = Tensor::zeros((out, inp), candle_core::DType::F32, dev)?;
+        let b = Var::from_tensor(&Tensor::zeros(out, candle_core::DType::F32, dev)?)?;
         let mut lin = Self { parts: Vec::new(), b, inp };
         lin.parts = lin.split(&w)?;
         Ok(lin)
@@ -53,12 +62,17 @@ impl Linear {
     }
 
     /// The whole weight `[out, in]`.
-    fn weight(&self) -> Result<Tensor, EncoderError> {
+    pub(crate) fn weight(&self) -> Result<Tensor, EncoderError> {
         let parts: Vec<&Tensor> = self.parts.iter().map(Var::as_tensor).collect();
         Ok(Tensor::cat(&parts, 0)?)
     }
 
-    fn forward(&self, x: &Tensor) -> Result<Tensor, EncoderError> {
+    /// The bias `[out]`.
+    pub(crate) fn bias(&self) -> &Tensor {
+        self.b.as_tensor()
+    }
+
+    pub(crate) fn forward(&self, x: &Tensor) -> Result<Tensor, EncoderError> {
         let outs = self
             .parts
             .iter()
@@ -67,12 +81,12 @@ impl Linear {
         Ok(Tensor::cat(&outs, 1)?.broadcast_add(self.b.as_tensor())?)
     }
 
-    fn vars(&self) -> Vec<Var> {
+    pub(crate) fn vars(&self) -> Vec<Var> {
         self.parts.iter().cloned().chain([self.b.clone()]).collect()
     }
 
     /// Replace weight and bias with `w` `[out, in]` and `b` `[out]` of the same shapes.
-    fn set(&mut self, w: &Tensor, b: &Tensor) -> Result<(), String> {
+    pub(crate) fn set(&mut self, w: &Tensor, b: &Tensor) -> Result<(), String> {
         let (ws, bs) =
             (self.weight().map_err(|e| e.to_string())?.dims().to_vec(), self.b.dims().to_vec());
         if w.dims() != ws.as_slice() || b.dims() != bs.as_slice() {

@@ -1,0 +1,141 @@
+//! A learned attention pooling over the encoder's token states, in place of mean pooling:
+//! each token gets a score from a small network on its states (every pooled layer's,
+//! concatenated), the sentence vector is the softmax-weighted sum. It is trained jointly
+//! with a goal decoder on the training catalogue ([`fit`]), so the weights learn which
+//! tokens carry the direction, then saved ([`save`]) and loaded by the encoder when its
+//! config names the directory: every later vector (probe, policy, console) goes through it.
+//! The score layer starts at zero, so an untrained pool is exactly mean pooling.
+
+mod config;
+mod file;
+mod fit;
+
+use std::collections::HashMap;
+
+use candle_core::{DType, Device, Tensor, Var, D};
+use rand_chacha::ChaCha8Rng;
+
+use crate::error::EncoderError;
+use crate::probe::net::Linear;
+
+pub use config::PoolConfig;
+pub use file::{load, save, PoolFeatures, META, WEIGHTS};
+pub use fit::{fit, PoolReport, TokenStates};
+
+/// The scoring network: `tanh(x W1^T + b1) w2^T + b2` per token.
+pub struct AttentionPool {
+    hidden: Linear,
+    score: Linear,
+    in_dim: usize,
+}
+
+impl AttentionPool {
+    /// Fresh weights for token features of width `in_dim` (the output layer at zero).
+    pub fn init(
+        in_dim: usize,
+        hidden: usize,
+        rng: &mut ChaCha8Rng,
+        dev: &Device,
+    ) -> Result<Self, EncoderError> {
+        Ok(Self {
+            hidden: Linear::init(rng, in_dim, hidden, dev)?,
+            score: Linear::zeros(hidden, 1, dev)?,
+            in_dim,
+        })
+    }
+
+    /// Width of the token features it scores.
+    pub fn in_dim(&self) -> usize {
+        self.in_dim
+    }
+
+    /// Token weights `[b, s]` (rows sum to 1 over the tokens `mask` keeps) for features
+    /// `[b, s, in_dim]`.
+    pub fn weights(&self, features: &Tensor, mask: &Tensor) -> Result<Tensor, EncoderError> {
+        let (b, s, f) = features.dims3()?;
+        if f != self.in_dim {
+            return Err(EncoderError::Config(format!(
+                "attention pool scores {}-wide token features, got {f}",
+                self.in_dim
+            )));
+        }
+        let flat = features.reshape((b * s, f))?;
+        let scores = self.score.forward(&self.hidden.forward(&flat)?.tanh()?)?.reshape((b, s))?;
+        // Padding gets a very negative score, so softmax gives it no weight.
+        let m = mask.to_dtype(DType::F32)?;
+        let masked = (scores + ((m.ones_like()? - &m)? * -1e9f64)?)?;
+        Ok(candle_nn::ops::softmax(&masked, D::Minus1)?)
+    }
+
+    /// Every trainable parameter.
+    pub fn vars(&self) -> Vec<Var> {
+        let mut v = self.hidden.vars();
+        v.extend(self.score.vars());
+        v
+    }
+
+    /// Parameters by name (the safetensors layout).
+    pub fn state(&self) -> Result<HashMap<String, Tensor>, EncoderError> {
+        let mut m = HashMap::new();
+        for (name, lin) in [("hidden", &self.hidden), ("score", &self.score)] {
+            m.insert(format!("{name}.weight"), lin.weight()?);
+            m.insert(format!("{name}.bias"), lin.bias().clone());
+        }
+        Ok(m)
+    }
+
+    /// Overwrite every parameter from `tensors` (names as [`AttentionPool::state`]).
+    pub fn set_from(&mut self, tensors: &HashMap<String, Tensor>) -> Result<(), String> {
+        for (name, lin) in [("hidden", &mut self.hidden), ("score", &mut self.score)] {
+            let get = |k: String| tensors.get(&k).ok_or_else(|| format!("no tensor `{k}`"));
+            lin.set(get(format!("{name}.weight"))?, get(format!("{name}.bias"))?)
+                .map_err(|e| format!("{name}: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+/// Weighted sum `[b, h]` of states `[b, s, h]` with token weights `[b, s]`.
+pub fn weighted_sum(states: &Tensor, weights: &Tensor) -> Result<Tensor, EncoderError> {
+    Ok(states.broadcast_mul(&weights.unsqueeze(D::Minus1)?)?.sum(1)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::pooling::Pooling;
+
+    #[test]
+    fn an_untrained_pool_is_mean_pooling_and_ignores_padding() {
+        let dev = Device::Cpu;
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let pool = AttentionPool::init(6, 4, &mut rng, &dev).unwrap();
+        let states = Tensor::randn(0f32, 1.0, (2, 5, 6), &dev).unwrap();
+        let mask = Tensor::new(&[[1u32, 1, 1, 0, 0], [1, 1, 1, 1, 1]], &dev).unwrap();
+        let w = pool.weights(&states, &mask).unwrap();
+        let pooled = weighted_sum(&states, &w).unwrap();
+        let mean = Pooling::Mean.apply(&states, &mask).unwrap();
+        let diff = (pooled - mean).unwrap().abs().unwrap().max_all().unwrap();
+        assert!(diff.to_scalar::<f32>().unwrap() < 1e-6);
+        let w = w.to_vec2::<f32>().unwrap();
+        assert_eq!(&w[0][3..], &[0.0, 0.0]);
+    }
+
+    #[test]
+    fn state_round_trips_and_refuses_other_shapes() {
+        let dev = Device::Cpu;
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let a = AttentionPool::init(6, 4, &mut rng, &dev).unwrap();
+        let mut b = AttentionPool::init(6, 4, &mut rng, &dev).unwrap();
+        b.set_from(&a.state().unwrap()).unwrap();
+        let x = Tensor::randn(0f32, 1.0, (1, 3, 6), &dev).unwrap();
+        let m = Tensor::new(&[[1u32, 1, 1]], &dev).unwrap();
+        let (wa, wb) = (a.weights(&x, &m).unwrap(), b.weights(&x, &m).unwrap());
+        assert_eq!(wa.to_vec2::<f32>().unwrap(), wb.to_vec2::<f32>().unwrap());
+        let mut c = AttentionPool::init(7, 4, &mut rng, &dev).unwrap();
+        let e = c.set_from(&a.state().unwrap()).unwrap_err();
+        assert!(e.contains("hidden"), "{e}");
+    }
+}

@@ -1,0 +1,92 @@
+//! The learned attention pooling through the real plugin and the real MiniLM: `fit_pool`
+//! learns (its joint decoder's goal error falls well below what the untrained mean pool
+//! starts from), an encoder opened with the pool gives other vectors of the same width and
+//! its own embedding key, a refit with the same seed is identical, and a pool is refused by
+//! an encoder whose token states differ from the ones it was trained on.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
+
+mod common;
+
+use common::{encoder_on, model_dir};
+
+/// A small direction-labelled set: several phrasings per goal.
+fn data() -> (Vec<String>, Vec<f32>) {
+    let places = [
+        ("north", [1.1f32, 0.0]),
+        ("south", [-1.1, 0.0]),
+        ("east", [0.0, 1.1]),
+        ("west", [0.0, -1.1]),
+    ];
+    let templates =
+        ["Agent, go to the {} edge", "robot, head {}", "move to the {} side please", "{}"];
+    let mut texts = Vec::new();
+    let mut goals = Vec::new();
+    for (p, g) in places {
+        for t in templates {
+            texts.push(t.replace("{}", p));
+            goals.extend(g);
+        }
+    }
+    (texts, goals)
+}
+
+fn report(json: &str) -> serde_json::Value {
+    serde_json::from_str(json).unwrap()
+}
+
+fn key(enc: &murmur_policy_api::host::EncoderInstance) -> String {
+    let v: serde_json::Value = serde_json::from_str(&enc.describe().unwrap()).unwrap();
+    v["embedding_key"].as_str().unwrap().to_string()
+}
+
+#[test]
+fn fit_pool_learns_saves_and_loads_deterministically() {
+    let dir = model_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let (texts, goals) = data();
+    let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
+    let cfg = "hidden = 16\n[train]\nepochs = 60\nlr = 3e-3\nbatch_size = 8\n";
+    let mut base = encoder_on(&dir, "").unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let r = report(&base.fit_pool(cfg, &refs, &goals, a.to_str().unwrap()).unwrap());
+    assert_eq!(r["rows"], 16);
+    let loss: Vec<f64> =
+        r["train_loss"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(loss.last().unwrap() < &(loss[0] * 0.5), "the joint training learns: {loss:?}");
+    assert!(r["final_train_mean_dist"].as_f64().unwrap() < 0.3, "{r}");
+    base.fit_pool(cfg, &refs, &goals, b.to_str().unwrap()).unwrap();
+    let bytes = |d: &std::path::Path| std::fs::read(d.join("pool.safetensors")).unwrap();
+    assert_eq!(bytes(&a), bytes(&b), "same seed, same pool");
+
+    let mut pooled =
+        encoder_on(&dir, &format!("attention_pool = {:?}", a.to_str().unwrap())).unwrap();
+    assert_eq!(pooled.dim(), base.dim());
+    assert_ne!(key(&pooled), key(&base));
+    let (x, y) = (base.encode(&refs[..2]).unwrap(), pooled.encode(&refs[..2]).unwrap());
+    assert_ne!(x, y, "a trained pool is not mean pooling");
+    let norm: f32 = y[..384].iter().map(|v| v * v).sum::<f32>().sqrt();
+    assert!((norm - 1.0).abs() < 1e-4, "still L2-normalised: {norm}");
+    let again = encoder_on(&dir, &format!("attention_pool = {:?}", b.to_str().unwrap())).unwrap();
+    assert_eq!(key(&again), key(&pooled), "the key is the pool's content, not its path");
+}
+
+#[test]
+fn a_pool_is_refused_on_other_token_states_and_bad_input_is_named() {
+    let dir = model_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let (texts, goals) = data();
+    let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
+    let mut l0 = encoder_on(&dir, "layers = [0]").unwrap();
+    let p = tmp.path().join("p");
+    l0.fit_pool("[train]\nepochs = 1\n", &refs, &goals, p.to_str().unwrap()).unwrap();
+    let e = encoder_on(&dir, &format!("attention_pool = {:?}", p.to_str().unwrap())).unwrap_err();
+    assert!(e.contains("pool.json") && e.contains("other token states"), "{e}");
+    let ok = encoder_on(&dir, &format!("layers = [0]\nattention_pool = {:?}", p.to_str().unwrap()));
+    assert!(ok.is_ok(), "{:?}", ok.err());
+    let e = encoder_on(&dir, "attention_pool = \"/nowhere\"").unwrap_err();
+    assert!(e.contains("/nowhere/pool.json") && e.contains("missing"), "{e}");
+    let e = l0.fit_pool("", &refs, &goals[..5], p.to_str().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("5 target values for 16 texts"), "{e}");
+    let e = l0.fit_pool("heads = 3", &refs, &goals, p.to_str().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("attention pool") && e.contains("heads"), "{e}");
+}
