@@ -118,7 +118,16 @@ fn attention_stage_fits_its_pool_saves_it_and_needs_it_to_load() {
     opts.no_cache = true;
     let mut again = TaskEmbedder::open_with(&registry, &opts).unwrap();
     assert_eq!(again.info().cache_key, rep.embedding_key());
-    assert_eq!(again.embed(&SENTENCES).unwrap().concat(), pooled);
+    let worst = again
+        .embed(&SENTENCES)
+        .unwrap()
+        .concat()
+        .iter()
+        .zip(&pooled)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0f32, f32::max);
+    // Equal up to float rounding (batches padded differently).
+    assert!(worst < 1e-5, "the saved pool gives the same vectors: {worst}");
     // A refit is deterministic (same seed, same sentences: the same pool).
     let (mut emb2, _) = open(&cfg, tmp.path());
     let refit = Representation::fit(&cfg, &cat, &mut emb2, &lib).unwrap();
