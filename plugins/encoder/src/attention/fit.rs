@@ -23,6 +23,11 @@ pub struct TokenStates {
     pub mask: Tensor,
 }
 
+/// Sentence vectors from (per-layer token states, mask, pool), exactly as the encoder makes
+/// them when it uses the pool.
+pub type SentenceFn<'a> =
+    dyn Fn(&[Tensor], &Tensor, &AttentionPool) -> Result<Tensor, EncoderError> + 'a;
+
 /// What training reports.
 #[derive(Debug, Default, Serialize)]
 pub struct PoolReport {
@@ -40,13 +45,12 @@ pub struct PoolReport {
     pub seconds: f64,
 }
 
-/// Train a pool on `states` -> `y` `[n, out]`. `sentence` turns (per-layer states, mask,
-/// pool) into sentence vectors exactly as the encoder does when it uses the pool.
+/// Train a pool on `states` -> `y` `[n, out]`, sentence vectors made by `sentence`.
 pub fn fit(
     cfg: &PoolConfig,
     states: &TokenStates,
     y: &Tensor,
-    sentence: &dyn Fn(&[Tensor], &Tensor, &AttentionPool) -> Result<Tensor, EncoderError>,
+    sentence: &SentenceFn<'_>,
     dev: &Device,
 ) -> Result<(AttentionPool, PoolReport), EncoderError> {
     let started = std::time::Instant::now();

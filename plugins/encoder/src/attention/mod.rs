@@ -20,7 +20,7 @@ use crate::probe::net::Linear;
 
 pub use config::PoolConfig;
 pub use file::{load, save, PoolFeatures, META, WEIGHTS};
-pub use fit::{fit, PoolReport, TokenStates};
+pub use fit::{fit, PoolReport, SentenceFn, TokenStates};
 
 /// The scoring network: `tanh(x W1^T + b1) w2^T + b2` per token.
 pub struct AttentionPool {
