@@ -130,8 +130,8 @@ fn score(run: &Path, extra: &[&str]) -> (f64, f64, String) {
 }
 
 /// The learning gate. The target is >= 90% success on train tasks (3 agents); with
-/// this config it measures 88-94% over 50 episodes on three datasets and seeds
-/// (docs/pipeline.md). The gate sits below that so a 20-episode score of another seed's run
+/// this config (gamma 0.9) it measures 96-100% over 50 episodes, Soft Q on datasets 0 and 1
+/// and Mean Q on datasets 0-2 (docs/pipeline.md). The gate sits below that so a 20-episode score of another seed's run
 /// does not flake, and the run must also beat the untrained network of the same config.
 const MIN_SUCCESS: &str = "0.8";
 
