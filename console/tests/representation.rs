@@ -133,6 +133,11 @@ fn attention_stage_fits_its_pool_saves_it_and_needs_it_to_load() {
     let refit = Representation::fit(&cfg, &cat, &mut emb2, &lib).unwrap();
     assert_eq!(refit.key(), rep.key());
     assert_eq!(emb2.info().cache_key, rep.embedding_key());
+    // A damaged cached pool is fitted again, not an error.
+    std::fs::write(refit.pool().unwrap().join("pool.safetensors"), b"garbage").unwrap();
+    let (mut emb3, _) = open(&cfg, tmp.path());
+    let healed = Representation::fit(&cfg, &cat, &mut emb3, &lib).unwrap();
+    assert_eq!(healed.key(), rep.key());
     // Without its pool the stage does not load, and says what is missing.
     std::fs::remove_file(dir.join(POOL_DIR).join("pool.json")).unwrap();
     let e = Representation::load(&dir, &lib).unwrap_err().to_string();

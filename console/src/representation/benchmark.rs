@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::augment::{augment, Vocabulary};
 use super::config::RepresentationConfig;
-use super::pool::fit_pool;
+use super::pool;
 use super::post::Affine;
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
@@ -183,8 +183,7 @@ fn pooled_embedder(
     tasks: &[Task],
 ) -> Result<Option<TaskEmbedder>, ProbeError> {
     let Some(a) = &rep.encoder.attention else { return Ok(None) };
-    let dir = fit_pool(embedder, a, tasks).map_err(rep_err)?;
-    let pooled = embedder.reopen(&rep.encoder.to_plugin_toml(Some(&dir)))?;
+    let (pooled, _) = pool::pooled_embedder(embedder, &rep.encoder, a, tasks).map_err(rep_err)?;
     Ok(Some(pooled))
 }
 

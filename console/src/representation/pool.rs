@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 
-use super::config::AttentionSettings;
+use super::config::{AttentionSettings, EncoderSettings};
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
 use crate::tasks::Task;
@@ -50,6 +50,32 @@ pub fn fit_pool(
         }
     }
     Ok(dir)
+}
+
+/// `embedder` (opened without a pool) reopened with the pool `settings.attention` fits on
+/// `tasks`, and that pool's directory. A cached pool the encoder refuses (a damaged file)
+/// is deleted and fitted again, once.
+pub fn pooled_embedder(
+    embedder: &mut TaskEmbedder,
+    settings: &EncoderSettings,
+    attention: &AttentionSettings,
+    tasks: &[Task],
+) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
+    let dir = fit_pool(embedder, attention, tasks)?;
+    match embedder.reopen(&settings.to_plugin_toml(Some(&dir))) {
+        Ok(pooled) => Ok((pooled, dir)),
+        Err(e) => {
+            eprintln!(
+                "murmur: the cached pool {} does not load ({e}); fitting it again",
+                dir.display()
+            );
+            std::fs::remove_dir_all(&dir).map_err(|r| {
+                file_err(&dir, format!("does not load ({e}) and cannot be removed: {r}"))
+            })?;
+            let dir = fit_pool(embedder, attention, tasks)?;
+            Ok((embedder.reopen(&settings.to_plugin_toml(Some(&dir)))?, dir))
+        }
+    }
 }
 
 /// Copy the pool in `from` into `to` (created), each file atomically.

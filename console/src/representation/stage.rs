@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::augment::{augment, Vocabulary};
 use super::config::{Output, RepresentationConfig};
-use super::pool::{copy_pool, fit_pool, saved_pool, POOL_DIR};
+use super::pool::{copy_pool, pooled_embedder, saved_pool, POOL_DIR};
 use super::post::Affine;
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
@@ -72,8 +72,8 @@ impl Representation {
         let pool = match &config.encoder.attention {
             None => None,
             Some(a) => {
-                let dir = fit_pool(embedder, a, &tasks)?;
-                *embedder = embedder.reopen(&config.encoder.to_plugin_toml(Some(&dir)))?;
+                let (pooled, dir) = pooled_embedder(embedder, &config.encoder, a, &tasks)?;
+                *embedder = pooled;
                 Some(dir)
             }
         };
