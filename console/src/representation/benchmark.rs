@@ -177,7 +177,7 @@ fn training_tasks(cat: &Catalogue, rep: &RepresentationConfig, rows: &[usize]) -
 
 /// With `encoder.attention`: an embedder whose pool was fitted on `tasks` alone (so a fold's
 /// held-out rows never shape it). Without: `None`, the plain embedder serves.
-fn pooled_embedder(
+fn rows_embedder(
     embedder: &mut TaskEmbedder,
     rep: &RepresentationConfig,
     tasks: &[Task],
@@ -198,7 +198,7 @@ fn fold_data(
 ) -> Result<FoldData, ProbeError> {
     let tasks = training_tasks(cat, rep, &fold.train);
     let val: Vec<Task> = fold.val.iter().map(|&i| cat.train()[i].clone()).collect();
-    let mut pooled = pooled_embedder(embedder, rep, &tasks)?;
+    let mut pooled = rows_embedder(embedder, rep, &tasks)?;
     let emb = pooled.as_mut().unwrap_or(embedder);
     let dim = emb.dim();
     let x = embed_tasks(emb, &tasks)?;
@@ -236,7 +236,7 @@ pub fn run_variant(
     })?;
     let all: Vec<usize> = (0..cat.train().len()).collect();
     let tasks = training_tasks(cat, rep, &all);
-    let mut pooled = pooled_embedder(embedder, rep, &tasks)?;
+    let mut pooled = rows_embedder(embedder, rep, &tasks)?;
     let emb = pooled.as_mut().unwrap_or(&mut *embedder);
     let dim = emb.dim();
     let x = embed_tasks(emb, &tasks)?;

@@ -181,10 +181,7 @@ impl BertSentenceEncoder {
         mask: &Tensor,
         attention: Option<&AttentionPool>,
     ) -> Result<Tensor, EncoderError> {
-        let weights = match attention {
-            Some(pool) => Some(pool.weights(&Tensor::cat(states, 2)?, mask)?),
-            None => None,
-        };
+        let weights = attention.map(|p| p.weights(&Tensor::cat(states, 2)?, mask)).transpose()?;
         let pooled = states
             .iter()
             .map(|s| {

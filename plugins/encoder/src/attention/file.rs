@@ -1,6 +1,6 @@
 //! A pool directory: `pool.safetensors` (weights) and `pool.json` (widths, the token
-//! features it was trained on, its config and training report), each written under a temp
-//! name and renamed, weights first.
+//! features it was trained on, its config and training report), written like the probe's
+//! pair (`probe::io::save_weights_and_meta`).
 
 use std::path::Path;
 
@@ -13,7 +13,7 @@ use super::{AttentionPool, PoolConfig};
 use crate::config::LayerMix;
 use crate::error::EncoderError;
 use crate::model_id::hex;
-use crate::probe::io::{io_err, tmp_name};
+use crate::probe::io::{io_err, save_weights_and_meta};
 
 /// Weights file.
 pub const WEIGHTS: &str = "pool.safetensors";
@@ -52,9 +52,6 @@ pub fn save(
     report: serde_json::Value,
     dir: &Path,
 ) -> Result<(), EncoderError> {
-    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, "cannot create", e))?;
-    let (w, m) = (dir.join(WEIGHTS), dir.join(META));
-    let (tw, tm) = (tmp_name(&w), tmp_name(&m));
     let meta = Meta {
         format: 1,
         in_dim: pool.in_dim(),
@@ -62,13 +59,9 @@ pub fn save(
         config: cfg.clone(),
         report,
     };
-    let json = serde_json::to_string_pretty(&meta).map_err(|e| io_err(&m, "cannot encode", e))?;
-    candle_core::safetensors::save(&pool.state()?, &tw)
-        .map_err(|e| io_err(&tw, "cannot write", e))?;
-    std::fs::write(&tm, json).map_err(|e| io_err(&tm, "cannot write", e))?;
-    std::fs::rename(&tw, &w).map_err(|e| io_err(&w, "cannot rename into place", e))?;
-    std::fs::rename(&tm, &m).map_err(|e| io_err(&m, "cannot rename into place", e))?;
-    Ok(())
+    let json = serde_json::to_string_pretty(&meta)
+        .map_err(|e| io_err(&dir.join(META), "cannot encode", e))?;
+    save_weights_and_meta(dir, (WEIGHTS, &pool.state()?), (META, &json))
 }
 
 /// Load the pool in `dir` for an encoder producing `features`; returns it and a content

@@ -41,7 +41,7 @@ pub(crate) fn io_err(path: &Path, what: &str, e: impl std::fmt::Display) -> Enco
     EncoderError::Corrupt { path: path.to_path_buf(), msg: format!("{what}: {e}") }
 }
 
-pub(crate) fn tmp_name(p: &Path) -> PathBuf {
+fn tmp_name(p: &Path) -> PathBuf {
     let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("file");
     p.with_file_name(format!(".{name}.tmp.{}", std::process::id()))
 }
@@ -49,12 +49,23 @@ pub(crate) fn tmp_name(p: &Path) -> PathBuf {
 /// Write both files under temp names, then rename them into place (weights first, so a
 /// `decoder.json` present always has its weights beside it).
 pub fn save(p: &MlpProbe, dir: &Path) -> Result<(), EncoderError> {
+    save_weights_and_meta(dir, (WEIGHTS, &p.net.state()?), (META, &Meta::of(p).to_json()))
+}
+
+/// Into `dir` (created): the tensors as safetensors file `weights.0` and the text as
+/// `meta.0`, each under a temp name, then renamed into place weights first (so a metadata
+/// file present always has its weights beside it). Shared by every weights + JSON pair this
+/// plugin saves.
+pub(crate) fn save_weights_and_meta(
+    dir: &Path,
+    weights: (&str, &HashMap<String, Tensor>),
+    meta: (&str, &str),
+) -> Result<(), EncoderError> {
     std::fs::create_dir_all(dir).map_err(|e| io_err(dir, "cannot create", e))?;
-    let (w, m) = (dir.join(WEIGHTS), dir.join(META));
+    let (w, m) = (dir.join(weights.0), dir.join(meta.0));
     let (tw, tm) = (tmp_name(&w), tmp_name(&m));
-    let tensors: HashMap<String, Tensor> = p.net.state()?;
-    candle_core::safetensors::save(&tensors, &tw).map_err(|e| io_err(&tw, "cannot write", e))?;
-    std::fs::write(&tm, Meta::of(p).to_json()).map_err(|e| io_err(&tm, "cannot write", e))?;
+    candle_core::safetensors::save(weights.1, &tw).map_err(|e| io_err(&tw, "cannot write", e))?;
+    std::fs::write(&tm, meta.1).map_err(|e| io_err(&tm, "cannot write", e))?;
     std::fs::rename(&tw, &w).map_err(|e| io_err(&w, "cannot rename into place", e))?;
     std::fs::rename(&tm, &m).map_err(|e| io_err(&m, "cannot rename into place", e))?;
     Ok(())
