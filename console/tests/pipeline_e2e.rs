@@ -345,6 +345,17 @@ fn a_representation_stage_is_fitted_saved_with_the_checkpoint_and_reused() {
         "1",
     ]);
     assert!(out.contains("mine"), "{out}");
+    // What the stage adds per new sentence is measured on the checkpoint's own stage.
+    let b = ok(&["bench", "representation", "--checkpoint", s(&run), "--repeats", "1", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&b).unwrap();
+    assert_eq!(v["sentences"], 20, "the 8 test tasks and every 33rd training task: {v}");
+    assert_eq!(v["calls"], 20);
+    for k in ["plain_p50_ms", "stage_encoder_p50_ms", "stage_apply_p50_ms"] {
+        assert!(v[k].as_f64().unwrap() > 0.0, "{k}: {v}");
+    }
+    assert_eq!(v["added_target_ms"], 1.0);
+    let e = fails(&["bench", "representation", "--checkpoint", s(&run), "--repeats", "0"]);
+    assert!(e.contains("--repeats"), "{e}");
     // A stage that does not load is an error naming its file, not a silent refit.
     std::fs::write(&saved, "{ not json").unwrap();
     let e = fails(&["eval", "--checkpoint", s(&run), "--episodes", "1"]);

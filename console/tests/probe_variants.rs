@@ -1,6 +1,6 @@
 //! `murmur probe --variants` on a CI-sized file (tests/data/probe-variants-ci.toml): the real
-//! encoder and probe, both fold families, augmentation, post-processing and the learned
-//! attention pool fitted per fold.
+//! encoder and probe, both fold families, augmentation, post-processing, and the learned
+//! attention pool and the fine-tuned encoder fitted per fold.
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use std::process::Command;
@@ -18,7 +18,7 @@ fn variant_benchmark_reports_every_split_per_variant() {
     assert!(out.status.success(), "murmur probe --variants failed: {stderr}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let results = v["results"].as_array().unwrap();
-    assert_eq!(results.len(), 3);
+    assert_eq!(results.len(), 4);
     for r in results {
         let names: Vec<&str> =
             r["splits"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
@@ -32,6 +32,10 @@ fn variant_benchmark_reports_every_split_per_variant() {
         assert_eq!(r["splits"][0]["per_seed_mean_m"].as_array().unwrap().len(), 2);
     }
     assert_eq!(results[0]["augmented_rows"], 0);
+    // The fine-tuned encoder gives other vectors, so other decoded goals than the plain one.
+    let test_of = |i: usize| results[i]["splits"][1]["mean_m"].as_f64().unwrap();
+    assert_eq!(results[3]["name"], "tuned");
+    assert_ne!(test_of(3), test_of(0));
     assert!(results[1]["augmented_rows"].as_u64().unwrap() > 50);
     // Bad file: a clear error naming it.
     let bad = tmp.path().join("bad.toml");

@@ -40,6 +40,21 @@ pub trait Encoder: Sized + Send + 'static {
         let _ = (config, texts, targets, dir);
         Err(PluginError("this encoder has no learned pooling".into()))
     }
+
+    /// Fine-tune this encoder's own weights on `texts` -> `targets` (for example its top
+    /// layers jointly with a goal decoder) and save the result as a model directory `dir`
+    /// that [`Encoder::new`] loads like any other. Returns a JSON training report. Encoders
+    /// that cannot be fine-tuned keep this default.
+    fn fit_model(
+        &mut self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &str,
+    ) -> Result<String, PluginError> {
+        let _ = (config, texts, targets, dir);
+        Err(PluginError("this encoder cannot be fine-tuned".into()))
+    }
 }
 
 /// Training data for [`Probe::fit`]: `rows` inputs of width `in_dim` with targets of width
@@ -270,18 +285,25 @@ pub struct EncoderVTable {
     // ---- appended: learned pooling (hosts check the size before calling it) ----
     /// [`Encoder::fit_pool`]: `count` texts, `targets_len` target values, the report into
     /// `report`.
-    pub pool_fit: unsafe extern "C" fn(
-        handle: *mut c_void,
-        config: StrRef,
-        texts: *const StrRef,
-        count: usize,
-        targets: *const f32,
-        targets_len: usize,
-        dir: StrRef,
-        report: StrSink,
-        err: StrSink,
-    ) -> i32,
+    pub pool_fit: FitEntry,
+    // ---- appended: fine-tuning (hosts check the size before calling it) ----
+    /// [`Encoder::fit_model`], with `pool_fit`'s arguments.
+    pub model_fit: FitEntry,
 }
+
+/// A fitting entry: `count` texts, `targets_len` target values, an output directory, the
+/// JSON report into `report`.
+pub type FitEntry = unsafe extern "C" fn(
+    handle: *mut c_void,
+    config: StrRef,
+    texts: *const StrRef,
+    count: usize,
+    targets: *const f32,
+    targets_len: usize,
+    dir: StrRef,
+    report: StrSink,
+    err: StrSink,
+) -> i32;
 
 /// The table for encoder `T` with probe `P` ([`NoProbe`] for none), used by
 /// [`export_encoder!`].
@@ -300,6 +322,7 @@ pub const fn vtable<T: Encoder, P: Probe>() -> EncoderVTable {
         probe_describe: probe_describe::<P>,
         probe_save: probe_save::<P>,
         pool_fit: pool_fit::<T>,
+        model_fit: model_fit::<T>,
     }
 }
 
@@ -381,6 +404,42 @@ unsafe fn texts_of<'a>(texts: *const StrRef, count: usize) -> Result<Vec<&'a str
         .collect()
 }
 
+/// What a fitting entry calls on the encoder.
+type FitMethod<T> = fn(&mut T, &str, &[&str], &[f32], &str) -> Result<String, PluginError>;
+
+/// The body both fitting entries share: check and borrow the host's buffers, call `method`.
+///
+/// # Safety
+/// As for a [`FitEntry`]: a live handle, `count` valid strings, `targets_len` floats, valid
+/// strings and live sinks, all outliving the call.
+#[allow(clippy::too_many_arguments)] // the C signature: one pointer and length per buffer
+unsafe fn fit_entry<T: Encoder>(
+    name: &str,
+    method: FitMethod<T>,
+    (handle, config, texts, count): (*mut c_void, StrRef, *const StrRef, usize),
+    (targets, targets_len, dir): (*const f32, usize, StrRef),
+    report: StrSink,
+    err: StrSink,
+) -> i32 {
+    // SAFETY: the caller's guarantees, passed on.
+    unsafe {
+        guard(err, || {
+            let e = handle_ref::<T>(handle)?;
+            let strs = texts_of(texts, count)?;
+            if count == 0 || targets_len == 0 || !targets_len.is_multiple_of(count) {
+                return Err(PluginError(format!(
+                    "{name}: {targets_len} target values for {count} texts; give one row of \
+                     equal width per text"
+                )));
+            }
+            let y = slice(targets, targets_len, "targets")?;
+            let json = method(e, text(config, "config")?, &strs, y, text(dir, "output dir")?)?;
+            report.push(&json);
+            Ok(())
+        })
+    }
+}
+
 #[allow(clippy::too_many_arguments)] // the C signature: one pointer and length per buffer
 unsafe extern "C" fn pool_fit<T: Encoder>(
     handle: *mut c_void,
@@ -393,25 +452,26 @@ unsafe extern "C" fn pool_fit<T: Encoder>(
     report: StrSink,
     err: StrSink,
 ) -> i32 {
-    // SAFETY: the host passes a live handle, `count` valid strings, `targets_len` floats,
-    // valid strings and live sinks, all outliving the call.
-    unsafe {
-        guard(err, || {
-            let e = handle_ref::<T>(handle)?;
-            let strs = texts_of(texts, count)?;
-            if count == 0 || targets_len == 0 || !targets_len.is_multiple_of(count) {
-                return Err(PluginError(format!(
-                    "pool_fit: {targets_len} target values for {count} texts; give one row of \
-                     equal width per text"
-                )));
-            }
-            let y = slice(targets, targets_len, "targets")?;
-            let json =
-                e.fit_pool(text(config, "pool config")?, &strs, y, text(dir, "pool dir")?)?;
-            report.push(&json);
-            Ok(())
-        })
-    }
+    let args = (handle, config, texts, count);
+    // SAFETY: the host's guarantees for a FitEntry hold for this call.
+    unsafe { fit_entry("pool_fit", T::fit_pool, args, (targets, targets_len, dir), report, err) }
+}
+
+#[allow(clippy::too_many_arguments)] // the C signature: one pointer and length per buffer
+unsafe extern "C" fn model_fit<T: Encoder>(
+    handle: *mut c_void,
+    config: StrRef,
+    texts: *const StrRef,
+    count: usize,
+    targets: *const f32,
+    targets_len: usize,
+    dir: StrRef,
+    report: StrSink,
+    err: StrSink,
+) -> i32 {
+    let args = (handle, config, texts, count);
+    // SAFETY: the host's guarantees for a FitEntry hold for this call.
+    unsafe { fit_entry("model_fit", T::fit_model, args, (targets, targets_len, dir), report, err) }
 }
 
 /// Write a new handle for `value` into the host's slot.

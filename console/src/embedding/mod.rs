@@ -67,6 +67,13 @@ pub struct TaskEmbedder {
     warnings: Vec<String>,
 }
 
+/// `dir` as the UTF-8 string the plugin contract takes.
+fn utf8(dir: &Path) -> Result<&str, EmbedError> {
+    dir.to_str().ok_or_else(|| {
+        EmbedError::Encode(format!("{}: the path is not valid UTF-8", dir.display()))
+    })
+}
+
 impl TaskEmbedder {
     /// The `bert` encoder on `model_dir` (or the default model) with the default cache.
     pub fn open(registry: &Registry, model_dir: Option<&Path>) -> anyhow::Result<Self> {
@@ -88,9 +95,15 @@ impl TaskEmbedder {
     /// The same encoder plugin and model with another plugin config (e.g. with a fitted
     /// attention pool), and the same cache root.
     pub fn reopen(&self, encoder_config: &str) -> Result<Self, EmbedError> {
+        self.reopen_on(&self.model_dir, encoder_config)
+    }
+
+    /// The same encoder plugin and cache root on another model directory (e.g. a
+    /// fine-tuned one) with another plugin config.
+    pub fn reopen_on(&self, model_dir: &Path, encoder_config: &str) -> Result<Self, EmbedError> {
         let opts =
             EmbedderOptions { encoder_config: encoder_config.to_string(), ..self.opts.clone() };
-        Self::open_lib(self.lib.clone(), self.model_dir.clone(), &opts)
+        Self::open_lib(self.lib.clone(), model_dir.to_path_buf(), &opts)
     }
 
     /// Learn the plugin's pooling on `texts` -> `targets` into `dir` (see
@@ -102,12 +115,28 @@ impl TaskEmbedder {
         targets: &[f32],
         dir: &Path,
     ) -> Result<String, EmbedError> {
-        let d = dir.to_str().ok_or_else(|| {
-            EmbedError::Encode(format!("{}: the path is not valid UTF-8", dir.display()))
-        })?;
         self.encoder
-            .fit_pool(config, texts, targets, d)
+            .fit_pool(config, texts, targets, utf8(dir)?)
             .map_err(|e| EmbedError::Encode(e.to_string()))
+    }
+
+    /// Fine-tune the plugin's model on `texts` -> `targets` into model directory `dir` (see
+    /// [`EncoderInstance::fit_model`]); returns its JSON report.
+    pub fn fit_model(
+        &mut self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &Path,
+    ) -> Result<String, EmbedError> {
+        self.encoder
+            .fit_model(config, texts, targets, utf8(dir)?)
+            .map_err(|e| EmbedError::Encode(e.to_string()))
+    }
+
+    /// Where fine-tuned model directories are kept: `tuned/` beside the embedding cache.
+    pub fn tuned_cache(&self) -> PathBuf {
+        self.pool_cache().with_file_name("tuned")
     }
 
     /// Where fitted pools are kept: `pools/` beside the embedding cache this embedder uses

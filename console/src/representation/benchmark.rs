@@ -14,6 +14,7 @@ use super::augment::{augment, Vocabulary};
 use super::config::RepresentationConfig;
 use super::pool;
 use super::post::Affine;
+use super::tuned::tuned_embedder;
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
 use crate::probe::{
@@ -175,15 +176,21 @@ fn training_tasks(cat: &Catalogue, rep: &RepresentationConfig, rows: &[usize]) -
     rows.iter().map(|&i| cat.train()[i].clone()).chain(aug).collect()
 }
 
-/// With `encoder.attention`: an embedder whose pool was fitted on `tasks` alone (so a fold's
-/// held-out rows never shape it). Without: `None`, the plain embedder serves.
+/// With `encoder.tune` and/or `encoder.attention`: an embedder whose fine-tuned model and
+/// pool were fitted on `tasks` alone (so a fold's held-out rows never shape them). Without:
+/// `None`, the plain embedder serves.
 fn rows_embedder(
     embedder: &mut TaskEmbedder,
     rep: &RepresentationConfig,
     tasks: &[Task],
 ) -> Result<Option<TaskEmbedder>, ProbeError> {
-    let Some(a) = &rep.encoder.attention else { return Ok(None) };
-    let (pooled, _) = pool::pooled_embedder(embedder, &rep.encoder, a, tasks).map_err(rep_err)?;
+    let mut tuned = match &rep.encoder.tune {
+        None => None,
+        Some(t) => Some(tuned_embedder(embedder, &rep.encoder, t, tasks).map_err(rep_err)?.0),
+    };
+    let Some(a) = &rep.encoder.attention else { return Ok(tuned) };
+    let base = tuned.as_mut().unwrap_or(embedder);
+    let (pooled, _) = pool::pooled_embedder(base, &rep.encoder, a, tasks).map_err(rep_err)?;
     Ok(Some(pooled))
 }
 

@@ -31,6 +31,76 @@ pub struct EncoderSettings {
     /// decoder, on the training catalogue and its augmentation) instead of `pooling`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub attention: Option<AttentionSettings>,
+    /// Fine-tune the encoder's top blocks on the goal objective first (through these
+    /// layers' pooling); an attention pool is then fitted on the tuned encoder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tune: Option<TuneSettings>,
+}
+
+/// Fine-tuning the encoder's top transformer blocks jointly with a goal decoder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneSettings {
+    /// Blocks trained, counted from the top.
+    #[serde(default = "tune_top_layers")]
+    pub top_layers: usize,
+    /// AdamW learning rate of the encoder's weights.
+    #[serde(default = "tune_lr")]
+    pub lr: f64,
+    /// AdamW learning rate of the decoder trained with them.
+    #[serde(default = "attention_lr")]
+    pub decoder_lr: f64,
+    /// Passes over the training sentences.
+    #[serde(default = "tune_epochs")]
+    pub epochs: usize,
+    /// Seeds the decoder's initial weights and the shuffling.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn tune_top_layers() -> usize {
+    1
+}
+fn tune_lr() -> f64 {
+    3e-5
+}
+fn tune_epochs() -> usize {
+    5
+}
+
+/// What the plugin's `fit_model` reads (its `TuneConfig`; unknown keys are refused there).
+#[derive(Serialize)]
+struct PluginTune {
+    top_layers: usize,
+    lr: f64,
+    train: PluginPoolTrain,
+}
+
+impl TuneSettings {
+    /// The plugin's `fit_model` TOML.
+    pub fn to_plugin_toml(&self) -> String {
+        let p = PluginTune {
+            top_layers: self.top_layers,
+            lr: self.lr,
+            train: PluginPoolTrain { lr: self.decoder_lr, epochs: self.epochs, seed: self.seed },
+        };
+        toml::to_string(&p).unwrap_or_default()
+    }
+
+    fn check(&self) -> Result<(), RepresentationError> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if self.top_layers == 0
+            || self.epochs == 0
+            || !positive(self.lr)
+            || !positive(self.decoder_lr)
+        {
+            return Err(RepresentationError::Config(
+                "encoder.tune: top_layers and epochs must be at least 1, lr and decoder_lr positive"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The learned attention pooling: the token-scoring network and its joint training.
@@ -49,6 +119,30 @@ pub struct AttentionSettings {
     /// Seeds the initial weights and the shuffling.
     #[serde(default)]
     pub seed: u64,
+    /// Share of plain mean pooling kept in every token weight (0 = pure attention, the
+    /// default; 1 = mean pooling).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub mean_share: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// What the plugin's `fit_pool` reads (its `PoolConfig`; unknown keys are refused there).
+#[derive(Serialize)]
+struct PluginPool {
+    hidden: usize,
+    #[serde(skip_serializing_if = "is_zero")]
+    mean_share: f64,
+    train: PluginPoolTrain,
+}
+
+#[derive(Serialize)]
+struct PluginPoolTrain {
+    lr: f64,
+    epochs: usize,
+    seed: u64,
 }
 
 fn attention_hidden() -> usize {
@@ -64,10 +158,12 @@ fn attention_epochs() -> usize {
 impl AttentionSettings {
     /// The plugin's `fit_pool` TOML.
     pub fn to_plugin_toml(&self) -> String {
-        format!(
-            "hidden = {}\n[train]\nlr = {:e}\nepochs = {}\nseed = {}\n",
-            self.hidden, self.lr, self.epochs, self.seed
-        )
+        let p = PluginPool {
+            hidden: self.hidden,
+            mean_share: self.mean_share,
+            train: PluginPoolTrain { lr: self.lr, epochs: self.epochs, seed: self.seed },
+        };
+        toml::to_string(&p).unwrap_or_default()
     }
 
     fn check(&self) -> Result<(), RepresentationError> {
@@ -75,6 +171,12 @@ impl AttentionSettings {
             return Err(RepresentationError::Config(
                 "encoder.attention: hidden and epochs must be at least 1 and lr positive".into(),
             ));
+        }
+        if !(0.0..=1.0).contains(&self.mean_share) {
+            return Err(RepresentationError::Config(format!(
+                "encoder.attention.mean_share must be within 0..=1, got {}",
+                self.mean_share
+            )));
         }
         Ok(())
     }
@@ -206,6 +308,9 @@ impl RepresentationConfig {
         if let Some(a) = &self.encoder.attention {
             a.check()?;
         }
+        if let Some(t) = &self.encoder.tune {
+            t.check()?;
+        }
         if !(self.augment.fraction > 0.0 && self.augment.fraction <= 1.0) {
             return Err(RepresentationError::Config(format!(
                 "augment.fraction = {} must be in (0, 1]",
@@ -272,6 +377,7 @@ mod tests {
             "[post]\nshrinkage = -1",
             "[encoder.attention]\nepochs = 0",
             "[encoder.attention]\nheads = 2",
+            "[encoder.attention]\nmean_share = 1.5",
         ] {
             let e = RepresentationConfig::parse(bad).unwrap_err().to_string();
             assert!(e.starts_with("representation:"), "{bad}: {e}");
@@ -290,7 +396,33 @@ mod tests {
         assert!(!plain.contains("attention"), "{plain}");
         let pooled = c.encoder.to_plugin_toml(Some(Path::new("/x/pool")));
         assert!(pooled.contains("attention_pool = \"/x/pool\""), "{pooled}");
-        assert!(a.to_plugin_toml().contains("epochs = 5"));
+        let toml = a.to_plugin_toml();
+        assert!(toml.contains("epochs = 5"), "{toml}");
+        // The default share is not sent (and does not change the pool's cache key).
+        assert!(!toml.contains("mean_share"), "{toml}");
+        let shared =
+            RepresentationConfig::parse("[encoder.attention]\nmean_share = 0.5\n").unwrap();
+        let toml = shared.encoder.attention.unwrap().to_plugin_toml();
+        assert!(toml.starts_with("hidden = 128\nmean_share = 0.5\n"), "{toml}");
+    }
+
+    #[test]
+    fn tuning_settings_go_to_the_plugin_and_are_checked() {
+        let c =
+            RepresentationConfig::parse("[encoder.tune]\ntop_layers = 2\nepochs = 3\n").unwrap();
+        let t = c.encoder.tune.as_ref().unwrap();
+        assert_eq!((t.top_layers, t.epochs, t.lr, t.decoder_lr), (2, 3, 3e-5, 1e-3));
+        let toml = t.to_plugin_toml();
+        assert!(toml.starts_with("top_layers = 2\nlr = 3e-5\n"), "{toml}");
+        assert!(toml.contains("[train]\nlr = 0.001\nepochs = 3\nseed = 0"), "{toml}");
+        assert!(!c.encoder.to_plugin_toml(None).contains("tune"));
+        for bad in [
+            "[encoder.tune]\ntop_layers = 0",
+            "[encoder.tune]\nlr = 0",
+            "[encoder.tune]\nblocks = 1",
+        ] {
+            assert!(RepresentationConfig::parse(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

@@ -9,16 +9,20 @@ mod augment;
 mod benchmark;
 mod config;
 mod error;
+mod fitted;
 mod pool;
 mod post;
 mod stage;
+mod tuned;
 
 pub use augment::{augment, Augment, Vocabulary};
 pub use benchmark::{run_variant, BenchmarkConfig, Split, Variant, VariantResult, VariantsFile};
 pub use config::{
     AttentionSettings, AugmentConfig, DecoderConfig, EncoderSettings, Output, RepresentationConfig,
+    TuneSettings,
 };
 pub use error::RepresentationError;
 pub use pool::{fit_pool, POOL_DIR};
 pub use post::{Affine, PostConfig};
 pub use stage::{FitInput, Representation, DECODER_DIR, STAGE_FILE};
+pub use tuned::tuned_embedder;

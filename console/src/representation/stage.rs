@@ -66,6 +66,15 @@ impl Representation {
         lib: &Arc<PluginLibrary>,
     ) -> Result<Self, RepresentationError> {
         config.check()?;
+        if config.encoder.tune.is_some() {
+            // A tuned model is a whole model directory (90 MB for MiniLM); carrying one beside
+            // every checkpoint is not built, and it did not win validation (docs/generalisation.md).
+            return Err(RepresentationError::Config(
+                "encoder.tune is a variant `murmur probe --variants` scores; the stage cannot carry \
+                 a fine-tuned model yet: drop [tasks.representation.encoder.tune]"
+                    .into(),
+            ));
+        }
         let mut tasks: Vec<Task> = cat.train().to_vec();
         let vocab = Vocabulary::of_train(cat);
         tasks.extend(augment(cat, &vocab, &config.augment.kinds, config.augment.fraction));

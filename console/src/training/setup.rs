@@ -123,10 +123,26 @@ impl TaskEncoder {
     /// Encode `tasks` into a table (and their sentences).
     pub fn table(&mut self, tasks: &[Task]) -> anyhow::Result<(TaskTable, Vec<String>)> {
         let (table, commands) = table(&mut self.embedder, tasks)?;
-        let Some(stage) = &mut self.stage else { return Ok((table, commands)) };
-        let x = stage.apply(&table.vectors).context("the task representation")?;
-        let vectors: Vec<Vec<f32>> = x.chunks(stage.dim()).map(<[f32]>::to_vec).collect();
+        let Some(dim) = self.stage.as_ref().map(Representation::dim) else {
+            return Ok((table, commands));
+        };
+        let x = self.apply_stage(table.vectors)?;
+        let vectors: Vec<Vec<f32>> = x.chunks(dim).map(<[f32]>::to_vec).collect();
         Ok((TaskTable::new(&vectors, table.goals)?, commands))
+    }
+
+    /// Encoder vectors `[n, dim]` of `texts` computed afresh, bypassing the cache: what a
+    /// sentence nobody typed before costs (`murmur bench representation`).
+    pub fn embed_uncached(&mut self, texts: &[&str]) -> anyhow::Result<Vec<f32>> {
+        Ok(self.embedder.encode_uncached(texts)?.concat())
+    }
+
+    /// The stage applied to encoder vectors `[n, dim]` (returned unchanged without one).
+    pub fn apply_stage(&mut self, x: Vec<f32>) -> anyhow::Result<Vec<f32>> {
+        match &mut self.stage {
+            Some(stage) => stage.apply(&x).context("the task representation"),
+            None => Ok(x),
+        }
     }
 
     /// Save the stage (if any) into `dir/representation`.

@@ -18,6 +18,7 @@ use crate::layered::LayeredBert;
 use crate::model_id::{hex, model_id};
 use crate::pooling::{l2_normalize, Pooling};
 use crate::threads::OneThread;
+use crate::tune::{self, TuneConfig, TuneInput};
 
 const DEFAULT_BATCH: usize = 32;
 /// Forward passes over at most this many tokens (padding included) keep their matmuls on one
@@ -50,6 +51,8 @@ pub struct BertSentenceEncoder {
     attention: Option<AttentionPool>,
     /// What a pool fitted on this encoder is trained on.
     features: PoolFeatures,
+    /// The model directory's files (fine-tuning copies them).
+    files: ModelFiles,
 }
 
 impl BertSentenceEncoder {
@@ -124,6 +127,7 @@ impl BertSentenceEncoder {
             always_one_thread: cfg.threads.unwrap_or(1) == 1,
             attention,
             features,
+            files,
         })
     }
 
@@ -252,6 +256,49 @@ impl BertSentenceEncoder {
         Ok(json.to_string())
     }
 
+    /// Fine-tune the top blocks on `texts` -> `targets` through this encoder's pooling and
+    /// save the tuned model directory into `dir`.
+    pub fn fit_tuned(
+        &self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &Path,
+    ) -> Result<String, EncoderError> {
+        if self.attention.is_some() {
+            return Err(EncoderError::Config(
+                "fine-tune an encoder opened without attention_pool: a pool scores the tuned \
+                 encoder's token states, so it is fitted afterwards"
+                    .into(),
+            ));
+        }
+        let cfg = TuneConfig::parse(config)?;
+        let width = targets.len() / texts.len().max(1);
+        let y = Tensor::from_slice(targets, (texts.len(), width), &self.device)?;
+        let ids = self.tokenize(texts)?;
+        let len = ids.iter().map(Vec::len).max().unwrap_or(0).max(1);
+        let (ids, mask) = self.padded(&ids.iter().collect::<Vec<_>>(), len)?;
+        let weights = self.files.dir.join(files::WEIGHTS);
+        let tensors = candle_core::safetensors::load(&weights, &self.device)
+            .map_err(|e| EncoderError::Corrupt { path: weights.clone(), msg: e.to_string() })?
+            .into_iter()
+            .map(|(k, t)| Ok((k, t.to_dtype(DType::F32)?)))
+            .collect::<Result<_, EncoderError>>()?;
+        let layers = match &self.model {
+            Backbone::Last(_) => vec![self.files.bert.num_hidden_layers],
+            Backbone::Layers { layers, .. } => layers.clone(),
+        };
+        let input = TuneInput { tensors: &tensors, bert: &self.files.bert, ids, mask, layers };
+        let sentence = |s: &[Tensor], m: &Tensor| self.sentence(s, m, None);
+        let (tuned, report) = crate::threads::limited(cfg.train.threads, || {
+            tune::fit(&cfg, &input, &y, &sentence, &self.device)
+        })?;
+        let json =
+            serde_json::to_value(&report).map_err(|e| EncoderError::Config(e.to_string()))?;
+        tune::save(&self.files, &self.features.model_id, &tuned, &cfg, json.clone(), dir)?;
+        Ok(json.to_string())
+    }
+
     /// The longest sequence this encoder keeps, in tokens.
     pub fn max_seq_length(&self) -> usize {
         self.max_seq_length
@@ -321,6 +368,16 @@ impl Encoder for BertSentenceEncoder {
         dir: &str,
     ) -> Result<String, PluginError> {
         Ok(self.fit_attention(config, texts, targets, Path::new(dir))?)
+    }
+
+    fn fit_model(
+        &mut self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &str,
+    ) -> Result<String, PluginError> {
+        Ok(self.fit_tuned(config, texts, targets, Path::new(dir))?)
     }
 }
 

@@ -2,11 +2,29 @@
 //! layers (candle-transformers' `BertModel` returns only the last). Written from the BERT
 //! architecture with candle_nn's ops; the last layer equals `BertModel`'s output to float
 //! rounding (tests/layers.rs checks it). Used only when `layers` is set, so the default path
-//! stays `BertModel`, bit-identical to before.
+//! stays `BertModel`, bit-identical to before. Fine-tuning ([`LayeredBert::load_tunable`])
+//! makes the top blocks' weights variables and runs them with a LayerNorm built from plain
+//! ops, because candle's fused LayerNorm has no backward pass.
 
-use candle_core::{DType, Module, Tensor, D};
-use candle_nn::{embedding, layer_norm, linear, Embedding, LayerNorm, Linear, VarBuilder};
+use std::collections::HashMap;
+
+use candle_core::{DType, Device, Module, Tensor, Var, D};
+use candle_nn::{embedding, layer_norm, linear, Embedding, LayerNorm, Linear, VarBuilder, VarMap};
 use candle_transformers::models::bert::{Config, HiddenAct};
+
+/// The tensor-name prefix of a file's BERT weights (`bert.` in some exports, none in others).
+pub fn prefix_of(tensors: &HashMap<String, Tensor>) -> &'static str {
+    if tensors.contains_key("bert.embeddings.word_embeddings.weight") {
+        "bert."
+    } else {
+        ""
+    }
+}
+
+/// Name of block `i`'s tensors, below `prefix`.
+fn block_prefix(prefix: &str, i: usize) -> String {
+    format!("{prefix}encoder.layer.{i}.")
+}
 
 /// One transformer block's weights.
 struct Block {
@@ -46,6 +64,8 @@ pub struct LayeredBert {
     blocks: Vec<Block>,
     heads: usize,
     act: HiddenAct,
+    /// Blocks from this index on run with the differentiable LayerNorm (fine-tuning).
+    tuned_from: usize,
 }
 
 impl LayeredBert {
@@ -77,7 +97,60 @@ impl LayeredBert {
             blocks,
             heads: c.num_attention_heads,
             act: c.hidden_act,
+            tuned_from: usize::MAX,
         })
+    }
+
+    /// Load from `tensors` (a weights file's) with blocks `first..` as variables in
+    /// `varmap`, under the file's own names and initialised from it, for fine-tuning; the
+    /// blocks below stay constant.
+    pub fn load_tunable(
+        tensors: &HashMap<String, Tensor>,
+        c: &Config,
+        first: usize,
+        varmap: &VarMap,
+        dev: &Device,
+    ) -> candle_core::Result<Self> {
+        let prefix = prefix_of(tensors);
+        {
+            let mut vars = varmap
+                .data()
+                .lock()
+                .map_err(|_| candle_core::Error::Msg("varmap poisoned".into()))?;
+            for i in first..c.num_hidden_layers {
+                let p = block_prefix(prefix, i);
+                for (name, t) in tensors.iter().filter(|(n, _)| n.starts_with(&p)) {
+                    vars.insert(name.clone(), Var::from_tensor(t)?);
+                }
+            }
+        }
+        let mut model = Self::load(VarBuilder::from_tensors(tensors.clone(), DType::F32, dev), c)?;
+        let trainable = VarBuilder::from_varmap(varmap, DType::F32, dev);
+        for i in first..c.num_hidden_layers {
+            model.blocks[i] =
+                Block::load(trainable.pp(block_prefix(prefix, i).trim_end_matches('.')), c)?;
+        }
+        model.tuned_from = first;
+        Ok(model)
+    }
+
+    /// Outputs of blocks `from..upto` (0-based block indices) run on `x`, the state before
+    /// block `from`, under `mask`.
+    pub fn run_blocks(
+        &self,
+        x: &Tensor,
+        mask: &Tensor,
+        from: usize,
+        upto: usize,
+    ) -> candle_core::Result<Vec<Tensor>> {
+        let bias = attention_bias(mask)?;
+        let mut out: Vec<Tensor> = Vec::new();
+        for (i, block) in self.blocks.iter().enumerate().take(upto).skip(from) {
+            let h = out.last().unwrap_or(x);
+            let next = self.block(block, h, &bias, i >= self.tuned_from)?;
+            out.push(next);
+        }
+        Ok(out)
     }
 
     /// Number of encoder layers.
@@ -101,20 +174,25 @@ impl LayeredBert {
             .forward(ids)?
             .add(&self.token_types.forward(&ids.zeros_like()?)?)?
             .broadcast_add(&self.positions.forward(&pos)?)?;
-        let mut out = vec![self.emb_norm.forward(&x)?];
-        // Padding gets the most negative score, so softmax gives it no weight.
-        let m = mask.to_dtype(DType::F32)?.unsqueeze(1)?.unsqueeze(1)?;
-        let bias = ((m.ones_like()? - m)? * f64::from(f32::MIN))?;
-        for block in self.blocks.iter().take(upto) {
-            let h =
-                out.last().map_or_else(|| Err(candle_core::Error::Msg("no state".into())), Ok)?;
-            let next = self.block(block, h, &bias)?;
-            out.push(next);
-        }
-        Ok(out)
+        let first = self.emb_norm.forward(&x)?;
+        let rest = self.run_blocks(&first, mask, 0, upto)?;
+        Ok(std::iter::once(first).chain(rest).collect())
     }
 
-    fn block(&self, b: &Block, x: &Tensor, bias: &Tensor) -> candle_core::Result<Tensor> {
+    fn block(
+        &self,
+        b: &Block,
+        x: &Tensor,
+        bias: &Tensor,
+        differentiable: bool,
+    ) -> candle_core::Result<Tensor> {
+        let norm = |ln: &LayerNorm, t: &Tensor| {
+            if differentiable {
+                plain_layer_norm(ln, t)
+            } else {
+                ln.forward(t)
+            }
+        };
         let (n, len, hidden) = x.dims3()?;
         let hd = hidden / self.heads;
         let split = |t: Tensor| t.reshape((n, len, self.heads, hd))?.transpose(1, 2)?.contiguous();
@@ -127,13 +205,53 @@ impl LayeredBert {
             .transpose(1, 2)?
             .contiguous()?
             .reshape((n, len, hidden))?;
-        let a = b.attn_norm.forward(&(b.attn_out.forward(&ctx)? + x)?)?;
+        let a = norm(&b.attn_norm, &(b.attn_out.forward(&ctx)? + x)?)?;
         let up = b.up.forward(&a)?;
         let up = match self.act {
             HiddenAct::Gelu => up.gelu_erf()?,
             HiddenAct::GeluApproximate => up.gelu()?,
             HiddenAct::Relu => up.relu()?,
         };
-        b.out_norm.forward(&(b.down.forward(&up)? + a)?)
+        norm(&b.out_norm, &(b.down.forward(&up)? + a)?)
+    }
+}
+
+/// The additive attention mask `[b, 1, 1, s]`: padding gets the most negative score, so
+/// softmax gives it no weight.
+fn attention_bias(mask: &Tensor) -> candle_core::Result<Tensor> {
+    let m = mask.to_dtype(DType::F32)?.unsqueeze(1)?.unsqueeze(1)?;
+    (m.ones_like()? - m)? * f64::from(f32::MIN)
+}
+
+/// LayerNorm from plain tensor ops (which all have gradients), equal to candle's fused one.
+fn plain_layer_norm(ln: &LayerNorm, x: &Tensor) -> candle_core::Result<Tensor> {
+    let h = x.dim(D::Minus1)? as f64;
+    let centred = x.broadcast_sub(&(x.sum_keepdim(D::Minus1)? / h)?)?;
+    let var = (centred.sqr()?.sum_keepdim(D::Minus1)? / h)?;
+    let normed = centred.broadcast_div(&(var + ln.eps())?.sqrt()?)?;
+    let scaled = normed.broadcast_mul(ln.weight())?;
+    match ln.bias() {
+        Some(b) => scaled.broadcast_add(b),
+        None => Ok(scaled),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_differentiable_layer_norm_equals_candles_fused_one() {
+        let dev = Device::Cpu;
+        let x = Tensor::randn(0f32, 2.0, (2, 5, 8), &dev).unwrap();
+        let w = Tensor::randn(1f32, 0.1, 8, &dev).unwrap();
+        let b = Tensor::randn(0f32, 0.1, 8, &dev).unwrap();
+        let ln = LayerNorm::new(w, b, 1e-12);
+        let d = (ln.forward(&x).unwrap() - plain_layer_norm(&ln, &x).unwrap()).unwrap();
+        assert!(d.abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap() < 1e-5);
+        // And it has a gradient (the fused op has none).
+        let v = Var::from_tensor(&x).unwrap();
+        let g = plain_layer_norm(&ln, v.as_tensor()).unwrap().sqr().unwrap().sum_all().unwrap();
+        assert!(g.backward().unwrap().get(v.as_tensor()).is_some());
     }
 }

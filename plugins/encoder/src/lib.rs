@@ -13,6 +13,7 @@ pub mod model_id;
 pub mod pooling;
 pub mod probe;
 pub mod threads;
+pub mod tune;
 
 pub use bert::BertSentenceEncoder;
 pub use probe::MlpProbe;

@@ -5,13 +5,15 @@ use std::sync::Arc;
 
 use super::{call, CallError, InstanceError, PluginLibrary};
 use crate::abi::{PluginKind, StrRef, StrSink};
-use crate::encoder::{EncoderVTable, ProbeDataView};
+use crate::encoder::{EncoderVTable, FitEntry, ProbeDataView};
 
 /// The size of the encoder table before the probe entries were appended: an encoder-only
 /// host accepts plugins built before them.
 const ENCODE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, probe_fit);
 /// The size with the probe entries, before learned pooling was appended.
 const PROBE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, pool_fit);
+/// The size with learned pooling, before fine-tuning was appended.
+const POOL_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, model_fit);
 
 /// An encoder loaded from a model directory; destroyed (on its side) when dropped.
 #[derive(Debug)]
@@ -88,14 +90,45 @@ impl EncoderInstance {
         targets: &[f32],
         dir: &str,
     ) -> Result<String, InstanceError> {
+        self.lib.table(PluginKind::Encoder, POOL_TABLE_SIZE)?;
+        // SAFETY: the table was checked to hold `pool_fit` just now.
+        let entry = unsafe { (*self.vtable).pool_fit };
+        self.fit_call(entry, config, texts, targets, dir)
+    }
+
+    /// Fine-tune the encoder's weights on `texts` -> `targets` (one row of equal width per
+    /// text) and save them as a model directory `dir` ([`crate::Encoder::fit_model`]), which
+    /// [`EncoderInstance::create`] opens; returns the plugin's JSON report. A plugin built
+    /// before this entry existed is refused by name, without calling it.
+    pub fn fit_model(
+        &mut self,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &str,
+    ) -> Result<String, InstanceError> {
         self.lib.table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?;
+        // SAFETY: the table was checked for its full size just now.
+        let entry = unsafe { (*self.vtable).model_fit };
+        self.fit_call(entry, config, texts, targets, dir)
+    }
+
+    /// Call a fitting entry the table was checked to hold.
+    fn fit_call(
+        &mut self,
+        entry: FitEntry,
+        config: &str,
+        texts: &[&str],
+        targets: &[f32],
+        dir: &str,
+    ) -> Result<String, InstanceError> {
         let refs: Vec<StrRef> = texts.iter().map(|t| StrRef::new(t)).collect();
         let mut report = String::new();
         let rsink = StrSink::collect(&mut report);
-        // SAFETY: the table was checked for its full size just now; live handle; `refs`,
-        // `targets` and the strings borrow for the call; both sinks outlive it.
+        // SAFETY: `entry` is from this table and the caller checked the table holds it; live
+        // handle; `refs`, `targets` and the strings borrow for the call; both sinks outlive it.
         call(&self.lib.info().name, |err| unsafe {
-            ((*self.vtable).pool_fit)(
+            entry(
                 self.handle,
                 StrRef::new(config),
                 refs.as_ptr(),

@@ -4,10 +4,10 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::time::Instant;
 
 use serde::Serialize;
 
+use super::{quantile, seconds};
 use crate::embedding::{EmbedderOptions, TaskEmbedder};
 use crate::plugins::Registry;
 use crate::tasks::Catalogue;
@@ -51,20 +51,6 @@ struct Numbers {
     batch_target_s: f64,
     single_meets_target: bool,
     batch_meets_target: bool,
-}
-
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted[i.min(sorted.len() - 1)]
-}
-
-fn seconds(f: impl FnOnce() -> anyhow::Result<()>) -> anyhow::Result<f64> {
-    let t = Instant::now();
-    f()?;
-    Ok(t.elapsed().as_secs_f64())
 }
 
 /// Run the benchmark and print its numbers.

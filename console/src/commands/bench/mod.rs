@@ -2,7 +2,10 @@
 
 pub mod encoder;
 pub mod latency;
+pub mod representation;
 pub mod train;
+
+use std::time::Instant;
 
 /// Which benchmark.
 #[derive(Debug, clap::Subcommand)]
@@ -13,6 +16,8 @@ pub enum Bench {
     Latency(latency::Args),
     /// Sentence-encoder throughput and latency.
     Encoder(encoder::Args),
+    /// What a checkpoint's task-representation stage adds per new sentence.
+    Representation(representation::Args),
 }
 
 /// Run the chosen benchmark.
@@ -21,5 +26,22 @@ pub fn run(bench: &Bench, registry: &crate::plugins::Registry) -> anyhow::Result
         Bench::Train(a) => train::run(a, registry),
         Bench::Latency(a) => latency::run(a, registry),
         Bench::Encoder(a) => encoder::run(a, registry),
+        Bench::Representation(a) => representation::run(a, registry),
     }
+}
+
+/// The `q` quantile of `sorted` (nearest rank; NaN when empty).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+/// Wall time of `f`, seconds.
+fn seconds(f: impl FnOnce() -> anyhow::Result<()>) -> anyhow::Result<f64> {
+    let t = Instant::now();
+    f()?;
+    Ok(t.elapsed().as_secs_f64())
 }

@@ -58,7 +58,8 @@ pub fn fit(
     let (n, out_dim) = y.dims2()?;
     let feature_dim: usize = states.layers.iter().map(|s| s.dims()[2]).sum();
     let mut rng = ChaCha8Rng::seed_from_u64(t.seed);
-    let pool = AttentionPool::init(feature_dim, cfg.hidden, &mut rng, dev)?;
+    let pool = AttentionPool::init(feature_dim, cfg.hidden, &mut rng, dev)?
+        .with_mean_share(cfg.mean_share);
     let batch = |idx: &Tensor| -> Result<(Vec<Tensor>, Tensor), EncoderError> {
         let layers =
             states.layers.iter().map(|s| s.index_select(idx, 0)).collect::<Result<Vec<_>, _>>()?;

@@ -27,6 +27,8 @@ pub struct AttentionPool {
     hidden: Linear,
     score: Linear,
     in_dim: usize,
+    /// Share of mean pooling mixed into every token weight.
+    mean_share: f64,
 }
 
 impl AttentionPool {
@@ -41,7 +43,13 @@ impl AttentionPool {
             hidden: Linear::init(rng, in_dim, hidden, dev)?,
             score: Linear::zeros(hidden, 1, dev)?,
             in_dim,
+            mean_share: 0.0,
         })
+    }
+
+    /// The same pool keeping `share` of mean pooling in every token weight.
+    pub fn with_mean_share(self, share: f64) -> Self {
+        Self { mean_share: share, ..self }
     }
 
     /// Width of the token features it scores.
@@ -64,7 +72,12 @@ impl AttentionPool {
         // Padding gets a very negative score, so softmax gives it no weight.
         let m = mask.to_dtype(DType::F32)?;
         let masked = (scores + ((m.ones_like()? - &m)? * -1e9f64)?)?;
-        Ok(candle_nn::ops::softmax(&masked, D::Minus1)?)
+        let learned = candle_nn::ops::softmax(&masked, D::Minus1)?;
+        if self.mean_share == 0.0 {
+            return Ok(learned);
+        }
+        let mean = m.broadcast_div(&m.sum_keepdim(D::Minus1)?.clamp(1.0, f64::MAX)?)?;
+        Ok(((mean * self.mean_share)? + (learned * (1.0 - self.mean_share))?)?)
     }
 
     /// Every trainable parameter.
@@ -121,6 +134,26 @@ mod tests {
         assert!(diff.to_scalar::<f32>().unwrap() < 1e-6);
         let w = w.to_vec2::<f32>().unwrap();
         assert_eq!(&w[0][3..], &[0.0, 0.0]);
+    }
+
+    #[test]
+    fn a_mean_share_keeps_a_floor_under_every_token() {
+        let dev = Device::Cpu;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut pool = AttentionPool::init(6, 4, &mut rng, &dev).unwrap();
+        // A score layer that strongly prefers some tokens.
+        let w = Tensor::new(&[[9f32, -9.0, 9.0, -9.0]], &dev).unwrap();
+        pool.score.set(&w, &Tensor::zeros(1, DType::F32, &dev).unwrap()).unwrap();
+        let states = Tensor::randn(0f32, 1.0, (1, 4, 6), &dev).unwrap();
+        let mask = Tensor::new(&[[1u32, 1, 1, 0]], &dev).unwrap();
+        let pure = pool.weights(&states, &mask).unwrap().to_vec2::<f32>().unwrap();
+        let pool = pool.with_mean_share(0.5);
+        let mixed = pool.weights(&states, &mask).unwrap().to_vec2::<f32>().unwrap();
+        for (p, m) in pure[0][..3].iter().zip(&mixed[0][..3]) {
+            assert!((m - (0.5 / 3.0 + 0.5 * p)).abs() < 1e-6, "{m} vs {p}");
+        }
+        assert_eq!(mixed[0][3], 0.0);
+        assert!((mixed[0].iter().sum::<f32>() - 1.0).abs() < 1e-6);
     }
 
     #[test]

@@ -92,5 +92,5 @@ pub fn load(dir: &Path) -> Result<MlpProbe, EncoderError> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let mut net = Mlp::init(&meta.config, meta.in_dim, meta.out_dim, &mut rng, &device)?;
     net.set_from(&tensors).map_err(|e| io_err(&w, "does not match decoder.json", e))?;
-    Ok(MlpProbe { cfg: meta.config, net, in_dim: meta.in_dim, out_dim: meta.out_dim, device })
+    MlpProbe::new(meta.config, net, meta.in_dim, meta.out_dim, device)
 }

@@ -4,6 +4,7 @@
 mod config;
 pub(crate) mod io;
 pub(crate) mod net;
+mod plain;
 pub(crate) mod train;
 
 use candle_core::{Device, Tensor};
@@ -16,11 +17,18 @@ pub use config::ProbeConfig;
 pub use train::TrainReport;
 
 use net::Mlp;
+use plain::PlainMlp;
+
+/// Up to this many rows are decoded by the plain-array forward pass (a sentence or a
+/// few); more go through candle, whose matmuls win on large batches.
+const PLAIN_ROWS: usize = 16;
 
 /// A trained decoder.
 pub struct MlpProbe {
     cfg: ProbeConfig,
     net: Mlp,
+    /// The same weights as plain arrays.
+    plain: PlainMlp,
     in_dim: usize,
     out_dim: usize,
     device: Device,
@@ -50,11 +58,24 @@ impl MlpProbe {
         let val = val.as_ref().map(|(a, b)| (a, b));
         let (net, report) =
             crate::threads::limited(cfg.threads, || train::fit(&cfg, &x, &y, val, &device))?;
-        Ok((Self { cfg, net, in_dim: data.in_dim, out_dim: data.out_dim, device }, report))
+        Ok((Self::new(cfg, net, data.in_dim, data.out_dim, device)?, report))
+    }
+
+    fn new(
+        cfg: ProbeConfig,
+        net: Mlp,
+        in_dim: usize,
+        out_dim: usize,
+        device: Device,
+    ) -> Result<Self, EncoderError> {
+        Ok(Self { cfg, plain: net.to_plain()?, net, in_dim, out_dim, device })
     }
 
     /// Decode `x` (`rows * in_dim`) into `rows * out_dim` values.
     pub fn decode(&self, x: &[f32]) -> Result<Vec<f32>, EncoderError> {
+        if x.len() <= PLAIN_ROWS * self.in_dim && x.len().is_multiple_of(self.in_dim.max(1)) {
+            return Ok(self.plain.forward(x, self.in_dim));
+        }
         let t = matrix(x, self.in_dim, &self.device)?;
         crate::threads::limited(self.cfg.threads, || {
             Ok(self.net.forward(&t)?.flatten_all()?.to_vec1::<f32>()?)

@@ -8,6 +8,7 @@ use candle_core::{Device, Tensor, Var, D};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::plain::PlainMlp;
 use super::ProbeConfig;
 use crate::error::EncoderError;
 
@@ -165,6 +166,24 @@ impl Mlp {
         self.head.forward(&h)
     }
 
+    /// The same decoder on plain arrays, for a few rows at a time.
+    pub(crate) fn to_plain(&self) -> Result<PlainMlp, EncoderError> {
+        let blocks = self
+            .blocks
+            .iter()
+            .map(|(lin, norm)| {
+                Ok((
+                    lin.weight()?,
+                    lin.bias().clone(),
+                    norm.gamma.as_tensor().clone(),
+                    norm.beta.as_tensor().clone(),
+                    norm.eps,
+                ))
+            })
+            .collect::<Result<Vec<_>, EncoderError>>()?;
+        PlainMlp::of(&blocks, (&self.head.weight()?, self.head.bias()), self.slope)
+    }
+
     /// Every trainable parameter (for the optimizer).
     pub fn vars(&self) -> Vec<Var> {
         let mut v = Vec::new();
@@ -241,5 +260,26 @@ mod tests {
             .unwrap();
         let diff = (lin.forward(&x).unwrap() - whole).unwrap().abs().unwrap().max_all().unwrap();
         assert!(diff.to_scalar::<f32>().unwrap() < 1e-5);
+    }
+
+    #[test]
+    fn the_plain_forward_pass_equals_candles() {
+        let dev = Device::Cpu;
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let cfg = ProbeConfig::default();
+        let mut mlp = Mlp::init(&cfg, 768, 3, &mut rng, &dev).unwrap();
+        // Non-trivial norms, as after training.
+        for (_, norm) in &mut mlp.blocks {
+            norm.gamma.set(&Tensor::randn(1f32, 0.3, 256, &dev).unwrap()).unwrap();
+            norm.beta.set(&Tensor::randn(0f32, 0.3, 256, &dev).unwrap()).unwrap();
+        }
+        let x = Tensor::randn(0f32, 0.05, (5, 768), &dev).unwrap();
+        let want = mlp.forward(&x).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let flat = x.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let got = mlp.to_plain().unwrap().forward(&flat, 768);
+        assert_eq!(got.len(), want.len());
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-4 * (1.0 + w.abs()), "{g} vs {w}");
+        }
     }
 }

@@ -1,0 +1,171 @@
+//! `murmur bench representation`: what a checkpoint's task-representation stage adds to the
+//! cost of a new sentence, against the plain encoder (the model's own vectors), with the
+//! target (<= 1 ms added per sentence). Every sentence is really encoded (no cache), one per
+//! call, as an operator's command is. The two paths are timed alternately on the same
+//! sentence so a change in machine load hits both alike; the added cost is the median of
+//! those paired differences.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use super::{quantile, seconds};
+use crate::embedding::{EmbedderOptions, TaskEmbedder};
+use crate::plugins::Registry;
+use crate::tasks::{load_tsv, Catalogue};
+use crate::training::{catalogue, resolve_checkpoint, TaskEncoder, TrainState, REPRESENTATION_DIR};
+
+/// Target for the stage's added cost per new sentence, ms.
+const ADDED_TARGET_MS: f64 = 1.0;
+
+/// Options of `murmur bench representation`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A checkpoint trained with `[tasks.representation]` (or its run directory).
+    #[arg(long, value_name = "DIR")]
+    pub checkpoint: PathBuf,
+    /// Sentences to time (TSV as `murmur eval --tasks`; default: the test tasks and every
+    /// 33rd training task).
+    #[arg(long, value_name = "FILE")]
+    pub tasks: Option<PathBuf>,
+    /// Timed passes over the sentences.
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+    /// Print the numbers as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct Numbers {
+    checkpoint: String,
+    sentences: usize,
+    calls: usize,
+    plain_p50_ms: f64,
+    stage_encoder_p50_ms: f64,
+    stage_apply_p50_ms: f64,
+    stage_total_p50_ms: f64,
+    added_p50_ms: f64,
+    added_p90_ms: f64,
+    added_target_ms: f64,
+    meets_target: bool,
+}
+
+/// Per-call times, ms, of one path.
+#[derive(Default)]
+struct Times(Vec<f64>);
+
+impl Times {
+    fn push(&mut self, s: f64) {
+        self.0.push(s * 1e3);
+    }
+
+    fn p(&self, q: f64) -> f64 {
+        let mut v = self.0.clone();
+        v.sort_by(f64::total_cmp);
+        quantile(&v, q)
+    }
+}
+
+fn sentences(args: &Args, cat: &Catalogue) -> anyhow::Result<Vec<String>> {
+    if let Some(file) = &args.tasks {
+        return Ok(load_tsv(file)?.into_iter().map(|t| t.command).collect());
+    }
+    let test = cat.test().iter();
+    let some_train = cat.train().iter().step_by(33);
+    Ok(test.chain(some_train).map(|t| t.command.clone()).collect())
+}
+
+/// Run the benchmark and print its numbers.
+pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
+    anyhow::ensure!(args.repeats > 0, "--repeats must be at least 1");
+    let dir = resolve_checkpoint(&args.checkpoint)?;
+    let cfg = TrainState::load(&dir)?.config()?;
+    anyhow::ensure!(
+        cfg.tasks.representation.is_some(),
+        "{} was trained without [tasks.representation]: its task vectors are the encoder's own, \
+         so there is no stage to time (`murmur bench encoder` times the encoder)",
+        dir.display()
+    );
+    let cat = catalogue(&cfg.tasks)?;
+    let texts = sentences(args, &cat)?;
+    anyhow::ensure!(!texts.is_empty(), "no sentences to time");
+    let mut stage =
+        TaskEncoder::open(registry, &cfg.tasks, &cat, Some(&dir.join(REPRESENTATION_DIR)))?;
+    let opts = EmbedderOptions {
+        model_dir: cfg.tasks.model_dir.clone(),
+        no_cache: true,
+        ..Default::default()
+    };
+    let mut plain = TaskEmbedder::open_with(registry, &opts)?;
+    // Warm-up: first-call allocations and page faults on both paths.
+    let all: Vec<&str> = texts.iter().map(String::as_str).collect();
+    plain.encode_uncached(&all)?;
+    let warm = stage.embed_uncached(&all)?;
+    stage.apply_stage(warm)?;
+    let (mut p, mut e, mut a, mut added) =
+        (Times::default(), Times::default(), Times::default(), Times::default());
+    for _ in 0..args.repeats {
+        for s in &all {
+            let tp = seconds(|| Ok(plain.encode_uncached(&[s]).map(drop)?))?;
+            let mut x = Vec::new();
+            let te = seconds(|| {
+                x = stage.embed_uncached(&[s])?;
+                Ok(())
+            })?;
+            let ta = seconds(|| stage.apply_stage(x).map(drop))?;
+            p.push(tp);
+            e.push(te);
+            a.push(ta);
+            added.push(te + ta - tp);
+        }
+    }
+    let n = Numbers {
+        checkpoint: dir.display().to_string(),
+        sentences: all.len(),
+        calls: p.0.len(),
+        plain_p50_ms: p.p(0.5),
+        stage_encoder_p50_ms: e.p(0.5),
+        stage_apply_p50_ms: a.p(0.5),
+        stage_total_p50_ms: {
+            let total: Vec<f64> = e.0.iter().zip(&a.0).map(|(x, y)| x + y).collect();
+            Times(total).p(0.5)
+        },
+        added_p50_ms: added.p(0.5),
+        added_p90_ms: added.p(0.9),
+        added_target_ms: ADDED_TARGET_MS,
+        meets_target: added.p(0.5) <= ADDED_TARGET_MS,
+    };
+    print(&n, args.json)
+}
+
+fn print(n: &Numbers, json: bool) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    if json {
+        serde_json::to_writer_pretty(&mut out, n)?;
+        writeln!(out)?;
+        return Ok(());
+    }
+    writeln!(out, "representation stage of {}", n.checkpoint)?;
+    writeln!(
+        out,
+        "one new sentence ({} sentences, {} timed calls): plain encoder p50 {:.2} ms; \
+         stage encoder {:.2} ms + stage {:.3} ms = {:.2} ms",
+        n.sentences,
+        n.calls,
+        n.plain_p50_ms,
+        n.stage_encoder_p50_ms,
+        n.stage_apply_p50_ms,
+        n.stage_total_p50_ms
+    )?;
+    writeln!(
+        out,
+        "added per sentence (paired): p50 {:.2} ms, p90 {:.2} ms ({} target {} ms)",
+        n.added_p50_ms,
+        n.added_p90_ms,
+        if n.meets_target { "meets" } else { "MISSES" },
+        n.added_target_ms
+    )?;
+    Ok(())
+}

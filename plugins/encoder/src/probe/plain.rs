@@ -1,0 +1,109 @@
+//! The trained decoder as plain arrays, for decoding a few rows. A new sentence goes through
+//! every ensemble member's ~50 candle ops, and each op's fixed cost (allocation, dispatch:
+//! ~8 us) dwarfs its arithmetic (0.3 M multiply-adds per member at 768 inputs): measured,
+//! 0.4 ms per member. Plain loops over the same weights give the same outputs to float
+//! rounding (tested) in a fraction of that.
+
+use candle_core::Tensor;
+
+use crate::error::EncoderError;
+
+/// `y = x W^T + b`, `W` row-major `[out, in]`.
+struct Dense {
+    w: Vec<f32>,
+    b: Vec<f32>,
+    inp: usize,
+}
+
+impl Dense {
+    fn of(w: &Tensor, b: &Tensor) -> Result<Self, EncoderError> {
+        let inp = w.dims2()?.1;
+        Ok(Self { w: w.flatten_all()?.to_vec1()?, b: b.to_vec1()?, inp })
+    }
+
+    fn apply(&self, x: &[f32]) -> Vec<f32> {
+        self.w.chunks_exact(self.inp).zip(&self.b).map(|(row, b)| dot(row, x) + b).collect()
+    }
+}
+
+/// Dot product with eight independent sums, so the compiler vectorises it.
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
+/// One Linear-LayerNorm-LeakyReLU block.
+struct Block {
+    dense: Dense,
+    gamma: Vec<f32>,
+    beta: Vec<f32>,
+    eps: f32,
+}
+
+/// A block's tensors: weight `[out, in]`, bias, LayerNorm gamma and beta, and its epsilon.
+pub(crate) type BlockParts = (Tensor, Tensor, Tensor, Tensor, f64);
+
+/// The decoder's forward pass on plain arrays.
+pub(crate) struct PlainMlp {
+    blocks: Vec<Block>,
+    head: Dense,
+    slope: f32,
+}
+
+impl PlainMlp {
+    /// From the candle decoder's parameters.
+    pub(crate) fn of(
+        blocks: &[BlockParts],
+        head: (&Tensor, &Tensor),
+        slope: f64,
+    ) -> Result<Self, EncoderError> {
+        let blocks = blocks
+            .iter()
+            .map(|(w, b, g, be, eps)| {
+                Ok(Block {
+                    dense: Dense::of(w, b)?,
+                    gamma: g.to_vec1()?,
+                    beta: be.to_vec1()?,
+                    eps: *eps as f32,
+                })
+            })
+            .collect::<Result<Vec<_>, EncoderError>>()?;
+        Ok(Self { blocks, head: Dense::of(head.0, head.1)?, slope: slope as f32 })
+    }
+
+    /// Decode each row of `x` (`rows * in_dim`) into `rows * out_dim` values.
+    pub(crate) fn forward(&self, x: &[f32], in_dim: usize) -> Vec<f32> {
+        x.chunks_exact(in_dim.max(1)).flat_map(|row| self.row(row)).collect()
+    }
+
+    fn row(&self, x: &[f32]) -> Vec<f32> {
+        let mut h = x.to_vec();
+        for b in &self.blocks {
+            let z = b.dense.apply(&h);
+            let n = z.len() as f32;
+            let mean = z.iter().sum::<f32>() / n;
+            let var = z.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / n;
+            let inv = 1.0 / (var + b.eps).sqrt();
+            h = z
+                .iter()
+                .zip(b.gamma.iter().zip(&b.beta))
+                .map(|(v, (g, be))| {
+                    let y = (v - mean) * inv * g + be;
+                    if y >= 0.0 {
+                        y
+                    } else {
+                        y * self.slope
+                    }
+                })
+                .collect();
+        }
+        self.head.apply(&h)
+    }
+}
