@@ -4,15 +4,14 @@
 
 use candle_core::{Device, Tensor};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
-use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::{AttentionPool, PoolConfig};
 use crate::error::EncoderError;
+use crate::joint::{self, JointCurve};
 use crate::probe::net::Mlp;
-use crate::probe::train::mean_dist;
 
 /// Token states of the training sentences: one `[n, seq, hidden]` tensor per pooled layer
 /// and the `[n, seq]` mask (1 = token).
@@ -33,14 +32,9 @@ pub type SentenceFn<'a> =
 pub struct PoolReport {
     /// Sentences trained on.
     pub rows: usize,
-    /// Epochs at which the loss was sampled.
-    pub epochs: Vec<usize>,
-    /// Mean training MSE over that epoch's batches.
-    pub train_loss: Vec<f32>,
-    /// Mean goal error of the joint decoder on the training rows at the end, metres.
-    pub final_train_mean_dist: f32,
-    /// Updates made.
-    pub steps: usize,
+    /// The loss curve and final error.
+    #[serde(flatten)]
+    pub curve: JointCurve,
     /// Wall time, seconds.
     pub seconds: f64,
 }
@@ -73,40 +67,14 @@ pub fn fit(
     vars.extend(decoder.vars());
     let params = ParamsAdamW { lr: t.lr, weight_decay: t.weight_decay, ..Default::default() };
     let mut opt = AdamW::new(vars, params)?;
-    let mut report = PoolReport { rows: n, ..Default::default() };
-    let mut order: Vec<u32> = (0..n as u32).collect();
-    for epoch in 1..=t.epochs {
-        order.shuffle(&mut rng);
-        let (mut loss_sum, mut batches) = (0.0f32, 0usize);
-        for chunk in order.chunks(t.batch_size) {
-            let idx = Tensor::new(chunk, dev)?;
-            let (layers, mask) = batch(&idx)?;
-            let pred = decoder.forward(&sentence(&layers, &mask, &pool)?)?;
-            let loss = (pred - y.index_select(&idx, 0)?)?.sqr()?.mean_all()?;
-            opt.backward_step(&loss)?;
-            let l = loss.to_scalar::<f32>()?;
-            if !l.is_finite() {
-                return Err(EncoderError::Config(format!(
-                    "attention pool: training diverged at epoch {epoch} (loss {l}); lower train.lr"
-                )));
-            }
-            loss_sum += l;
-            batches += 1;
-        }
-        report.steps += batches;
-        if epoch % t.eval_every == 0 || epoch == t.epochs {
-            report.epochs.push(epoch);
-            report.train_loss.push(loss_sum / batches.max(1) as f32);
-        }
-    }
-    let mut dists = Vec::new();
-    for chunk in (0..n as u32).collect::<Vec<_>>().chunks(256) {
-        let idx = Tensor::new(chunk, dev)?;
-        let (layers, mask) = batch(&idx)?;
-        let pred = decoder.forward(&sentence(&layers, &mask, &pool)?)?;
-        dists.push(mean_dist(&pred, &y.index_select(&idx, 0)?)? * chunk.len() as f32);
-    }
-    report.final_train_mean_dist = dists.iter().sum::<f32>() / n.max(1) as f32;
+    let predict = |idx: &Tensor| {
+        let (layers, mask) = batch(idx)?;
+        decoder.forward(&sentence(&layers, &mask, &pool)?)
+    };
+    let mut update = |loss: &Tensor| Ok(opt.backward_step(loss)?);
+    let what = ("attention pool", "lower train.lr");
+    let curve = joint::train(t, y, &mut rng, what, &predict, &mut update)?;
+    let mut report = PoolReport { rows: n, curve, seconds: 0.0 };
     report.seconds = started.elapsed().as_secs_f64();
     Ok((pool, report))
 }

@@ -13,15 +13,14 @@ use std::collections::{BTreeMap, HashMap};
 use candle_core::{Device, Tensor};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarMap};
 use candle_transformers::models::bert::Config;
-use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::error::EncoderError;
+use crate::joint::{self, JointCurve};
 use crate::layered::LayeredBert;
 use crate::probe::net::Mlp;
-use crate::probe::train::mean_dist;
 
 pub use config::TuneConfig;
 pub use file::{save, TUNING};
@@ -47,20 +46,15 @@ pub struct TuneInput<'a> {
 pub type SentenceFn<'a> = dyn Fn(&[Tensor], &Tensor) -> Result<Tensor, EncoderError> + 'a;
 
 /// What training reports.
-#[derive(Debug, Default, Serialize)]
+#[derive(Debug, Serialize)]
 pub struct TuneReport {
     /// Sentences trained on.
     pub rows: usize,
     /// Blocks trained (the top ones).
     pub tuned_blocks: Vec<usize>,
-    /// Epochs at which the loss was sampled.
-    pub epochs: Vec<usize>,
-    /// Mean training MSE over that epoch's batches.
-    pub train_loss: Vec<f32>,
-    /// Mean goal error of the joint decoder on the training rows at the end, metres.
-    pub final_train_mean_dist: f32,
-    /// Updates made.
-    pub steps: usize,
+    /// The loss curve and final error.
+    #[serde(flatten)]
+    pub curve: JointCurve,
     /// Wall time, seconds.
     pub seconds: f64,
 }
@@ -146,43 +140,19 @@ pub fn fit(
     };
     let mut enc_opt = adamw(varmap.all_vars(), cfg.lr)?;
     let mut dec_opt = adamw(decoder.vars(), t.lr)?;
+    let predict = |idx: &Tensor| {
+        let (states, mask) = batch(idx)?;
+        decoder.forward(&sentence(&states, &mask)?)
+    };
+    let mut update = |loss: &Tensor| -> Result<(), EncoderError> {
+        let grads = loss.backward()?;
+        enc_opt.step(&grads)?;
+        Ok(dec_opt.step(&grads)?)
+    };
+    let what = ("fine-tuning", "lower lr or train.lr");
+    let curve = joint::train(t, y, &mut rng, what, &predict, &mut update)?;
     let mut report =
-        TuneReport { rows: n, tuned_blocks: (first..depth).collect(), ..Default::default() };
-    let mut order: Vec<u32> = (0..n as u32).collect();
-    for epoch in 1..=t.epochs {
-        order.shuffle(&mut rng);
-        let (mut loss_sum, mut batches) = (0.0f32, 0usize);
-        for chunk in order.chunks(t.batch_size) {
-            let idx = Tensor::new(chunk, dev)?;
-            let (states, mask) = batch(&idx)?;
-            let pred = decoder.forward(&sentence(&states, &mask)?)?;
-            let loss = (pred - y.index_select(&idx, 0)?)?.sqr()?.mean_all()?;
-            let grads = loss.backward()?;
-            enc_opt.step(&grads)?;
-            dec_opt.step(&grads)?;
-            let l = loss.to_scalar::<f32>()?;
-            if !l.is_finite() {
-                return Err(EncoderError::Config(format!(
-                    "fine-tuning diverged at epoch {epoch} (loss {l}); lower lr or train.lr"
-                )));
-            }
-            loss_sum += l;
-            batches += 1;
-        }
-        report.steps += batches;
-        if epoch % t.eval_every == 0 || epoch == t.epochs {
-            report.epochs.push(epoch);
-            report.train_loss.push(loss_sum / batches.max(1) as f32);
-        }
-    }
-    let mut dist = 0.0f32;
-    for chunk in (0..n as u32).collect::<Vec<_>>().chunks(256) {
-        let idx = Tensor::new(chunk, dev)?;
-        let (states, mask) = batch(&idx)?;
-        let pred = decoder.forward(&sentence(&states, &mask)?)?;
-        dist += mean_dist(&pred, &y.index_select(&idx, 0)?)? * chunk.len() as f32;
-    }
-    report.final_train_mean_dist = dist / n.max(1) as f32;
+        TuneReport { rows: n, tuned_blocks: (first..depth).collect(), curve, seconds: 0.0 };
     let mut tuned = input.tensors.clone();
     let vars = varmap.data().lock().map_err(|_| EncoderError::Config("varmap poisoned".into()))?;
     for (name, var) in vars.iter() {
