@@ -296,3 +296,22 @@ pub fn run_variant(
         seconds: started.elapsed().as_secs_f64(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_variant_files_load_with_unique_names() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        for file in ["../configs/probe-variants.toml", "tests/data/probe-variants-ci.toml"] {
+            let f = VariantsFile::load(&root.join(file)).unwrap();
+            let mut names: Vec<&str> = f.variants.iter().map(|v| v.name.as_str()).collect();
+            let n = names.len();
+            names.sort_unstable();
+            names.dedup();
+            assert_eq!(names.len(), n, "{file}: variant names repeat");
+            assert!(f.benchmark.paraphrases.as_ref().is_some_and(|p| p.is_file()), "{file}");
+        }
+    }
+}

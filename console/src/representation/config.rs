@@ -412,9 +412,11 @@ mod tests {
             RepresentationConfig::parse("[encoder.tune]\ntop_layers = 2\nepochs = 3\n").unwrap();
         let t = c.encoder.tune.as_ref().unwrap();
         assert_eq!((t.top_layers, t.epochs, t.lr, t.decoder_lr), (2, 3, 3e-5, 1e-3));
-        let toml = t.to_plugin_toml();
-        assert!(toml.starts_with("top_layers = 2\nlr = 3e-5\n"), "{toml}");
-        assert!(toml.contains("[train]\nlr = 0.001\nepochs = 3\nseed = 0"), "{toml}");
+        let v: toml::Value = toml::from_str(&t.to_plugin_toml()).unwrap();
+        assert_eq!(v["top_layers"].as_integer(), Some(2));
+        assert_eq!(v["lr"].as_float(), Some(3e-5));
+        assert_eq!(v["train"]["lr"].as_float(), Some(1e-3));
+        assert_eq!(v["train"]["epochs"].as_integer(), Some(3));
         assert!(!c.encoder.to_plugin_toml(None).contains("tune"));
         for bad in [
             "[encoder.tune]\ntop_layers = 0",
