@@ -28,6 +28,7 @@ fn shipped_configs_parse_with_paths_relative_to_the_file() {
     assert_eq!(rep.output, murmur_console::representation::Output::Goal);
     assert_eq!(lang.model["task_dim"].as_integer(), Some(3));
     assert_eq!((lang.batch.clone(), lang.objective.clone()), (ci.batch, ci.objective));
+    assert_eq!(lang.model["gamma"], ci.model["gamma"], "the same discount as ci.toml");
 }
 
 #[test]
