@@ -7,31 +7,11 @@
 
 mod common;
 
-use common::{encoder_on, model_dir};
+use common::{directions, encoder_on, json, model_dir};
 
 /// A small direction-labelled set: several phrasings per goal.
 fn data() -> (Vec<String>, Vec<f32>) {
-    let places = [
-        ("north", [1.1f32, 0.0]),
-        ("south", [-1.1, 0.0]),
-        ("east", [0.0, 1.1]),
-        ("west", [0.0, -1.1]),
-    ];
-    let templates =
-        ["Agent, go to the {} edge", "robot, head {}", "move to the {} side please", "{}"];
-    let mut texts = Vec::new();
-    let mut goals = Vec::new();
-    for (p, g) in places {
-        for t in templates {
-            texts.push(t.replace("{}", p));
-            goals.extend(g);
-        }
-    }
-    (texts, goals)
-}
-
-fn report(json: &str) -> serde_json::Value {
-    serde_json::from_str(json).unwrap()
+    directions(&["Agent, go to the {} edge", "robot, head {}", "move to the {} side please", "{}"])
 }
 
 fn key(enc: &murmur_policy_api::host::EncoderInstance) -> String {
@@ -48,7 +28,7 @@ fn fit_pool_learns_saves_and_loads_deterministically() {
     let cfg = "hidden = 16\n[train]\nepochs = 60\nlr = 3e-3\nbatch_size = 8\n";
     let mut base = encoder_on(&dir, "").unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
-    let r = report(&base.fit_pool(cfg, &refs, &goals, a.to_str().unwrap()).unwrap());
+    let r = json(&base.fit_pool(cfg, &refs, &goals, a.to_str().unwrap()).unwrap());
     assert_eq!(r["rows"], 16);
     let loss: Vec<f64> =
         r["train_loss"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();

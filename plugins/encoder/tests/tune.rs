@@ -11,30 +11,11 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use candle_core::{Device, Tensor};
-use common::{cosine, encoder_on, model_dir};
+use common::{cosine, directions, encoder_on, json, model_dir};
 
-/// Direction-labelled sentences, several phrasings per goal.
+/// A small direction-labelled set: several phrasings per goal.
 fn data() -> (Vec<String>, Vec<f32>) {
-    let places = [
-        ("north", [1.1f32, 0.0]),
-        ("south", [-1.1, 0.0]),
-        ("east", [0.0, 1.1]),
-        ("west", [0.0, -1.1]),
-    ];
-    let templates = ["Agent, go to the {} edge", "robot, head {}", "move to the {} side please"];
-    let mut texts = Vec::new();
-    let mut goals = Vec::new();
-    for (p, g) in places {
-        for t in templates {
-            texts.push(t.replace("{}", p));
-            goals.extend(g);
-        }
-    }
-    (texts, goals)
-}
-
-fn json(s: &str) -> serde_json::Value {
-    serde_json::from_str(s).unwrap()
+    directions(&["Agent, go to the {} edge", "robot, head {}", "move to the {} side please"])
 }
 
 fn weights(dir: &Path) -> HashMap<String, Tensor> {

@@ -53,3 +53,28 @@ pub fn cosine(a: &[f32], b: &[f32]) -> f64 {
     let nb: f64 = b.iter().map(|x| f64::from(*x).powi(2)).sum::<f64>().sqrt();
     dot / (na * nb)
 }
+
+/// Direction-labelled sentences: every template (`{}` marks the place) with each of the four
+/// edge directions, and their goals `[north, east]` flattened.
+pub fn directions(templates: &[&str]) -> (Vec<String>, Vec<f32>) {
+    let places = [
+        ("north", [1.1f32, 0.0]),
+        ("south", [-1.1, 0.0]),
+        ("east", [0.0, 1.1]),
+        ("west", [0.0, -1.1]),
+    ];
+    let mut texts = Vec::new();
+    let mut goals = Vec::new();
+    for (p, g) in places {
+        for t in templates {
+            texts.push(t.replace("{}", p));
+            goals.extend(g);
+        }
+    }
+    (texts, goals)
+}
+
+/// A plugin's JSON report.
+pub fn json(s: &str) -> serde_json::Value {
+    serde_json::from_str(s).expect("a JSON report")
+}
