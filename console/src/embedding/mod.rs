@@ -136,16 +136,18 @@ impl TaskEmbedder {
 
     /// Where fine-tuned model directories are kept: `tuned/` beside the embedding cache.
     pub fn tuned_cache(&self) -> PathBuf {
-        self.pool_cache().with_file_name("tuned")
+        self.fitted_cache("tuned")
     }
 
     /// Where fitted pools are kept: `pools/` beside the embedding cache this embedder uses
     /// (so a test's private cache keeps its pools private too).
     pub fn pool_cache(&self) -> PathBuf {
-        match &self.opts.cache_dir {
-            Some(d) => d.join("pools"),
-            None => cache_root().join("pools"),
-        }
+        self.fitted_cache("pools")
+    }
+
+    /// `kind/` beside the embedding cache this embedder uses.
+    fn fitted_cache(&self, kind: &str) -> PathBuf {
+        self.opts.cache_dir.clone().unwrap_or_else(cache_root).join(kind)
     }
 
     fn open_lib(

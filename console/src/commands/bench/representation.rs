@@ -104,8 +104,8 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     plain.encode_uncached(&all)?;
     let warm = stage.embed_uncached(&all)?;
     stage.apply_stage(warm)?;
-    let (mut p, mut e, mut a, mut added) =
-        (Times::default(), Times::default(), Times::default(), Times::default());
+    let (mut p, mut e, mut a) = (Times::default(), Times::default(), Times::default());
+    let (mut total, mut added) = (Times::default(), Times::default());
     for _ in 0..args.repeats {
         for s in &all {
             let tp = seconds(|| Ok(plain.encode_uncached(&[s]).map(drop)?))?;
@@ -118,6 +118,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
             p.push(tp);
             e.push(te);
             a.push(ta);
+            total.push(te + ta);
             added.push(te + ta - tp);
         }
     }
@@ -128,10 +129,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         plain_p50_ms: p.p(0.5),
         stage_encoder_p50_ms: e.p(0.5),
         stage_apply_p50_ms: a.p(0.5),
-        stage_total_p50_ms: {
-            let total: Vec<f64> = e.0.iter().zip(&a.0).map(|(x, y)| x + y).collect();
-            Times(total).p(0.5)
-        },
+        stage_total_p50_ms: total.p(0.5),
         added_p50_ms: added.p(0.5),
         added_p90_ms: added.p(0.9),
         added_target_ms: ADDED_TARGET_MS,
