@@ -123,6 +123,14 @@ pub struct AttentionSettings {
     /// default; 1 = mean pooling).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub mean_share: f64,
+    /// Pooled layers (from `encoder.layers`) left to plain mean pooling; the others get
+    /// the learned weights (default: none left out).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub plain_layers: Vec<usize>,
+    /// Share of each training sentence's tokens hidden at every update (word dropout,
+    /// 0..=0.9; default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub token_dropout: f64,
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -135,6 +143,10 @@ struct PluginPool {
     hidden: usize,
     #[serde(skip_serializing_if = "is_zero")]
     mean_share: f64,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    plain_layers: Vec<usize>,
+    #[serde(skip_serializing_if = "is_zero")]
+    token_dropout: f64,
     train: PluginPoolTrain,
 }
 
@@ -161,12 +173,34 @@ impl AttentionSettings {
         let p = PluginPool {
             hidden: self.hidden,
             mean_share: self.mean_share,
+            plain_layers: self.plain_layers.clone(),
+            token_dropout: self.token_dropout,
             train: PluginPoolTrain { lr: self.lr, epochs: self.epochs, seed: self.seed },
         };
         toml::to_string(&p).unwrap_or_default()
     }
 
-    fn check(&self) -> Result<(), RepresentationError> {
+    /// Check ranges, and that `plain_layers` names layers of `layers` (the encoder's) and
+    /// leaves the pool at least one.
+    fn check(&self, layers: Option<&[usize]>) -> Result<(), RepresentationError> {
+        if !self.plain_layers.is_empty() {
+            let pooled = layers.unwrap_or_default();
+            if self.plain_layers.iter().any(|l| !pooled.contains(l))
+                || pooled.iter().all(|l| self.plain_layers.contains(l))
+            {
+                return Err(RepresentationError::Config(format!(
+                    "encoder.attention.plain_layers = {:?} must name some, not all, of \
+                     encoder.layers ({pooled:?})",
+                    self.plain_layers
+                )));
+            }
+        }
+        if !(0.0..=0.9).contains(&self.token_dropout) {
+            return Err(RepresentationError::Config(format!(
+                "encoder.attention.token_dropout must be within 0..=0.9, got {}",
+                self.token_dropout
+            )));
+        }
         if self.hidden == 0 || self.epochs == 0 || !(self.lr.is_finite() && self.lr > 0.0) {
             return Err(RepresentationError::Config(
                 "encoder.attention: hidden and epochs must be at least 1 and lr positive".into(),
@@ -306,7 +340,7 @@ impl RepresentationConfig {
     pub fn check(&self) -> Result<(), RepresentationError> {
         self.post.check()?;
         if let Some(a) = &self.encoder.attention {
-            a.check()?;
+            a.check(self.encoder.layers.as_deref())?;
         }
         if let Some(t) = &self.encoder.tune {
             t.check()?;
@@ -378,6 +412,10 @@ mod tests {
             "[encoder.attention]\nepochs = 0",
             "[encoder.attention]\nheads = 2",
             "[encoder.attention]\nmean_share = 1.5",
+            "[encoder.attention]\ntoken_dropout = 0.95",
+            "[encoder.attention]\nplain_layers = [0]",
+            "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [3]",
+            "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",
         ] {
             let e = RepresentationConfig::parse(bad).unwrap_err().to_string();
             assert!(e.starts_with("representation:"), "{bad}: {e}");
@@ -404,6 +442,12 @@ mod tests {
             RepresentationConfig::parse("[encoder.attention]\nmean_share = 0.5\n").unwrap();
         let toml = shared.encoder.attention.unwrap().to_plugin_toml();
         assert!(toml.starts_with("hidden = 128\nmean_share = 0.5\n"), "{toml}");
+        let split = RepresentationConfig::parse(
+            "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [0]\ntoken_dropout = 0.2\n",
+        )
+        .unwrap();
+        let toml = split.encoder.attention.unwrap().to_plugin_toml();
+        assert!(toml.contains("plain_layers = [0]\ntoken_dropout = 0.2\n"), "{toml}");
     }
 
     #[test]

@@ -167,6 +167,14 @@ impl BertSentenceEncoder {
         })
     }
 
+    /// Numbers of the pooled layers, in the configured order (the last alone by default).
+    fn pooled_layers(&self) -> Vec<usize> {
+        match &self.model {
+            Backbone::Last(_) => vec![self.files.bert.num_hidden_layers],
+            Backbone::Layers { layers, .. } => layers.clone(),
+        }
+    }
+
     /// One forward pass over sequences padded to the longest: `[n, dim]` sentence vectors.
     fn forward(&self, ids: &[&Vec<u32>]) -> Result<Tensor, EncoderError> {
         let len = ids.iter().map(|v| v.len()).max().unwrap_or(0).max(1);
@@ -188,10 +196,11 @@ impl BertSentenceEncoder {
         let weights = attention.map(|p| p.weights(&Tensor::cat(states, 2)?, mask)).transpose()?;
         let pooled = states
             .iter()
-            .map(|s| {
-                let p = match &weights {
-                    Some(w) => attention::weighted_sum(s, w)?,
-                    None => self.pooling.apply(s, mask)?,
+            .zip(self.pooled_layers())
+            .map(|(s, layer)| {
+                let p = match (&weights, attention) {
+                    (Some(w), Some(pool)) if pool.weighs(layer) => attention::weighted_sum(s, w)?,
+                    _ => self.pooling.apply(s, mask)?,
                 };
                 // With normalisation on, each layer's vector is normalised first, so layers
                 // of different scale (the embedding layer's states are larger) weigh the same.
@@ -243,6 +252,7 @@ impl BertSentenceEncoder {
         dir: &Path,
     ) -> Result<String, EncoderError> {
         let cfg = PoolConfig::parse(config)?;
+        check_plain_layers(&cfg.plain_layers, &self.pooled_layers())?;
         let width = targets.len() / texts.len().max(1);
         let y = Tensor::from_slice(targets, (texts.len(), width), &self.device)?;
         let states = self.token_states(texts)?;
@@ -284,11 +294,13 @@ impl BertSentenceEncoder {
             .into_iter()
             .map(|(k, t)| Ok((k, t.to_dtype(DType::F32)?)))
             .collect::<Result<_, EncoderError>>()?;
-        let layers = match &self.model {
-            Backbone::Last(_) => vec![self.files.bert.num_hidden_layers],
-            Backbone::Layers { layers, .. } => layers.clone(),
+        let input = TuneInput {
+            tensors: &tensors,
+            bert: &self.files.bert,
+            ids,
+            mask,
+            layers: self.pooled_layers(),
         };
-        let input = TuneInput { tensors: &tensors, bert: &self.files.bert, ids, mask, layers };
         let sentence = |s: &[Tensor], m: &Tensor| self.sentence(s, m, None);
         let (tuned, report) = crate::threads::limited(cfg.train.threads, || {
             tune::fit(&cfg, &input, &y, &sentence, &self.device)
@@ -303,6 +315,23 @@ impl BertSentenceEncoder {
     pub fn max_seq_length(&self) -> usize {
         self.max_seq_length
     }
+}
+
+/// A pool's `plain_layers` must name pooled layers and leave it at least one to weigh.
+fn check_plain_layers(plain: &[usize], pooled: &[usize]) -> Result<(), EncoderError> {
+    if let Some(l) = plain.iter().find(|l| !pooled.contains(l)) {
+        return Err(EncoderError::Config(format!(
+            "attention pool: plain_layers names layer {l}, which the encoder does not pool \
+             (it pools {pooled:?}): name layers from the encoder's `layers`"
+        )));
+    }
+    if pooled.iter().all(|l| plain.contains(l)) {
+        return Err(EncoderError::Config(format!(
+            "attention pool: plain_layers {plain:?} leaves the pool no layer to weigh: drop \
+             the attention pool, or keep a layer out of plain_layers"
+        )));
+    }
+    Ok(())
 }
 
 fn load_tokenizer(path: &Path, max_len: usize) -> Result<Tokenizer, EncoderError> {

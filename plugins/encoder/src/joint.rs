@@ -24,8 +24,9 @@ pub struct JointCurve {
     pub steps: usize,
 }
 
-/// Train on targets `y` `[n, out]` with `t`'s schedule. `predict(idx)` is the decoder's
-/// `[b, out]` output for training rows `idx` through the part being trained; `update(loss)`
+/// Train on targets `y` `[n, out]` with `t`'s schedule. `predict(idx, training)` is the
+/// decoder's `[b, out]` output for training rows `idx` through the part being trained
+/// (`training` is false for the final score, so regularisers like dropout stay off); `update(loss)`
 /// takes one optimiser step. A loss that stops being finite is an error naming `what` and
 /// `hint` (what to lower).
 pub fn train(
@@ -33,7 +34,7 @@ pub fn train(
     y: &Tensor,
     rng: &mut ChaCha8Rng,
     (what, hint): (&str, &str),
-    predict: &dyn Fn(&Tensor) -> Result<Tensor, EncoderError>,
+    predict: &dyn Fn(&Tensor, bool) -> Result<Tensor, EncoderError>,
     update: &mut dyn FnMut(&Tensor) -> Result<(), EncoderError>,
 ) -> Result<JointCurve, EncoderError> {
     let (n, dev) = (y.dims2()?.0, y.device());
@@ -44,7 +45,7 @@ pub fn train(
         let (mut loss_sum, mut batches) = (0.0f32, 0usize);
         for chunk in order.chunks(t.batch_size) {
             let idx = Tensor::new(chunk, dev)?;
-            let loss = (predict(&idx)? - y.index_select(&idx, 0)?)?.sqr()?.mean_all()?;
+            let loss = (predict(&idx, true)? - y.index_select(&idx, 0)?)?.sqr()?.mean_all()?;
             update(&loss)?;
             let l = loss.to_scalar::<f32>()?;
             if !l.is_finite() {
@@ -64,7 +65,7 @@ pub fn train(
     let mut dist = 0.0f32;
     for chunk in (0..n as u32).collect::<Vec<_>>().chunks(256) {
         let idx = Tensor::new(chunk, dev)?;
-        dist += mean_dist(&predict(&idx)?, &y.index_select(&idx, 0)?)? * chunk.len() as f32;
+        dist += mean_dist(&predict(&idx, false)?, &y.index_select(&idx, 0)?)? * chunk.len() as f32;
     }
     curve.final_train_mean_dist = dist / n.max(1) as f32;
     Ok(curve)

@@ -70,3 +70,42 @@ fn a_pool_is_refused_on_other_token_states_and_bad_input_is_named() {
     let e = l0.fit_pool("heads = 3", &refs, &goals, p.to_str().unwrap()).unwrap_err().to_string();
     assert!(e.contains("attention pool") && e.contains("heads"), "{e}");
 }
+
+#[test]
+fn plain_layers_keep_mean_pooling_and_token_dropout_changes_the_fit() {
+    let dir = model_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let (texts, goals) = data();
+    let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
+    let concat = "layers = [0, 6]\nlayer_mix = \"concat\"\n";
+    let mut base = encoder_on(&dir, concat).unwrap();
+    let fit = |base: &mut murmur_policy_api::host::EncoderInstance, extra: &str, name: &str| {
+        let cfg =
+            format!("hidden = 16\n{extra}\n[train]\nepochs = 20\nlr = 3e-3\nbatch_size = 8\n");
+        let p = tmp.path().join(name);
+        base.fit_pool(&cfg, &refs, &goals, p.to_str().unwrap()).map(|_| p)
+    };
+    let open = |p: &std::path::Path| {
+        encoder_on(&dir, &format!("{concat}attention_pool = {:?}", p.to_str().unwrap())).unwrap()
+    };
+    let mut plain = open(&fit(&mut base, "plain_layers = [0]", "plain").unwrap());
+    let (x, y) = (base.encode(&refs[..3]).unwrap(), plain.encode(&refs[..3]).unwrap());
+    for row in 0..3 {
+        // The concat is [layer 0, layer 6], each half L2-normalised, then the whole.
+        let half = |v: &[f32], h: usize| v[row * 768 + h * 384..row * 768 + (h + 1) * 384].to_vec();
+        let close = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(p, q)| (p - q).abs() < 1e-5);
+        assert!(close(&half(&x, 0), &half(&y, 0)), "layer 0 stays mean-pooled");
+        assert!(!close(&half(&x, 1), &half(&y, 1)), "layer 6 gets the learned weights");
+    }
+    let weighted = fit(&mut base, "", "weighted").unwrap();
+    let dropped = fit(&mut base, "token_dropout = 0.3", "dropped").unwrap();
+    let bytes = |d: &std::path::Path| std::fs::read(d.join("pool.safetensors")).unwrap();
+    assert_ne!(bytes(&weighted), bytes(&dropped), "dropout changes the training");
+    let again = fit(&mut base, "token_dropout = 0.3", "again").unwrap();
+    assert_eq!(bytes(&dropped), bytes(&again), "and is seeded");
+    for (bad, says) in [("plain_layers = [3]", "layer 3"), ("plain_layers = [0, 6]", "no layer")] {
+        let e = fit(&mut base, bad, "bad").unwrap_err().to_string();
+        assert!(e.contains("plain_layers") && e.contains(says), "{e}");
+        assert!(!tmp.path().join("bad").exists(), "nothing written on refusal");
+    }
+}

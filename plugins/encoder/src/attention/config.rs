@@ -18,6 +18,17 @@ pub struct PoolConfig {
     /// fitted before the key existed keep their content hash.
     #[serde(skip_serializing_if = "is_zero")]
     pub mean_share: f64,
+    /// Pooled layers (numbers as in the encoder's `layers`) the pool leaves out: they keep
+    /// the model's own pooling, while the others get the learned weights. Non-contextual
+    /// input embeddings (layer 0) compose by plain averaging, so a word pair never seen
+    /// together still adds up. Left out of the file when empty, like `mean_share`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub plain_layers: Vec<usize>,
+    /// Share of each training sentence's tokens hidden from the pooling at every update
+    /// (word dropout): the decoder cannot lean on one word, so directions spread over all
+    /// the words that carry them. Prediction always sees every token. Left out at 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub token_dropout: f64,
     /// The decoder trained jointly with the pool, and the schedule (lr, epochs, batch_size,
     /// seed, weight_decay) both are trained with: the probe's keys.
     pub train: ProbeConfig,
@@ -28,6 +39,8 @@ impl Default for PoolConfig {
         Self {
             hidden: 128,
             mean_share: 0.0,
+            plain_layers: Vec::new(),
+            token_dropout: 0.0,
             train: ProbeConfig { epochs: 60, lr: 1e-3, ..Default::default() },
         }
     }
@@ -41,11 +54,14 @@ impl PoolConfig {
         if cfg.hidden == 0 {
             return Err(EncoderError::Config("attention pool: hidden must be positive".into()));
         }
-        if !(0.0..=1.0).contains(&cfg.mean_share) {
-            return Err(EncoderError::Config(format!(
-                "attention pool: mean_share must be within 0..=1, got {}",
-                cfg.mean_share
-            )));
+        for (key, value, top) in
+            [("mean_share", cfg.mean_share, 1.0), ("token_dropout", cfg.token_dropout, 0.9)]
+        {
+            if !(0.0..=top).contains(&value) {
+                return Err(EncoderError::Config(format!(
+                    "attention pool: {key} must be within 0..={top}, got {value}"
+                )));
+            }
         }
         // The decoder's keys get the probe's own checks.
         let train = toml::to_string(&cfg.train).map_err(|e| EncoderError::Config(e.to_string()))?;
@@ -68,9 +84,22 @@ mod tests {
         assert_eq!((c.hidden, c.train.epochs, c.train.lr), (32, 5, 0.01));
         assert_eq!(PoolConfig::parse("").unwrap(), PoolConfig::default());
         assert_eq!(PoolConfig::parse("mean_share = 0.5").unwrap().mean_share, 0.5);
-        // The default share is not written, so older pools' descriptions stay the same.
-        assert!(!toml::to_string(&PoolConfig::default()).unwrap().contains("mean_share"));
-        for bad in ["hidden = 0", "heads = 2", "[train]\nepochs = 0", "mean_share = 1.5"] {
+        let c = PoolConfig::parse("plain_layers = [0]\ntoken_dropout = 0.2").unwrap();
+        assert_eq!((c.plain_layers, c.token_dropout), (vec![0], 0.2));
+        // Defaults are not written, so older pools' descriptions stay the same.
+        let default = toml::to_string(&PoolConfig::default()).unwrap();
+        for key in ["mean_share", "plain_layers", "token_dropout"] {
+            assert!(!default.contains(key), "{default}");
+        }
+        let bad = [
+            "hidden = 0",
+            "heads = 2",
+            "[train]\nepochs = 0",
+            "mean_share = 1.5",
+            "token_dropout = 0.95",
+            "token_dropout = -0.1",
+        ];
+        for bad in bad {
             assert!(PoolConfig::parse(bad).is_err(), "{bad}");
         }
     }

@@ -106,7 +106,7 @@ pub fn load(
         .map_err(|e| io_err(&w, "not a safetensors file", e))?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let mut pool = AttentionPool::init(meta.in_dim, meta.config.hidden, &mut rng, dev)?
-        .with_mean_share(meta.config.mean_share);
+        .configured(&meta.config);
     pool.set_from(&tensors).map_err(|e| io_err(&w, "does not match pool.json", e))?;
     // Weights and what they mean, not the report (its wall time differs between refits).
     let what = serde_json::to_string(&(meta.in_dim, &meta.features, &meta.config))

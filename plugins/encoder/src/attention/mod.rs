@@ -29,6 +29,8 @@ pub struct AttentionPool {
     in_dim: usize,
     /// Share of mean pooling mixed into every token weight.
     mean_share: f64,
+    /// Layers left to the model's own pooling.
+    plain_layers: Vec<usize>,
 }
 
 impl AttentionPool {
@@ -44,12 +46,18 @@ impl AttentionPool {
             score: Linear::zeros(hidden, 1, dev)?,
             in_dim,
             mean_share: 0.0,
+            plain_layers: Vec::new(),
         })
     }
 
-    /// The same pool keeping `share` of mean pooling in every token weight.
-    pub fn with_mean_share(self, share: f64) -> Self {
-        Self { mean_share: share, ..self }
+    /// The same pool with `cfg`'s mean share and plain layers.
+    pub fn configured(self, cfg: &PoolConfig) -> Self {
+        Self { mean_share: cfg.mean_share, plain_layers: cfg.plain_layers.clone(), ..self }
+    }
+
+    /// Whether the learned weights pool `layer` (else it keeps the model's pooling).
+    pub fn weighs(&self, layer: usize) -> bool {
+        !self.plain_layers.contains(&layer)
     }
 
     /// Width of the token features it scores.
@@ -147,7 +155,7 @@ mod tests {
         let states = Tensor::randn(0f32, 1.0, (1, 4, 6), &dev).unwrap();
         let mask = Tensor::new(&[[1u32, 1, 1, 0]], &dev).unwrap();
         let pure = pool.weights(&states, &mask).unwrap().to_vec2::<f32>().unwrap();
-        let pool = pool.with_mean_share(0.5);
+        let pool = pool.configured(&PoolConfig { mean_share: 0.5, ..Default::default() });
         let mixed = pool.weights(&states, &mask).unwrap().to_vec2::<f32>().unwrap();
         for (p, m) in pure[0][..3].iter().zip(&mixed[0][..3]) {
             assert!((m - (0.5 / 3.0 + 0.5 * p)).abs() < 1e-6, "{m} vs {p}");

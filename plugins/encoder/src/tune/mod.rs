@@ -140,7 +140,7 @@ pub fn fit(
     };
     let mut enc_opt = adamw(varmap.all_vars(), cfg.lr)?;
     let mut dec_opt = adamw(decoder.vars(), t.lr)?;
-    let predict = |idx: &Tensor| {
+    let predict = |idx: &Tensor, _training: bool| {
         let (states, mask) = batch(idx)?;
         decoder.forward(&sentence(&states, &mask)?)
     };
