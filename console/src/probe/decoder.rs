@@ -11,9 +11,6 @@ use serde::{Deserialize, Serialize};
 
 use super::{ProbeError, ProbeSettings};
 
-/// Up to this many rows, the members run on two threads ([`GoalDecoder::member_goals`]).
-const FEW_ROWS: usize = 16;
-
 /// One member's goals for `x`.
 fn member_goals(m: &mut ProbeInstance, x: &[f32]) -> Result<Vec<[f64; 2]>, ProbeError> {
     let out = m.predict(x).map_err(ProbeError::plugin)?;
@@ -137,29 +134,13 @@ impl GoalDecoder {
         &self.manifest
     }
 
-    /// Each member's goals for `x` (`[n, dim]`): `[member][row]`. A few rows (a sentence
-    /// just typed) cost mostly the reading of every member's weights from memory (about
-    /// 1.3 MB each at 768 inputs), so two threads read two members at once; larger batches
-    /// stay on this thread, where the plugin's matmuls use the cores themselves.
+    /// Each member's goals for `x` (`[n, dim]`): `[member][row]`, the members one after
+    /// another on this thread. (A sentence just typed costs mostly the reading of the
+    /// members' weights from memory; splitting them over two threads was measured slower,
+    /// 0.53-0.58 against 0.43-0.53 ms for five members, as starting the second thread costs
+    /// more than the reading it takes over. docs/generalisation.md, Cost per new sentence.)
     pub fn member_goals(&mut self, x: &[f32]) -> Result<Vec<Vec<[f64; 2]>>, ProbeError> {
-        let few = self.members.first().is_some_and(|m| x.len() <= FEW_ROWS * m.in_dim());
-        if !few || self.members.len() < 2 {
-            return self.members.iter_mut().map(|m| member_goals(m, x)).collect();
-        }
-        let half = self.members.len().div_ceil(2);
-        let (a, b) = self.members.split_at_mut(half);
-        let all = |ms: &mut [ProbeInstance]| -> Result<Vec<_>, ProbeError> {
-            ms.iter_mut().map(|m| member_goals(m, x)).collect()
-        };
-        std::thread::scope(|s| {
-            let other = s.spawn(|| all(b));
-            let mut goals = all(a)?;
-            let rest = other
-                .join()
-                .map_err(|_| ProbeError::Invalid("a decoder thread panicked".into()))??;
-            goals.extend(rest);
-            Ok(goals)
-        })
+        self.members.iter_mut().map(|m| member_goals(m, x)).collect()
     }
 
     /// The ensemble's estimate for each row of `x`.

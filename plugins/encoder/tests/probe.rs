@@ -42,6 +42,14 @@ fn fits_generalises_reproduces_and_round_trips() {
     let (a, b, c) = (p.predict(&vx).unwrap(), q.predict(&vx).unwrap(), other.predict(&vx).unwrap());
     assert_eq!(a, b);
     assert_ne!(a, c);
+    // A row alone goes through the plugin's plain path (f16 weights), the 64-row batch
+    // through candle (f32): the same decoder, to the weights' rounding.
+    for (r, row) in vx.chunks(16).enumerate().take(8) {
+        let one = p.predict(row).unwrap();
+        for (g, w) in one.iter().zip(&a[r * 2..r * 2 + 2]) {
+            assert!((g - w).abs() < 1e-3 * (1.0 + w.abs()), "row {r}: {g} vs {w}");
+        }
+    }
     let dir = tempfile::tempdir().unwrap();
     p.save(dir.path().to_str().unwrap()).unwrap();
     let mut loaded = ProbeInstance::load(&lib, dir.path().to_str().unwrap()).unwrap();

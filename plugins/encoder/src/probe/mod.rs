@@ -2,6 +2,7 @@
 //! and run here with candle (the host sees only flat buffers through the encoder contract).
 
 mod config;
+mod dot_f16;
 pub(crate) mod io;
 pub(crate) mod net;
 mod plain;

@@ -279,7 +279,7 @@ mod tests {
         let got = mlp.to_plain().unwrap().forward(&flat, 768);
         assert_eq!(got.len(), want.len());
         for (g, w) in got.iter().zip(&want) {
-            assert!((g - w).abs() < 1e-4 * (1.0 + w.abs()), "{g} vs {w}");
+            assert!((g - w).abs() < 1e-3 * (1.0 + w.abs()), "{g} vs {w}");
         }
     }
 }

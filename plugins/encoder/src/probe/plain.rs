@@ -1,16 +1,18 @@
 //! The trained decoder as plain arrays, for decoding a few rows. A new sentence goes through
 //! every ensemble member's ~50 candle ops, and each op's fixed cost (allocation, dispatch:
 //! ~8 us) dwarfs its arithmetic (0.3 M multiply-adds per member at 768 inputs): measured,
-//! 0.4 ms per member. Plain loops over the same weights give the same outputs to float
-//! rounding (tested) in a fraction of that.
+//! 0.4 ms per member. Plain loops over the same weights, held as 16-bit floats (the step is
+//! bound by reading them; [`super::dot_f16`]), give candle's outputs to 1e-3 (tested).
 
 use candle_core::Tensor;
+use half::f16;
 
+use super::dot_f16::dot;
 use crate::error::EncoderError;
 
-/// `y = x W^T + b`, `W` row-major `[out, in]`.
+/// `y = x W^T + b`, `W` row-major `[out, in]`, its weights rounded to f16.
 struct Dense {
-    w: Vec<f32>,
+    w: Vec<f16>,
     b: Vec<f32>,
     inp: usize,
 }
@@ -18,25 +20,13 @@ struct Dense {
 impl Dense {
     fn of(w: &Tensor, b: &Tensor) -> Result<Self, EncoderError> {
         let inp = w.dims2()?.1;
-        Ok(Self { w: w.flatten_all()?.to_vec1()?, b: b.to_vec1()?, inp })
+        let w = w.flatten_all()?.to_vec1::<f32>()?.into_iter().map(f16::from_f32).collect();
+        Ok(Self { w, b: b.to_vec1()?, inp })
     }
 
     fn apply(&self, x: &[f32]) -> Vec<f32> {
         self.w.chunks_exact(self.inp).zip(&self.b).map(|(row, b)| dot(row, x) + b).collect()
     }
-}
-
-/// Dot product with eight independent sums, so the compiler vectorises it.
-fn dot(a: &[f32], b: &[f32]) -> f32 {
-    let mut acc = [0f32; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f32 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in ca.zip(cb) {
-        for i in 0..8 {
-            acc[i] += x[i] * y[i];
-        }
-    }
-    acc.iter().sum::<f32>() + tail
 }
 
 /// One Linear-LayerNorm-LeakyReLU block.
