@@ -2,8 +2,9 @@
 //! without the test tasks: folds carved from the training tasks only. Two families, because
 //! the test split holds out both a template ("go to the {}") and a location phrase ("north
 //! east corner"): leave-one-template-out (train on all but one template, score that template's
-//! sentences) and leave-one-location-out (train on all but one location phrase, score its
-//! sentences; other phrases for the same direction stay in training, as in the test split).
+//! sentences) and leave-one-location-out (train on all but one location phrase and its
+//! reorderings, score their sentences; other phrases for the same direction stay in
+//! training, as in the test split).
 //! The validation score is the mean over the families of each family's mean fold error.
 
 use std::sync::Arc;
@@ -61,10 +62,34 @@ pub fn leave_one_template_out(cat: &Catalogue) -> Vec<Fold> {
     leave_one_out(cat, |o| o.template, |t| format!("template \"{}\"", cat.templates()[t]))
 }
 
-/// One fold per location phrase that occurs in the training split (all its sentences held
-/// out; other phrases naming the same direction stay in training).
+/// One fold per location of the training split, all its sentences held out. A location is
+/// a phrase with its reorderings (the same words in another order: "north west corner" and
+/// "west north corner"): with one held out and its twin in training, the fold would score
+/// word order, not a place named in words the decoder never saw together. Other phrases
+/// for the same direction ("NW corner", "top left corner") stay in training, as in the test
+/// split.
 pub fn leave_one_location_out(cat: &Catalogue) -> Vec<Fold> {
-    leave_one_out(cat, |o| o.location, |l| format!("location \"{}\"", cat.locations()[l].phrase))
+    let sets = word_sets(cat);
+    let name = |l: usize| {
+        let phrases: Vec<String> = (0..sets.len())
+            .filter(|&k| sets[k] == l)
+            .map(|k| format!("\"{}\"", cat.locations()[k].phrase))
+            .collect();
+        format!("location {}", phrases.join(" + "))
+    };
+    leave_one_out(cat, |o| sets[o.location], name)
+}
+
+/// For each location phrase, the index of the first phrase made of the same words (in any
+/// order, any case).
+fn word_sets(cat: &Catalogue) -> Vec<usize> {
+    let words = |p: &str| {
+        let mut w: Vec<String> = p.split_whitespace().map(str::to_lowercase).collect();
+        w.sort_unstable();
+        w
+    };
+    let keys: Vec<Vec<String>> = cat.locations().iter().map(|l| words(&l.phrase)).collect();
+    keys.iter().enumerate().map(|(i, k)| keys.iter().position(|o| o == k).unwrap_or(i)).collect()
 }
 
 /// Merge `folds` into at most `groups` folds (fold i joins group i mod groups), each holding
@@ -310,31 +335,45 @@ mod tests {
     }
 
     #[test]
-    fn location_folds_hold_out_each_phrase_once() {
+    fn location_folds_hold_out_each_phrase_with_its_reorderings() {
         let cat = Catalogue::builtin();
         let folds = leave_one_location_out(&cat);
-        assert_eq!(folds.len(), 36);
+        // 36 training phrases: 10 edges, 4 two-letter corners, and 11 corners named in both
+        // word orders (22 phrases), one fold each.
+        assert_eq!(folds.len(), 25);
         let o = cat.train_origins();
+        let phrase = |i: usize| cat.locations()[o[i].location].phrase.as_str();
+        let mut all: Vec<usize> = folds.iter().flat_map(|f| f.val.clone()).collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..396).collect::<Vec<_>>());
         for f in &folds {
-            assert_eq!(f.val.len(), 11);
-            assert_eq!(f.train.len(), 385);
-            let held = o[f.val[0]].location;
-            assert!(f.val.iter().all(|&i| o[i].location == held));
-            assert!(f.train.iter().all(|&i| o[i].location != held));
+            let mut held: Vec<&str> = f.val.iter().map(|&i| phrase(i)).collect();
+            held.sort_unstable();
+            held.dedup();
+            assert_eq!(f.val.len(), 11 * held.len(), "{}", f.name);
+            assert_eq!(f.train.len() + f.val.len(), 396);
+            assert!(f.train.iter().all(|&i| !held.contains(&phrase(i))), "{}", f.name);
         }
+        let twins = folds.iter().find(|f| f.name.contains("\"north west corner\"")).unwrap();
+        assert_eq!(twins.name, "location \"north west corner\" + \"west north corner\"");
+        assert_eq!(twins.val.len(), 22);
+        let alone = folds.iter().find(|f| f.name.contains("NW corner")).unwrap();
+        assert_eq!(alone.val.len(), 11);
         assert!(folds.iter().all(|f| !f.name.contains("north east corner")));
     }
 
     #[test]
     fn grouping_partitions_the_held_out_rows() {
         let cat = Catalogue::builtin();
-        let folds = grouped(leave_one_location_out(&cat), 6);
-        assert_eq!(folds.len(), 6);
+        let folds = grouped(leave_one_template_out(&cat), 3);
+        assert_eq!(folds.len(), 3);
         let mut all: Vec<usize> = folds.iter().flat_map(|f| f.val.clone()).collect();
         all.sort_unstable();
         assert_eq!(all, (0..396).collect::<Vec<_>>());
+        // 11 templates of 36 sentences: groups of 4, 4 and 3.
+        let sizes: Vec<usize> = folds.iter().map(|f| f.val.len()).collect();
+        assert_eq!(sizes, [144, 144, 108]);
         for f in &folds {
-            assert_eq!(f.val.len(), 66);
             assert!(f.train.iter().all(|i| !f.val.contains(i)));
             assert_eq!(f.train.len() + f.val.len(), 396);
         }
