@@ -34,6 +34,9 @@ enum Command {
     /// Benchmarks that print numbers.
     #[command(subcommand)]
     Bench(commands::bench::Bench),
+    /// What the cache holds (embeddings, fitted pools, fine-tuned models) and pruning it.
+    #[command(subcommand)]
+    Cache(commands::cache::Cache),
 }
 
 fn main() -> std::process::ExitCode {
@@ -59,5 +62,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(a) => commands::train::run(a, &registry()),
         Command::Eval(a) => commands::eval::run(a, &registry()),
         Command::Bench(b) => commands::bench::run(b, &registry()),
+        Command::Cache(c) => commands::cache::run(c),
     }
 }

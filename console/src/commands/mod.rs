@@ -1,6 +1,7 @@
 //! The headless commands, one module each.
 
 pub mod bench;
+pub mod cache;
 pub mod collect;
 pub mod embed;
 pub mod eval;

@@ -2,7 +2,8 @@
 //! is encoded once across runs and processes. Files are written atomically (temp + rename);
 //! a file that is unreadable, truncated or fails its checksum is reported as a warning and
 //! treated as a miss (then rewritten), never as an error. Write failures are warnings too:
-//! the cache only ever saves time.
+//! the cache only ever saves time. Opening a key's entries marks them used
+//! (`store::mark_used`), for `murmur cache prune`.
 //!
 //! Layout: `<root>/<hash(key)>/<hash(text)>.emb`, plus `key.json` naming the encoder.
 //! File: `MMEMB001`, dim (u32 LE), text length (u32 LE), text, dim x f32 LE, then the first
@@ -40,7 +41,9 @@ impl EmbeddingCache {
         let dir = root.join(hex_hash(key, 32));
         let mut cache = Self { dir, dim, warnings: Vec::new() };
         let label = cache.dir.join("key.json");
-        if !label.is_file() {
+        if label.is_file() {
+            super::store::mark_used(&cache.dir);
+        } else {
             if let Err(e) = std::fs::create_dir_all(&cache.dir)
                 .and_then(|()| crate::files::replace(&label, describe.as_bytes()))
             {

@@ -6,6 +6,7 @@ mod cache;
 mod error;
 mod info;
 mod paths;
+pub mod store;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

@@ -2,13 +2,15 @@
 //! model) kept in the cache under a key of everything that made them (the base encoder,
 //! the settings, the sentences and goals), so a refit of the same stage or fold reuses them.
 //! Each is fitted under a temporary name and renamed, so the cache never holds half of one;
-//! one the encoder refuses to open (a damaged file) is deleted and fitted again, once.
+//! one the encoder refuses to open (a damaged file) is deleted and fitted again, once. A hit
+//! marks the part used, so `murmur cache prune` removes the longest unused first.
 
 use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 
 use super::RepresentationError;
+use crate::embedding::store::mark_used;
 use crate::embedding::{EmbedError, TaskEmbedder};
 use crate::tasks::Task;
 
@@ -47,6 +49,7 @@ impl CachedFit<'_> {
         let key: String = h.finalize().iter().take(16).map(|b| format!("{b:02x}")).collect();
         let dir = self.root.join(key);
         if dir.join(self.done_file).is_file() {
+            mark_used(&dir);
             return Ok(dir);
         }
         let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
