@@ -28,8 +28,9 @@ const PLAIN_ROWS: usize = 16;
 pub struct MlpProbe {
     cfg: ProbeConfig,
     net: Mlp,
-    /// The same weights as plain arrays.
-    plain: PlainMlp,
+    /// The same weights as plain arrays (none when they do not fit f16: then candle
+    /// decodes every batch).
+    plain: Option<PlainMlp>,
     in_dim: usize,
     out_dim: usize,
     device: Device,
@@ -69,13 +70,14 @@ impl MlpProbe {
         out_dim: usize,
         device: Device,
     ) -> Result<Self, EncoderError> {
-        Ok(Self { cfg, plain: net.to_plain()?, net, in_dim, out_dim, device })
+        Ok(Self { cfg, plain: net.to_plain().ok(), net, in_dim, out_dim, device })
     }
 
     /// Decode `x` (`rows * in_dim`) into `rows * out_dim` values.
     pub fn decode(&self, x: &[f32]) -> Result<Vec<f32>, EncoderError> {
-        if x.len() <= PLAIN_ROWS * self.in_dim && x.len().is_multiple_of(self.in_dim.max(1)) {
-            return Ok(self.plain.forward(x, self.in_dim));
+        let few = x.len() <= PLAIN_ROWS * self.in_dim && x.len().is_multiple_of(self.in_dim.max(1));
+        if let (true, Some(plain)) = (few, &self.plain) {
+            return Ok(plain.forward(x, self.in_dim));
         }
         let t = matrix(x, self.in_dim, &self.device)?;
         crate::threads::limited(self.cfg.threads, || {
@@ -122,5 +124,34 @@ impl Probe for MlpProbe {
 
     fn load(dir: &str) -> Result<Self, PluginError> {
         Ok(io::load(std::path::Path::new(dir))?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+
+    #[test]
+    fn a_decoder_beyond_the_f16_range_decodes_a_row_with_candle() {
+        let dev = Device::Cpu;
+        let cfg = ProbeConfig::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut net = Mlp::init(&cfg, 8, 2, &mut rng, &dev).unwrap();
+        // Copies: a variable cannot be set from its own storage.
+        let mut state: std::collections::HashMap<_, _> =
+            net.state().unwrap().into_iter().map(|(k, v)| (k, v.copy().unwrap())).collect();
+        let key = state.keys().find(|k| k.starts_with("head") && k.ends_with("weight")).cloned();
+        let w = state.get_mut(&key.unwrap()).unwrap();
+        *w = (w.ones_like().unwrap() * 1e5).unwrap();
+        net.set_from(&state).unwrap();
+        let probe = MlpProbe::new(cfg, net, 8, 2, dev.clone()).unwrap();
+        assert!(probe.plain.is_none(), "1e5 does not fit f16");
+        let row = [0.1f32; 8];
+        let one = probe.decode(&row).unwrap();
+        let want = probe.net.forward(&matrix(&row, 8, &dev).unwrap()).unwrap();
+        assert_eq!(one, want.flatten_all().unwrap().to_vec1::<f32>().unwrap());
+        assert!(one.iter().all(|v| v.is_finite()));
     }
 }

@@ -18,9 +18,15 @@ struct Dense {
 }
 
 impl Dense {
+    /// Refused (an error) when a weight is beyond f16's range (65504), where rounding
+    /// would make it infinite.
     fn of(w: &Tensor, b: &Tensor) -> Result<Self, EncoderError> {
         let inp = w.dims2()?.1;
-        let w = w.flatten_all()?.to_vec1::<f32>()?.into_iter().map(f16::from_f32).collect();
+        let w: Vec<f16> =
+            w.flatten_all()?.to_vec1::<f32>()?.into_iter().map(f16::from_f32).collect();
+        if w.iter().any(|v| v.is_infinite()) {
+            return Err(EncoderError::Config("a decoder weight is beyond the f16 range".into()));
+        }
         Ok(Self { w, b: b.to_vec1()?, inp })
     }
 
