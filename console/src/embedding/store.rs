@@ -62,8 +62,9 @@ pub fn entries(root: &Path, kinds: &[&'static str]) -> std::io::Result<Vec<Entry
             if !item.file_type()?.is_dir() || is_temporary(&name) {
                 continue;
             }
-            let modified = item.metadata()?.modified()?;
-            let idle_s = now.duration_since(modified).unwrap_or_default().as_secs();
+            // Gone meanwhile (another prune): not an entry any more.
+            let Some(modified) = gone_is_none(item.metadata())? else { continue };
+            let idle_s = now.duration_since(modified.modified()?).unwrap_or_default().as_secs();
             all.push(Entry { kind, path: item.path(), bytes: bytes_under(&item.path())?, idle_s });
         }
     }
@@ -77,12 +78,26 @@ fn is_temporary(name: &str) -> bool {
         || name.rsplit_once(".tmp").is_some_and(|(_, pid)| pid.parse::<u32>().is_ok())
 }
 
+/// `Ok(None)` for a file that vanished (a job's temporary file renamed into place, an entry
+/// pruned meanwhile): the cache is in use while it is listed.
+fn gone_is_none<T>(r: std::io::Result<T>) -> std::io::Result<Option<T>> {
+    match r {
+        Ok(v) => Ok(Some(v)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
 fn bytes_under(dir: &Path) -> std::io::Result<u64> {
+    let Some(listing) = gone_is_none(std::fs::read_dir(dir))? else { return Ok(0) };
     let mut total = 0;
-    for item in std::fs::read_dir(dir)? {
+    for item in listing {
         let item = item?;
-        let kind = item.file_type()?;
-        total += if kind.is_dir() { bytes_under(&item.path())? } else { item.metadata()?.len() };
+        total += match gone_is_none(item.metadata())? {
+            Some(m) if m.is_dir() => bytes_under(&item.path())?,
+            Some(m) => m.len(),
+            None => 0,
+        };
     }
     Ok(total)
 }
