@@ -70,9 +70,11 @@ pub fn leave_one_template_out(cat: &Catalogue) -> Vec<Fold> {
 /// split.
 pub fn leave_one_location_out(cat: &Catalogue) -> Vec<Fold> {
     let sets = word_sets(cat);
+    let trained: Vec<usize> = cat.train_origins().iter().map(|o| o.location).collect();
+    // Named by the phrases it holds out (a test-only twin holds out nothing).
     let name = |l: usize| {
         let phrases: Vec<String> = (0..sets.len())
-            .filter(|&k| sets[k] == l)
+            .filter(|&k| sets[k] == l && trained.contains(&k))
             .map(|k| format!("\"{}\"", cat.locations()[k].phrase))
             .collect();
         format!("location {}", phrases.join(" + "))
