@@ -22,7 +22,7 @@ pub use error::EmbedError;
 pub use info::EncoderInfo;
 pub use paths::{
     cache_root, default_embedding_cache, default_model_dir, resolve_model_dir, CACHE_ENV,
-    DEFAULT_MODEL, MODEL_DIR_ENV,
+    DEFAULT_MODEL, EMBEDDINGS_DIR, MODEL_DIR_ENV, POOLS_DIR, TUNED_DIR,
 };
 
 /// The encoder plugin used unless told otherwise.
@@ -137,13 +137,13 @@ impl TaskEmbedder {
 
     /// Where fine-tuned model directories are kept: `tuned/` beside the embedding cache.
     pub fn tuned_cache(&self) -> PathBuf {
-        self.fitted_cache("tuned")
+        self.fitted_cache(TUNED_DIR)
     }
 
     /// Where fitted pools are kept: `pools/` beside the embedding cache this embedder uses
     /// (so a test's private cache keeps its pools private too).
     pub fn pool_cache(&self) -> PathBuf {
-        self.fitted_cache("pools")
+        self.fitted_cache(POOLS_DIR)
     }
 
     /// `kind/` beside the embedding cache this embedder uses.

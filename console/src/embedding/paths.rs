@@ -12,6 +12,13 @@ pub const CACHE_ENV: &str = "MURMUR_CACHE";
 pub const MODEL_DIR_ENV: &str = "MURMUR_MODEL_DIR";
 /// The default model's directory name under `<cache>/models`.
 pub const DEFAULT_MODEL: &str = "all-MiniLM-L6-v2";
+/// The cache's entry kinds, each a directory under the cache root (`store` lists and prunes
+/// them): sentence embeddings, fitted attention pools, fine-tuned models.
+pub const EMBEDDINGS_DIR: &str = "embeddings";
+/// See [`EMBEDDINGS_DIR`].
+pub const POOLS_DIR: &str = "pools";
+/// See [`EMBEDDINGS_DIR`].
+pub const TUNED_DIR: &str = "tuned";
 
 /// `$MURMUR_CACHE`, else `$HOME/.cache/murmur`, else `.murmur-cache` in the working dir.
 pub fn cache_root() -> PathBuf {
@@ -34,7 +41,7 @@ pub fn default_model_dir() -> PathBuf {
 
 /// The embedding cache's root (`<cache>/embeddings`).
 pub fn default_embedding_cache() -> PathBuf {
-    cache_root().join("embeddings")
+    cache_root().join(EMBEDDINGS_DIR)
 }
 
 /// The model directory to use: `explicit` (from `--model` or config) or the default, which

@@ -10,8 +10,10 @@ use std::time::{Duration, SystemTime};
 
 use serde::Serialize;
 
+use super::paths::{EMBEDDINGS_DIR, POOLS_DIR, TUNED_DIR};
+
 /// The kinds of entry, in the order they are listed.
-pub const KINDS: [&str; 3] = ["embeddings", "pools", "tuned"];
+pub const KINDS: [&str; 3] = [EMBEDDINGS_DIR, POOLS_DIR, TUNED_DIR];
 
 /// One cache entry.
 #[derive(Debug, Clone, Serialize)]
