@@ -74,7 +74,8 @@ pub fn entries(root: &Path, kinds: &[&'static str]) -> std::io::Result<Vec<Entry
     Ok(all)
 }
 
-/// A fit under way (`<key>.tmp<pid>`) or a removal under way (`.removing-*`).
+/// A fit under way (`<key>.tmp<pid>`) or a removal under way (a hidden
+/// [`crate::files::temp_beside`] name).
 fn is_temporary(name: &str) -> bool {
     name.starts_with('.')
         || name.rsplit_once(".tmp").is_some_and(|(_, pid)| pid.parse::<u32>().is_ok())
@@ -122,8 +123,7 @@ pub fn selected<'a>(entries: &'a [Entry], rule: &PruneRule) -> Vec<&'a Entry> {
 /// Remove `entry`: renamed out of the way first (so no later lookup finds half of it),
 /// then deleted.
 pub fn remove(entry: &Entry) -> std::io::Result<()> {
-    let name = entry.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let aside = entry.path.with_file_name(format!(".removing-{name}-{}", std::process::id()));
+    let aside = crate::files::temp_beside(&entry.path);
     std::fs::rename(&entry.path, &aside)?;
     std::fs::remove_dir_all(&aside)
 }
