@@ -1,5 +1,5 @@
 //! `murmur probe --variants` on a CI-sized file (tests/data/probe-variants-ci.toml): the real
-//! encoder and probe, both fold families, augmentation, post-processing, and the learned
+//! encoder and probe, all three fold families, augmentation, post-processing, and the learned
 //! attention pool and the fine-tuned encoder fitted per fold.
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
@@ -24,8 +24,9 @@ fn variant_benchmark_reports_every_split_per_variant() {
             r["splits"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
         assert_eq!(names, ["train", "test", "paraphrases"]);
         let fams = r["validation"]["best_per_family"].as_array().unwrap();
-        assert_eq!(fams.len(), 2, "template and location families");
-        assert_eq!(r["validation"]["folds"].as_array().unwrap().len(), 4);
+        let fam_names: Vec<&str> = fams.iter().map(|f| f[0].as_str().unwrap()).collect();
+        assert_eq!(fam_names, ["template", "location", "cross"]);
+        assert_eq!(r["validation"]["folds"].as_array().unwrap().len(), 6);
         let train = r["splits"][0]["mean_m"].as_f64().unwrap();
         let test = r["splits"][1]["mean_m"].as_f64().unwrap();
         assert!(train < 0.3 && test.is_finite(), "{}: train {train}, test {test}", r["name"]);

@@ -5,6 +5,9 @@
 //! sentences) and leave-one-location-out (train on all but one location phrase and its
 //! reorderings, score their sentences; other phrases for the same direction stay in
 //! training, as in the test split).
+//! A third family, leave-template-and-location-out ([`cross_family`]), holds out a template
+//! and a location together and scores only their crossings, as the test split's "go to the
+//! north east corner" (unseen template, unseen location) is scored.
 //! The validation score is the mean over the families of each family's mean fold error.
 
 use std::sync::Arc;
@@ -131,6 +134,33 @@ pub fn fold_families(
         family("template", leave_one_template_out(cat), template_groups),
         family("location", leave_one_location_out(cat), location_groups),
     ]
+}
+
+/// The leave-template-and-location-out family in `groups` folds (at least 2: one fold would
+/// leave nothing to train on): fold g holds
+/// out template group g and location group g (merged as [`grouped`] merges them) together,
+/// trains on the sentences with neither and scores the sentences with both, so every
+/// scored sentence pairs a template and a location phrase the decoder never saw.
+pub fn cross_family(cat: &Catalogue, groups: usize) -> FoldFamily {
+    let groups = groups.max(2);
+    let templates = grouped(leave_one_template_out(cat), groups);
+    let locations = grouped(leave_one_location_out(cat), groups);
+    let rows = cat.train_origins().len();
+    let folds = templates
+        .iter()
+        .zip(&locations)
+        .map(|(t, l)| {
+            let mut held = vec![(false, false); rows];
+            t.val.iter().for_each(|&i| held[i].0 = true);
+            l.val.iter().for_each(|&i| held[i].1 = true);
+            Fold {
+                name: format!("{} x {}", t.name, l.name),
+                train: (0..rows).filter(|&i| held[i] == (false, false)).collect(),
+                val: (0..rows).filter(|&i| held[i] == (true, true)).collect(),
+            }
+        })
+        .collect();
+    FoldFamily { name: "cross".into(), folds }
 }
 
 /// One family's mean fold error at each sample epoch.
@@ -362,6 +392,40 @@ mod tests {
         let alone = folds.iter().find(|f| f.name.contains("NW corner")).unwrap();
         assert_eq!(alone.val.len(), 11);
         assert!(folds.iter().all(|f| !f.name.contains("north east corner")));
+    }
+
+    #[test]
+    fn cross_folds_score_only_sentences_with_both_held_out() {
+        let cat = Catalogue::builtin();
+        let o = cat.train_origins();
+        let fam = cross_family(&cat, 3);
+        assert_eq!(fam.name, "cross");
+        assert_eq!(fam.folds.len(), 3);
+        let mut scored: Vec<usize> = fam.folds.iter().flat_map(|f| f.val.clone()).collect();
+        scored.sort_unstable();
+        scored.dedup();
+        assert_eq!(scored.len(), fam.folds.iter().map(|f| f.val.len()).sum::<usize>());
+        for f in &fam.folds {
+            assert!(!f.val.is_empty() && f.train.len() > 100, "{}", f.name);
+            let held_t: Vec<usize> = f.val.iter().map(|&i| o[i].template).collect();
+            let held_l: Vec<usize> = f.val.iter().map(|&i| o[i].location).collect();
+            // Training never sees a held-out template or a held-out location phrase...
+            assert!(f.train.iter().all(|&i| !held_t.contains(&o[i].template)), "{}", f.name);
+            assert!(f.train.iter().all(|&i| !held_l.contains(&o[i].location)), "{}", f.name);
+            // ...and every crossing of them is scored, nothing else is dropped.
+            let both =
+                |i: &usize| held_t.contains(&o[*i].template) && held_l.contains(&o[*i].location);
+            assert_eq!(f.val.len(), (0..396).filter(both).count(), "{}", f.name);
+            let neither =
+                |i: &usize| !held_t.contains(&o[*i].template) && !held_l.contains(&o[*i].location);
+            assert_eq!(f.train.len(), (0..396).filter(neither).count(), "{}", f.name);
+        }
+        // Template group 0 (templates 0, 3, 6, 9) by location group 0: a reordering pair
+        // stays together in one group.
+        let twins = |f: &Fold| f.name.contains("\"north west corner\" + \"west north corner\"");
+        assert_eq!(fam.folds.iter().filter(|f| twins(f)).count(), 1);
+        let two = cross_family(&cat, 0);
+        assert!(two.folds.len() == 2 && two.folds.iter().all(|f| !f.train.is_empty()));
     }
 
     #[test]

@@ -18,8 +18,9 @@ use super::tuned::tuned_embedder;
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
 use crate::probe::{
-    calibrate, fold_families, score, validate_families, Calibration, FlagCounts, Fold, FoldData,
-    GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings, SplitScore, Validation,
+    calibrate, cross_family, fold_families, score, validate_families, Calibration, FlagCounts,
+    Fold, FoldData, FoldFamily, GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings,
+    SplitScore, Validation,
 };
 use crate::tasks::{Catalogue, Task};
 
@@ -45,6 +46,12 @@ pub struct BenchmarkConfig {
     /// Leave-one-location-out folds merged into this many (0 = one per location phrase).
     #[serde(default)]
     pub location_folds: usize,
+    /// Fold families validation averages over (default: template and location).
+    #[serde(default = "default_families")]
+    pub families: Vec<FamilyKind>,
+    /// The cross family's folds (at least 2; template and location groups paired).
+    #[serde(default = "three")]
+    pub cross_folds: usize,
     /// Paraphrase file (TSV, relative to the variants file), reported only.
     #[serde(default)]
     pub paraphrases: Option<PathBuf>,
@@ -54,6 +61,21 @@ pub struct BenchmarkConfig {
     pub calibrate: bool,
 }
 
+/// A validation fold family (see `crate::probe::validation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FamilyKind {
+    /// Leave-one-template-out.
+    Template,
+    /// Leave-one-location-out (a phrase with its reorderings).
+    Location,
+    /// Leave-template-and-location-out, scored on their crossings.
+    Cross,
+}
+
+fn default_families() -> Vec<FamilyKind> {
+    vec![FamilyKind::Template, FamilyKind::Location]
+}
 fn three() -> usize {
     3
 }
@@ -67,6 +89,42 @@ fn default_max_epochs() -> usize {
     300
 }
 
+impl BenchmarkConfig {
+    /// The configured fold families, in `families` order.
+    pub fn fold_families(&self, cat: &Catalogue) -> Vec<FoldFamily> {
+        let mut both = fold_families(cat, Some(self.template_folds), Some(self.location_folds));
+        let location = both.pop();
+        let template = both.pop();
+        self.families
+            .iter()
+            .filter_map(|k| match k {
+                FamilyKind::Template => template.clone(),
+                FamilyKind::Location => location.clone(),
+                FamilyKind::Cross => Some(cross_family(cat, self.cross_folds)),
+            })
+            .collect()
+    }
+
+    /// What is wrong with the table, if anything.
+    fn problem(&self) -> Option<String> {
+        let mut kinds = self.families.clone();
+        kinds.sort_by_key(|k| *k as u8);
+        kinds.dedup();
+        if self.seeds == 0 || self.lrs.is_empty() || self.max_epochs == 0 {
+            Some("[benchmark] needs seeds >= 1, lrs and max_epochs".into())
+        } else if self.families.is_empty() || kinds.len() != self.families.len() {
+            Some("[benchmark] families must name each of \"template\", \"location\", \"cross\" at most once, at least one".into())
+        } else if self.families.contains(&FamilyKind::Cross) && self.cross_folds < 2 {
+            Some(
+                "[benchmark] cross_folds must be >= 2 (one fold would leave nothing to train on)"
+                    .into(),
+            )
+        } else {
+            None
+        }
+    }
+}
+
 impl Default for BenchmarkConfig {
     fn default() -> Self {
         Self {
@@ -76,6 +134,8 @@ impl Default for BenchmarkConfig {
             eval_every: 10,
             template_folds: 0,
             location_folds: 0,
+            families: default_families(),
+            cross_folds: 3,
             paraphrases: None,
             calibrate: false,
         }
@@ -114,11 +174,11 @@ impl VariantsFile {
         let bad = |msg: String| RepresentationError::File { path: path.to_path_buf(), msg };
         let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
         let mut f: Self = toml::from_str(&text).map_err(|e| bad(e.to_string()))?;
-        let b = &f.benchmark;
-        if f.variants.is_empty() || b.seeds == 0 || b.lrs.is_empty() || b.max_epochs == 0 {
-            return Err(bad(
-                "needs at least one [[variant]], seeds >= 1, lrs and max_epochs".into()
-            ));
+        if f.variants.is_empty() {
+            return Err(bad("needs at least one [[variant]]".into()));
+        }
+        if let Some(msg) = f.benchmark.problem() {
+            return Err(bad(msg));
         }
         for v in &f.variants {
             v.representation.check().map_err(|e| bad(format!("variant {}: {e}", v.name)))?;
@@ -232,7 +292,7 @@ pub fn run_variant(
 ) -> Result<VariantResult, ProbeError> {
     let started = std::time::Instant::now();
     let rep = &variant.representation;
-    let families = fold_families(cat, Some(bench.template_folds), Some(bench.location_folds));
+    let families = bench.fold_families(cat);
     let settings = ProbeSettings {
         epochs: variant.max_epochs.unwrap_or(bench.max_epochs),
         eval_every: bench.eval_every,
@@ -313,5 +373,41 @@ mod tests {
             assert_eq!(names.len(), n, "{file}: variant names repeat");
             assert!(f.benchmark.paraphrases.as_ref().is_some_and(|p| p.is_file()), "{file}");
         }
+    }
+
+    fn load_benchmark(table: &str) -> Result<VariantsFile, RepresentationError> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v.toml");
+        std::fs::write(&path, format!("[benchmark]\n{table}\n[[variant]]\nname = \"plain\"\n"))
+            .unwrap();
+        VariantsFile::load(&path)
+    }
+
+    #[test]
+    fn families_are_built_in_the_order_named() {
+        let f = load_benchmark("families = [\"cross\", \"template\"]\ncross_folds = 4").unwrap();
+        let fams = f.benchmark.fold_families(&Catalogue::builtin());
+        let names: Vec<&str> = fams.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["cross", "template"]);
+        assert_eq!((fams[0].folds.len(), fams[1].folds.len()), (4, 11));
+        let default = BenchmarkConfig::default().fold_families(&Catalogue::builtin());
+        let names: Vec<&str> = default.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["template", "location"]);
+    }
+
+    #[test]
+    fn bad_family_tables_are_refused_with_the_rule() {
+        for (table, says) in [
+            ("families = []", "at most once, at least one"),
+            ("families = [\"cross\", \"cross\"]", "at most once"),
+            ("families = [\"cross\"]\ncross_folds = 1", "cross_folds must be >= 2"),
+            ("families = [\"crosses\"]", "unknown variant"),
+            ("seeds = 0", "seeds >= 1"),
+        ] {
+            let err = load_benchmark(table).unwrap_err().to_string();
+            assert!(err.contains(says) && err.contains("v.toml"), "{table}: {err}");
+        }
+        // cross_folds is checked only when the cross family is used.
+        assert!(load_benchmark("cross_folds = 1").is_ok());
     }
 }
