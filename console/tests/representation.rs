@@ -138,6 +138,15 @@ fn attention_stage_fits_its_pool_saves_it_and_needs_it_to_load() {
     let (mut emb3, _) = open(&cfg, tmp.path());
     let healed = Representation::fit(&cfg, &cat, &mut emb3, &lib).unwrap();
     assert_eq!(healed.key(), rep.key());
+    let weights = std::fs::read(healed.pool().unwrap().join("pool.safetensors")).unwrap();
+    assert_ne!(weights, b"garbage");
+    // Neither the removal of the damaged pool nor the refit leaves anything behind.
+    let pools = healed.pool().unwrap().parent().unwrap();
+    let left: Vec<String> = std::fs::read_dir(pools)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left.len(), 1, "{left:?}");
     // Without its pool the stage does not load, and says what is missing.
     std::fs::remove_file(dir.join(POOL_DIR).join("pool.json")).unwrap();
     let e = Representation::load(&dir, &lib).unwrap_err().to_string();

@@ -74,8 +74,8 @@ pub fn entries(root: &Path, kinds: &[&'static str]) -> std::io::Result<Vec<Entry
     Ok(all)
 }
 
-/// A fit under way (`<key>.tmp<pid>`) or a removal under way (a hidden
-/// [`crate::files::temp_beside`] name).
+/// A fit or a removal under way (a hidden [`crate::files::temp_beside`] name), or a fit
+/// under way in a version before session 7 (`<key>.tmp<pid>`).
 fn is_temporary(name: &str) -> bool {
     name.starts_with('.')
         || name.rsplit_once(".tmp").is_some_and(|(_, pid)| pid.parse::<u32>().is_ok())
@@ -120,11 +120,16 @@ pub fn selected<'a>(entries: &'a [Entry], rule: &PruneRule) -> Vec<&'a Entry> {
     out
 }
 
-/// Remove `entry`: renamed out of the way first (so no later lookup finds half of it),
-/// then deleted.
+/// Remove `entry` (see [`remove_dir`]).
 pub fn remove(entry: &Entry) -> std::io::Result<()> {
-    let aside = crate::files::temp_beside(&entry.path);
-    std::fs::rename(&entry.path, &aside)?;
+    remove_dir(&entry.path)
+}
+
+/// Remove the entry directory `dir`: renamed out of the way first (so no later lookup finds
+/// half of it, and a removal cut short leaves a hidden name listings skip), then deleted.
+pub fn remove_dir(dir: &Path) -> std::io::Result<()> {
+    let aside = crate::files::temp_beside(dir);
+    std::fs::rename(dir, &aside)?;
     std::fs::remove_dir_all(&aside)
 }
 

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use sha2::{Digest, Sha256};
 
 use super::RepresentationError;
-use crate::embedding::store::mark_used;
+use crate::embedding::store::{mark_used, remove_dir};
 use crate::embedding::{EmbedError, TaskEmbedder};
 use crate::tasks::Task;
 
@@ -55,8 +55,8 @@ impl CachedFit<'_> {
         let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
         let goals: Vec<f32> =
             tasks.iter().flat_map(|t| [t.goal[0] as f32, t.goal[1] as f32]).collect();
-        let tmp = dir.with_extension(format!("tmp{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&tmp);
+        // A hidden name of its own, so cache listings skip a fit under way.
+        let tmp = crate::files::temp_beside(&dir);
         (self.fit)(embedder, self.config, &texts, &goals, &tmp)?;
         if std::fs::rename(&tmp, &dir).is_err() {
             // Another process fitted the same part meanwhile: theirs is as good.
@@ -86,7 +86,7 @@ impl CachedFit<'_> {
                     self.what,
                     dir.display()
                 );
-                std::fs::remove_dir_all(&dir).map_err(|r| {
+                remove_dir(&dir).map_err(|r| {
                     file_err(&dir, format!("does not load ({e}) and cannot be removed: {r}"))
                 })?;
                 let dir = self.dir(embedder, tasks)?;

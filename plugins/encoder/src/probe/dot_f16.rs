@@ -11,22 +11,37 @@ use half::slice::HalfFloatSliceExt;
 /// Weights widened per portable step (on the stack).
 const CHUNK: usize = 64;
 
-/// `sum(w[i] * x[i])` over the shorter of the two.
-pub(crate) fn dot(w: &[f16], x: &[f32]) -> f32 {
-    let n = w.len().min(x.len());
-    let (w, x) = (&w[..n], &x[..n]);
+/// A dot-product kernel: `sum(w[i] * x[i])` over the shorter of the two.
+pub(crate) type Dot = fn(&[f16], &[f32]) -> f32;
+
+/// The fastest kernel this CPU runs, chosen once (a decoder holds it, so the ~3800 dot
+/// products of a sentence do not each ask the CPU).
+pub(crate) fn kernel() -> Dot {
     #[cfg(target_arch = "x86_64")]
     {
         if is_x86_feature_detected!("avx2")
             && is_x86_feature_detected!("fma")
             && is_x86_feature_detected!("f16c")
         {
-            // SAFETY: the CPU has every feature the function was compiled for, and the two
-            // slices have the same length.
-            return unsafe { x86::dot(w, x) };
+            return x86_checked;
         }
     }
-    portable(w, x)
+    portable_dot
+}
+
+/// The x86 kernel; only [`kernel`] hands it out, after detecting the features.
+#[cfg(target_arch = "x86_64")]
+fn x86_checked(w: &[f16], x: &[f32]) -> f32 {
+    let n = w.len().min(x.len());
+    // SAFETY: `kernel` returns this function only on a CPU with AVX2, FMA and F16C (the
+    // features `x86::dot` is compiled for), and both slices are cut to the same length.
+    unsafe { x86::dot(&w[..n], &x[..n]) }
+}
+
+/// The portable kernel.
+fn portable_dot(w: &[f16], x: &[f32]) -> f32 {
+    let n = w.len().min(x.len());
+    portable(&w[..n], &x[..n])
 }
 
 /// Widen a chunk at a time, then eight independent sums (so the compiler vectorises).
@@ -102,7 +117,8 @@ mod tests {
         for n in [0, 1, 7, 15, 16, 17, 63, 64, 65, 130, 256, 768] {
             let (w, x) = data(n);
             let want = exact(&w, &x);
-            for (path, got) in [("dispatched", dot(&w, &x)), ("portable", portable(&w, &x))] {
+            let chosen = kernel()(&w, &x);
+            for (path, got) in [("chosen", chosen), ("portable", portable_dot(&w, &x))] {
                 let err = (f64::from(got) - want).abs();
                 assert!(err < 1e-4 * (1.0 + want.abs()), "{path}, {n} terms: {got} vs {want}");
             }
@@ -112,7 +128,9 @@ mod tests {
     #[test]
     fn the_shorter_slice_sets_the_length() {
         let (w, x) = data(40);
-        assert_eq!(dot(&w[..24], &x), dot(&w[..24], &x[..24]));
-        assert_eq!(dot(&w, &x[..24]), dot(&w[..24], &x[..24]));
+        for dot in [kernel(), portable_dot as Dot] {
+            assert_eq!(dot(&w[..24], &x), dot(&w[..24], &x[..24]));
+            assert_eq!(dot(&w, &x[..24]), dot(&w[..24], &x[..24]));
+        }
     }
 }

@@ -70,7 +70,7 @@ impl MlpProbe {
         out_dim: usize,
         device: Device,
     ) -> Result<Self, EncoderError> {
-        Ok(Self { cfg, plain: net.to_plain().ok(), net, in_dim, out_dim, device })
+        Ok(Self { cfg, plain: net.to_plain()?, net, in_dim, out_dim, device })
     }
 
     /// Decode `x` (`rows * in_dim`) into `rows * out_dim` values.

@@ -166,8 +166,9 @@ impl Mlp {
         self.head.forward(&h)
     }
 
-    /// The same decoder on plain arrays, for a few rows at a time.
-    pub(crate) fn to_plain(&self) -> Result<PlainMlp, EncoderError> {
+    /// The same decoder on plain arrays, for a few rows at a time (`None`: its weights do
+    /// not fit f16).
+    pub(crate) fn to_plain(&self) -> Result<Option<PlainMlp>, EncoderError> {
         let blocks = self
             .blocks
             .iter()
@@ -276,7 +277,7 @@ mod tests {
         let x = Tensor::randn(0f32, 0.05, (5, 768), &dev).unwrap();
         let want = mlp.forward(&x).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
         let flat = x.flatten_all().unwrap().to_vec1::<f32>().unwrap();
-        let got = mlp.to_plain().unwrap().forward(&flat, 768);
+        let got = mlp.to_plain().unwrap().unwrap().forward(&flat, 768);
         assert_eq!(got.len(), want.len());
         for (g, w) in got.iter().zip(&want) {
             assert!((g - w).abs() < 1e-3 * (1.0 + w.abs()), "{g} vs {w}");

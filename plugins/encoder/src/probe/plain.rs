@@ -7,7 +7,7 @@
 use candle_core::Tensor;
 use half::f16;
 
-use super::dot_f16::dot;
+use super::dot_f16::{kernel, Dot};
 use crate::error::EncoderError;
 
 /// `y = x W^T + b`, `W` row-major `[out, in]`, its weights rounded to f16.
@@ -15,23 +15,24 @@ struct Dense {
     w: Vec<f16>,
     b: Vec<f32>,
     inp: usize,
+    dot: Dot,
 }
 
 impl Dense {
-    /// Refused (an error) when a weight is beyond f16's range (65504), where rounding
-    /// would make it infinite.
-    fn of(w: &Tensor, b: &Tensor) -> Result<Self, EncoderError> {
+    /// `None` when a weight is beyond f16's range (65504), where rounding would make it
+    /// infinite; an error only when the tensors cannot be read.
+    fn of(w: &Tensor, b: &Tensor) -> Result<Option<Self>, EncoderError> {
         let inp = w.dims2()?.1;
         let w: Vec<f16> =
             w.flatten_all()?.to_vec1::<f32>()?.into_iter().map(f16::from_f32).collect();
         if w.iter().any(|v| v.is_infinite()) {
-            return Err(EncoderError::Config("a decoder weight is beyond the f16 range".into()));
+            return Ok(None);
         }
-        Ok(Self { w, b: b.to_vec1()?, inp })
+        Ok(Some(Self { w, b: b.to_vec1()?, inp, dot: kernel() }))
     }
 
     fn apply(&self, x: &[f32]) -> Vec<f32> {
-        self.w.chunks_exact(self.inp).zip(&self.b).map(|(row, b)| dot(row, x) + b).collect()
+        self.w.chunks_exact(self.inp).zip(&self.b).map(|(row, b)| (self.dot)(row, x) + b).collect()
     }
 }
 
@@ -54,24 +55,20 @@ pub(crate) struct PlainMlp {
 }
 
 impl PlainMlp {
-    /// From the candle decoder's parameters.
+    /// From the candle decoder's parameters; `None` when a weight does not fit f16 (the
+    /// decoder then stays with candle).
     pub(crate) fn of(
         blocks: &[BlockParts],
         head: (&Tensor, &Tensor),
         slope: f64,
-    ) -> Result<Self, EncoderError> {
-        let blocks = blocks
-            .iter()
-            .map(|(w, b, g, be, eps)| {
-                Ok(Block {
-                    dense: Dense::of(w, b)?,
-                    gamma: g.to_vec1()?,
-                    beta: be.to_vec1()?,
-                    eps: *eps as f32,
-                })
-            })
-            .collect::<Result<Vec<_>, EncoderError>>()?;
-        Ok(Self { blocks, head: Dense::of(head.0, head.1)?, slope: slope as f32 })
+    ) -> Result<Option<Self>, EncoderError> {
+        let mut plain = Vec::with_capacity(blocks.len());
+        for (w, b, g, be, eps) in blocks {
+            let Some(dense) = Dense::of(w, b)? else { return Ok(None) };
+            plain.push(Block { dense, gamma: g.to_vec1()?, beta: be.to_vec1()?, eps: *eps as f32 });
+        }
+        let Some(head) = Dense::of(head.0, head.1)? else { return Ok(None) };
+        Ok(Some(Self { blocks: plain, head, slope: slope as f32 }))
     }
 
     /// Decode each row of `x` (`rows * in_dim`) into `rows * out_dim` values.
