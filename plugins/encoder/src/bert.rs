@@ -25,6 +25,9 @@ const DEFAULT_BATCH: usize = 32;
 /// thread: below it gemm's thread hand-offs cost more than they save (measured: one
 /// sentence 9 ms single-threaded against 13 ms with two threads, release, 2 cores).
 const SINGLE_THREAD_TOKENS: usize = 64;
+/// Batches of at most this many sentences pool on plain arrays ([`attention::plain`]); larger
+/// ones (the catalogue, training) keep candle's batched ops.
+const PLAIN_POOL_ROWS: usize = 8;
 
 /// The transformer: candle's `BertModel` for the last layer (the default, and fastest), or
 /// the layered forward pass when chosen layers are pooled.
@@ -180,7 +183,52 @@ impl BertSentenceEncoder {
         let len = ids.iter().map(|v| v.len()).max().unwrap_or(0).max(1);
         let (input, mask) = self.padded(ids, len)?;
         let states = self.layer_states(&input, &mask)?;
-        self.sentence(&states, &mask, self.attention.as_ref())
+        match &self.attention {
+            Some(pool) if ids.len() <= PLAIN_POOL_ROWS => self.sentence_plain(&states, &mask, pool),
+            pool => self.sentence(&states, &mask, pool.as_ref()),
+        }
+    }
+
+    /// [`Self::sentence`] with a pool, for a few sentences: the scorer by candle, the rest
+    /// on plain arrays (`attention::plain`: its ~25 small ops cost more in candle's fixed
+    /// overhead than in arithmetic). The same vectors, to float rounding (tested).
+    fn sentence_plain(
+        &self,
+        states: &[Tensor],
+        mask: &Tensor,
+        pool: &AttentionPool,
+    ) -> Result<Tensor, EncoderError> {
+        use attention::plain;
+        let (b, s) = mask.dims2()?;
+        let scores: Vec<f32> = pool.scores(&Tensor::cat(states, 2)?)?.flatten_all()?.to_vec1()?;
+        let keep: Vec<u32> = mask.flatten_all()?.to_vec1()?;
+        let weights = plain::token_weights(&scores, &keep, s, pool.mean_share() as f32);
+        let layers = states
+            .iter()
+            .zip(self.pooled_layers())
+            .map(|(st, layer)| {
+                let h = st.dim(2)?;
+                let mut v: Vec<f32> = if pool.weighs(layer) {
+                    plain::weighted_sum(&st.flatten_all()?.to_vec1()?, &weights, s)
+                } else {
+                    self.pooling.apply(st, mask)?.flatten_all()?.to_vec1()?
+                };
+                if self.normalize && states.len() > 1 {
+                    plain::normalize_rows(&mut v, h);
+                }
+                Ok(v)
+            })
+            .collect::<Result<Vec<_>, EncoderError>>()?;
+        let mut mixed = match (&self.model, layers.len()) {
+            (_, 1) => layers.concat(),
+            (Backbone::Layers { mix: LayerMix::Concat, .. }, _) => plain::concat_rows(&layers, b),
+            _ => plain::mean_rows(&layers),
+        };
+        let width = mixed.len() / b.max(1);
+        if self.normalize {
+            plain::normalize_rows(&mut mixed, width);
+        }
+        Ok(Tensor::from_vec(mixed, (b, width), &self.device)?)
     }
 
     /// Sentence vectors from the pooled layers' states: each layer pooled (by `attention`

@@ -98,6 +98,22 @@ fn plain_layers_keep_mean_pooling_and_token_dropout_changes_the_fit() {
         assert!(!close(&half(&x, 1), &half(&y, 1)), "layer 6 gets the learned weights");
     }
     let weighted = fit(&mut base, "", "weighted").unwrap();
+    // A few sentences pool on plain arrays, a batch of more with candle: the same vectors.
+    let shared = fit(&mut base, "mean_share = 0.5", "shared").unwrap();
+    for pool in [&weighted, &shared, &tmp.path().join("plain")] {
+        let mut enc = open(pool);
+        let batch = enc.encode(&refs).unwrap();
+        assert!(refs.len() > 8, "the batch takes candle's path");
+        for (i, text) in refs.iter().enumerate() {
+            let alone = enc.encode(&[text]).unwrap();
+            let worst = alone
+                .iter()
+                .zip(&batch[i * 768..])
+                .map(|(a, b)| (a - b).abs())
+                .fold(0f32, f32::max);
+            assert!(worst < 1e-5, "{}: {text}: {worst}", pool.display());
+        }
+    }
     let dropped = fit(&mut base, "token_dropout = 0.3", "dropped").unwrap();
     let bytes = |d: &std::path::Path| std::fs::read(d.join("pool.safetensors")).unwrap();
     assert_ne!(bytes(&weighted), bytes(&dropped), "dropout changes the training");

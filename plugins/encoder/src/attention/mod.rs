@@ -9,6 +9,7 @@
 mod config;
 mod file;
 mod fit;
+pub(crate) mod plain;
 
 use std::collections::HashMap;
 
@@ -65,9 +66,13 @@ impl AttentionPool {
         self.in_dim
     }
 
-    /// Token weights `[b, s]` (rows sum to 1 over the tokens `mask` keeps) for features
-    /// `[b, s, in_dim]`.
-    pub fn weights(&self, features: &Tensor, mask: &Tensor) -> Result<Tensor, EncoderError> {
+    /// Share of mean pooling in every token weight.
+    pub fn mean_share(&self) -> f64 {
+        self.mean_share
+    }
+
+    /// Each token's score `[b, s]` (before the softmax) for features `[b, s, in_dim]`.
+    pub fn scores(&self, features: &Tensor) -> Result<Tensor, EncoderError> {
         let (b, s, f) = features.dims3()?;
         if f != self.in_dim {
             return Err(EncoderError::Config(format!(
@@ -76,7 +81,13 @@ impl AttentionPool {
             )));
         }
         let flat = features.reshape((b * s, f))?;
-        let scores = self.score.forward(&self.hidden.forward(&flat)?.tanh()?)?.reshape((b, s))?;
+        Ok(self.score.forward(&self.hidden.forward(&flat)?.tanh()?)?.reshape((b, s))?)
+    }
+
+    /// Token weights `[b, s]` (rows sum to 1 over the tokens `mask` keeps) for features
+    /// `[b, s, in_dim]`.
+    pub fn weights(&self, features: &Tensor, mask: &Tensor) -> Result<Tensor, EncoderError> {
+        let scores = self.scores(features)?;
         // Padding gets a very negative score, so softmax gives it no weight.
         let m = mask.to_dtype(DType::F32)?;
         let masked = (scores + ((m.ones_like()? - &m)? * -1e9f64)?)?;
