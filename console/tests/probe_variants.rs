@@ -38,6 +38,30 @@ fn variant_benchmark_reports_every_split_per_variant() {
     assert_eq!(results[3]["name"], "tuned");
     assert_ne!(test_of(3), test_of(0));
     assert!(results[1]["augmented_rows"].as_u64().unwrap() > 50);
+    // One variant by name, as the markdown table: a column per configured family.
+    let out = Command::new(env!("CARGO_BIN_EXE_murmur"))
+        .args(["probe", "--variants", file, "--only", "plain"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(table.contains("| val | val template | val location | val cross | train |"), "{table}");
+    let rows: Vec<&str> =
+        table.lines().filter(|l| l.starts_with("| ") && !l.contains("---")).collect();
+    assert_eq!(rows.len(), 2, "header and the one variant: {table}");
+    assert!(rows[1].starts_with("| plain |") && rows[1].matches('|').count() == 12, "{}", rows[1]);
+    let out = Command::new(env!("CARGO_BIN_EXE_murmur"))
+        .args(["probe", "--variants", file, "--only", "plain,nosuch"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && stderr.contains("--only nosuch")
+            && stderr.contains("layer0-aug-post"),
+        "{stderr}"
+    );
     // Bad file: a clear error naming it.
     let bad = tmp.path().join("bad.toml");
     std::fs::write(&bad, "[[variant]]\nname = \"x\"\ncolour = 1\n").unwrap();

@@ -71,6 +71,9 @@ pub struct Args {
     /// train, validation, test and paraphrase (--tasks, or the file's own) error per variant.
     #[arg(long, value_name = "FILE")]
     pub variants: Option<PathBuf>,
+    /// With --variants: run only the variants of these names (repeat or comma-separate).
+    #[arg(long, value_name = "NAME", value_delimiter = ',', requires = "variants")]
+    pub only: Vec<String>,
 }
 
 #[derive(Serialize)]

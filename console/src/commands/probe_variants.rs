@@ -27,7 +27,18 @@ pub fn run(
     cat: &Catalogue,
     registry: &Registry,
 ) -> anyhow::Result<()> {
-    let vf = VariantsFile::load(file)?;
+    let mut vf = VariantsFile::load(file)?;
+    if !args.only.is_empty() {
+        let known: Vec<&str> = vf.variants.iter().map(|v| v.name.as_str()).collect();
+        if let Some(bad) = args.only.iter().find(|n| !known.contains(&n.as_str())) {
+            anyhow::bail!(
+                "--only {bad}: {} has no variant of that name (it has: {})",
+                file.display(),
+                known.join(", ")
+            );
+        }
+        vf.variants.retain(|v| args.only.contains(&v.name));
+    }
     let lib = registry.load(PluginKind::Encoder, DEFAULT_ENCODER_PLUGIN)?;
     let para_path = args.tasks.clone().or_else(|| vf.benchmark.paraphrases.clone());
     let extra: Vec<Split> = match &para_path {
@@ -53,17 +64,21 @@ pub fn run(
 
 fn print_table(out: &mut impl Write, r: &Report<'_>) -> std::io::Result<()> {
     let b = r.benchmark;
+    let families: Vec<&str> = b.families.iter().map(|k| k.name()).collect();
     writeln!(
         out,
-        "Mean goal error (m), mean ± std over {} seeds; validation = mean of the template and \
-         location fold families (seed 0), which chose lr and epochs.\n",
-        b.seeds
+        "Mean goal error (m), mean ± std over {} seeds; validation = mean of the {} fold \
+         families (seed 0), which chose lr and epochs.\n",
+        b.seeds,
+        families.join(", ")
     )?;
+    let val_heads: String = families.iter().map(|f| format!(" val {f} |")).collect();
+    let rules: String = families.iter().map(|_| " --- |").collect();
     writeln!(
         out,
-        "| variant | aug rows | lr | epochs | val | val template | val location | train | test | paraphrases |"
+        "| variant | aug rows | lr | epochs | val |{val_heads} train | test | paraphrases |"
     )?;
-    writeln!(out, "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")?;
+    writeln!(out, "| --- | --- | --- | --- | --- |{rules} --- | --- | --- |")?;
     for v in &r.results {
         let fam = |name: &str| {
             v.validation
@@ -78,16 +93,15 @@ fn print_table(out: &mut impl Write, r: &Report<'_>) -> std::io::Result<()> {
                 .find(|s| s.name == name)
                 .map_or("-".to_string(), |s| format!("{:.3} ± {:.3}", s.mean_m, s.std_m))
         };
+        let vals: String = families.iter().map(|f| format!(" {} |", fam(f))).collect();
         writeln!(
             out,
-            "| {} | {} | {:e} | {} | {:.3} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {:e} | {} | {:.3} |{vals} {} | {} | {} |",
             v.name,
             v.augmented_rows,
             v.validation.best_lr,
             v.validation.best_epochs,
             v.validation.best_val_m,
-            fam("template"),
-            fam("location"),
             split("train"),
             split("test"),
             split("paraphrases")

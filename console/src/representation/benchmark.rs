@@ -73,6 +73,17 @@ pub enum FamilyKind {
     Cross,
 }
 
+impl FamilyKind {
+    /// Its name in files and reports (the fold family's name).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Template => "template",
+            Self::Location => "location",
+            Self::Cross => "cross",
+        }
+    }
+}
+
 fn default_families() -> Vec<FamilyKind> {
     vec![FamilyKind::Template, FamilyKind::Location]
 }
@@ -389,6 +400,8 @@ mod tests {
         let fams = f.benchmark.fold_families(&Catalogue::builtin());
         let names: Vec<&str> = fams.iter().map(|f| f.name.as_str()).collect();
         assert_eq!(names, ["cross", "template"]);
+        let kinds: Vec<&str> = f.benchmark.families.iter().map(|k| k.name()).collect();
+        assert_eq!(kinds, names, "a kind's name is its family's");
         assert_eq!((fams[0].folds.len(), fams[1].folds.len()), (4, 11));
         let default = BenchmarkConfig::default().fold_families(&Catalogue::builtin());
         let names: Vec<&str> = default.iter().map(|f| f.name.as_str()).collect();
