@@ -78,6 +78,70 @@ fn probe_reports_scores_a_task_file_and_saves() {
 }
 
 #[test]
+fn probe_validates_on_three_families_and_calibrates_its_flag() {
+    let cache = tempfile::tempdir().unwrap();
+    let tsv = cache.path().join("mine.tsv");
+    std::fs::write(
+        &tsv,
+        "Agent, head to the top left corner\t1.1\t-1.1\nAgent, go north\t1.1\t0\n",
+    )
+    .unwrap();
+    let args = [
+        "probe",
+        "--json",
+        "--no-save",
+        "--seeds",
+        "2",
+        "--epochs",
+        "10",
+        "--validate",
+        "--lrs",
+        "1e-3,3e-3",
+        "--cross-folds",
+        "2",
+        "--calibrate",
+        "--calibrate-folds",
+        "2",
+        "--tasks",
+    ];
+    let out = run(cache.path(), &[&args[..], &[tsv.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = &r["validation"];
+    // 11 templates, 25 locations (a phrase with its reorderings), 2 cross folds.
+    assert_eq!(v["folds"].as_array().unwrap().len(), 11 + 25 + 2);
+    let fams: Vec<&str> =
+        v["best_per_family"].as_array().unwrap().iter().map(|f| f[0].as_str().unwrap()).collect();
+    assert_eq!(fams, ["template", "location", "cross"]);
+    assert_eq!(v["curves"].as_array().unwrap().len(), 2, "one curve per lr");
+    // The run trains with what validation chose.
+    assert_eq!(r["lr"], v["best_lr"]);
+    assert_eq!(r["epochs"], v["best_epochs"]);
+    let best = v["best_val_m"].as_f64().unwrap();
+    let mean: f64 = v["best_per_family"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f[1].as_f64().unwrap())
+        .sum::<f64>()
+        / 3.0;
+    assert!((best - mean).abs() < 1e-9, "the score is the mean over families: {best} vs {mean}");
+    // Calibration: every held-out sentence of the merged folds (2 + 2 families' folds hold
+    // out each training task once; the cross folds hold out their crossings) is counted.
+    let c = &r["calibration"]["validation"];
+    let counted = c["bad"].as_u64().unwrap() + c["good"].as_u64().unwrap();
+    assert!(counted > 2 * 396 && counted < 3 * 396, "{c}");
+    assert!(r["calibration"]["threshold_m"].as_f64().unwrap() > 0.0);
+    let flags = r["flags"].as_array().unwrap();
+    let total =
+        |i: usize| flags[i][1]["bad"].as_u64().unwrap() + flags[i][1]["good"].as_u64().unwrap();
+    assert_eq!((total(0), total(1)), (8, 2), "test tasks and the file");
+    let bad = run(cache.path(), &["probe", "--validate", "--cross-folds", "1", "--epochs", "1"]);
+    let e = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && e.contains("--cross-folds 1"), "{e}");
+}
+
+#[test]
 fn bench_encoder_prints_numbers() {
     let cache = tempfile::tempdir().unwrap();
     let out = run(cache.path(), &["bench", "encoder", "--json", "--repeats", "1"]);

@@ -12,9 +12,10 @@ use serde::Serialize;
 use crate::embedding::{EmbedderOptions, TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
 use crate::plugins::Registry;
 use crate::probe::{
-    calibrate, default_probe_dir, fold_families, plain_fold_data, score, validate_families,
-    Calibration, FlagCounts, GoalData, GoalDecoder, Manifest, ProbeSettings, SplitScore,
-    Validation, BAD_ERROR_M, CONFIDENCE_FILE, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS,
+    calibrate, cross_family, default_probe_dir, fold_families, plain_fold_data, score,
+    validate_families, Calibration, FlagCounts, FoldFamily, GoalData, GoalDecoder, Manifest,
+    ProbeSettings, SplitScore, Validation, BAD_ERROR_M, CONFIDENCE_FILE, DEFAULT_EPOCHS,
+    DEFAULT_LR, DEFAULT_SEEDS,
 };
 use crate::tasks::{load_tsv, Catalogue, Task};
 
@@ -63,6 +64,10 @@ pub struct Args {
     /// Folds per family for --calibrate (merged leave-one-template/location-out; 0 = all).
     #[arg(long, default_value_t = 3)]
     pub calibrate_folds: usize,
+    /// With --validate and --calibrate, also the cross family (a template and a location held
+    /// out together, scored on their crossings) in this many folds (>= 2; 0 = not used).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub cross_folds: usize,
     /// Flag sentences whose ensemble spread exceeds this many metres (instead of --calibrate).
     #[arg(long, value_name = "M")]
     pub flag_spread: Option<f64>,
@@ -119,6 +124,10 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         !args.calibrate || args.seeds >= 2,
         "--calibrate needs --seeds 2 or more (the flag is the ensemble's spread)"
     );
+    anyhow::ensure!(
+        args.cross_folds != 1,
+        "--cross-folds 1 would leave no training sentences: use 2 or more, or 0 for none"
+    );
     let cat = match &args.catalogue {
         Some(dir) => Catalogue::from_dir(dir)?,
         None => Catalogue::builtin(),
@@ -144,7 +153,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     let train = GoalData { dim, x: &splits[0].x, goals: &train_goals };
     let mut settings = ProbeSettings { lr: args.lr, epochs: args.epochs, ..Default::default() };
     let validation = if args.validate {
-        let families = fold_families(&cat, None, None);
+        let families = with_cross(fold_families(&cat, None, None), &cat, args.cross_folds);
         let v = validate_families(&lib, &settings, &args.lrs, &families, 0, &mut |f| {
             Ok(plain_fold_data(train, f))
         })?;
@@ -173,7 +182,8 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         .map(|s| score(&s.name, &mut decoder, &s.tasks, &s.x))
         .collect::<Result<Vec<_>, _>>()?;
     let calibration = if args.calibrate {
-        let families = fold_families(&cat, Some(args.calibrate_folds), Some(args.calibrate_folds));
+        let merged = fold_families(&cat, Some(args.calibrate_folds), Some(args.calibrate_folds));
+        let families = with_cross(merged, &cat, args.cross_folds);
         Some(calibrate(&lib, &settings, &seeds, &families, &mut |f| Ok(plain_fold_data(train, f)))?)
     } else {
         None
@@ -214,6 +224,14 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     super::print_report(args.json, &report, print_text)
 }
 
+/// `families` plus the cross family in `folds` folds (0: none).
+fn with_cross(mut families: Vec<FoldFamily>, cat: &Catalogue, folds: usize) -> Vec<FoldFamily> {
+    if folds > 0 {
+        families.push(cross_family(cat, folds));
+    }
+    families
+}
+
 fn print_text(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     writeln!(
         out,
@@ -223,9 +241,9 @@ fn print_text(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
     if let Some(v) = &r.validation {
         writeln!(
             out,
-            "validation ({} folds of the training tasks: leave-one-template-out and \
-             leave-one-location-out; score = mean over the two families):",
-            v.folds.len()
+            "validation ({} folds of the training tasks: {}; score = mean over the families):",
+            v.folds.len(),
+            v.best_per_family.iter().map(|(f, _)| f.as_str()).collect::<Vec<_>>().join(", ")
         )?;
         for c in &v.curves {
             let (best_e, best_v) = c
