@@ -1,12 +1,12 @@
-//! The `bert` sentence encoder: a BERT-family transformer (candle-transformers' `BertModel`)
-//! with sentence-transformers' tokenization, pooling and normalisation, so vectors match that
+//! The `bert` sentence encoder: a BERT-family transformer (the layered pass of
+//! [`crate::layered`], equal to candle-transformers' `BertModel`) with sentence-transformers'
+//! tokenization, pooling and normalisation, so vectors match that
 //! library's `encode(..., normalize_embeddings=True)`.
 
 use std::path::Path;
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::VarBuilder;
-use candle_transformers::models::bert::BertModel;
 use murmur_policy_api::{Encoder, PluginError};
 use tokenizers::{Tokenizer, TruncationParams};
 
@@ -29,10 +29,10 @@ const SINGLE_THREAD_TOKENS: usize = 64;
 /// ones (the catalogue, training) keep candle's batched ops.
 const PLAIN_POOL_ROWS: usize = 8;
 
-/// The transformer: candle's `BertModel` for the last layer (the default, and fastest), or
-/// the layered forward pass when chosen layers are pooled.
+/// The transformer (the layered forward pass, [`LayeredBert`], either way): its last layer
+/// alone (the default), or chosen layers pooled.
 enum Backbone {
-    Last(BertModel),
+    Last(LayeredBert),
     Layers { model: LayeredBert, layers: Vec<usize>, mix: LayerMix },
 }
 
@@ -160,7 +160,10 @@ impl BertSentenceEncoder {
     fn layer_states(&self, input: &Tensor, mask: &Tensor) -> Result<Vec<Tensor>, EncoderError> {
         Ok(match &self.model {
             Backbone::Last(model) => {
-                vec![model.forward(input, &input.zeros_like()?, Some(mask))?]
+                let mut states = model.states(input, mask, model.depth())?;
+                vec![states
+                    .pop()
+                    .ok_or_else(|| EncoderError::Config("a model of no layers".into()))?]
             }
             Backbone::Layers { model, layers, .. } => {
                 let upto = layers.iter().copied().max().unwrap_or(0);
@@ -408,7 +411,7 @@ fn load_weights(
         corrupt(format!("does not hold the BERT described by {}: {e}", files::CONFIG))
     };
     let Some(layers) = cfg.layers.clone() else {
-        return Ok(Backbone::Last(BertModel::load(vb, &files.bert).map_err(wrong)?));
+        return Ok(Backbone::Last(LayeredBert::load(vb, &files.bert).map_err(wrong)?));
     };
     let depth = files.bert.num_hidden_layers;
     if let Some(bad) = layers.iter().find(|&&l| l > depth) {

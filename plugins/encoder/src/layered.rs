@@ -1,8 +1,9 @@
 //! A BERT forward pass that keeps the hidden state after every layer, for pooling chosen
 //! layers (candle-transformers' `BertModel` returns only the last). Written from the BERT
-//! architecture with candle_nn's ops; the last layer equals `BertModel`'s output to float
-//! rounding (tests/layers.rs checks it). Used only when `layers` is set, so the default path
-//! stays `BertModel`, bit-identical to before. Fine-tuning ([`LayeredBert::load_tunable`])
+//! architecture with candle_nn's ops; the last layer equals `BertModel`'s output to 1e-5
+//! (tests/layers.rs checks it). Since session 7 it is also the default path: its GELU
+//! ([`crate::gelu`]) is vectorised where candle's calls a scalar erf per activation, 0.6-0.8
+//! ms of a one-sentence pass. Fine-tuning ([`LayeredBert::load_tunable`])
 //! makes the top blocks' weights variables and runs them with a LayerNorm built from plain
 //! ops, because candle's fused LayerNorm has no backward pass.
 
@@ -208,7 +209,9 @@ impl LayeredBert {
         let a = norm(&b.attn_norm, &(b.attn_out.forward(&ctx)? + x)?)?;
         let up = b.up.forward(&a)?;
         let up = match self.act {
-            HiddenAct::Gelu => up.gelu_erf()?,
+            // candle's op where a gradient is needed; else the vectorised one (crate::gelu).
+            HiddenAct::Gelu if differentiable => up.gelu_erf()?,
+            HiddenAct::Gelu => crate::gelu::gelu_erf(&up)?,
             HiddenAct::GeluApproximate => up.gelu()?,
             HiddenAct::Relu => up.relu()?,
         };

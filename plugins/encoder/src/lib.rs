@@ -8,6 +8,7 @@ pub mod bert;
 pub mod config;
 pub mod error;
 pub mod files;
+pub mod gelu;
 pub mod joint;
 pub mod layered;
 pub mod model_id;
