@@ -25,6 +25,14 @@ fn run(cache: &std::path::Path, args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// A two-sentence task file (`command<TAB>north<TAB>east`) in `dir`.
+fn task_file(dir: &std::path::Path) -> PathBuf {
+    let tsv = dir.join("mine.tsv");
+    let lines = "Agent, head to the top left corner\t1.1\t-1.1\nAgent, go north\t1.1\t0\n";
+    std::fs::write(&tsv, lines).unwrap();
+    tsv
+}
+
 #[test]
 fn embed_prints_json_and_text() {
     let cache = tempfile::tempdir().unwrap();
@@ -51,12 +59,7 @@ fn embed_prints_json_and_text() {
 #[test]
 fn probe_reports_scores_a_task_file_and_saves() {
     let cache = tempfile::tempdir().unwrap();
-    let tsv = cache.path().join("mine.tsv");
-    std::fs::write(
-        &tsv,
-        "Agent, head to the top left corner\t1.1\t-1.1\nAgent, go north\t1.1\t0\n",
-    )
-    .unwrap();
+    let tsv = task_file(cache.path());
     let out = run(
         cache.path(),
         &["probe", "--json", "--seeds", "2", "--epochs", "60", "--tasks", tsv.to_str().unwrap()],
@@ -80,12 +83,7 @@ fn probe_reports_scores_a_task_file_and_saves() {
 #[test]
 fn probe_validates_on_three_families_and_calibrates_its_flag() {
     let cache = tempfile::tempdir().unwrap();
-    let tsv = cache.path().join("mine.tsv");
-    std::fs::write(
-        &tsv,
-        "Agent, head to the top left corner\t1.1\t-1.1\nAgent, go north\t1.1\t0\n",
-    )
-    .unwrap();
+    let tsv = task_file(cache.path());
     let args = [
         "probe",
         "--json",
