@@ -29,11 +29,13 @@ const SINGLE_THREAD_TOKENS: usize = 64;
 /// ones (the catalogue, training) keep candle's batched ops.
 const PLAIN_POOL_ROWS: usize = 8;
 
-/// The transformer (the layered forward pass, [`LayeredBert`], either way): its last layer
-/// alone (the default), or chosen layers pooled.
-enum Backbone {
-    Last(LayeredBert),
-    Layers { model: LayeredBert, layers: Vec<usize>, mix: LayerMix },
+/// The transformer and the layers it pools.
+struct Backbone {
+    model: LayeredBert,
+    /// Pooled layers, in the configured order (the last alone by default).
+    layers: Vec<usize>,
+    /// How several pooled layers combine.
+    mix: LayerMix,
 }
 
 /// A loaded model directory.
@@ -82,12 +84,12 @@ impl BertSentenceEncoder {
         };
         let mut representation = serde_json::json!({ "pooling": pooling, "normalize": normalize, "max_seq_length": max_seq_length });
         let mut dim = files.bert.hidden_size;
-        if let Backbone::Layers { layers, mix, .. } = &model {
+        if cfg.layers.is_some() {
             // Only when set, so the default key (and every cache built with it) stays valid.
-            representation["layers"] = serde_json::json!(layers);
-            representation["layer_mix"] = serde_json::json!(mix);
-            if *mix == LayerMix::Concat {
-                dim *= layers.len();
+            representation["layers"] = serde_json::json!(model.layers);
+            representation["layer_mix"] = serde_json::json!(model.mix);
+            if model.mix == LayerMix::Concat {
+                dim *= model.layers.len();
             }
         }
         let attention = match &cfg.attention_pool {
@@ -158,27 +160,15 @@ impl BertSentenceEncoder {
 
     /// The pooled layers' token states `[n, len, hidden]`, in the configured order.
     fn layer_states(&self, input: &Tensor, mask: &Tensor) -> Result<Vec<Tensor>, EncoderError> {
-        Ok(match &self.model {
-            Backbone::Last(model) => {
-                let mut states = model.states(input, mask, model.depth())?;
-                vec![states
-                    .pop()
-                    .ok_or_else(|| EncoderError::Config("a model of no layers".into()))?]
-            }
-            Backbone::Layers { model, layers, .. } => {
-                let upto = layers.iter().copied().max().unwrap_or(0);
-                let states = model.states(input, mask, upto)?;
-                layers.iter().map(|&l| states[l].clone()).collect()
-            }
-        })
+        let Backbone { model, layers, .. } = &self.model;
+        let upto = layers.iter().copied().max().unwrap_or(0);
+        let states = model.states(input, mask, upto)?;
+        Ok(layers.iter().map(|&l| states[l].clone()).collect())
     }
 
     /// Numbers of the pooled layers, in the configured order (the last alone by default).
-    fn pooled_layers(&self) -> Vec<usize> {
-        match &self.model {
-            Backbone::Last(_) => vec![self.files.bert.num_hidden_layers],
-            Backbone::Layers { layers, .. } => layers.clone(),
-        }
+    fn pooled_layers(&self) -> &[usize] {
+        &self.model.layers
     }
 
     /// One forward pass over sequences padded to the longest: `[n, dim]` sentence vectors.
@@ -208,7 +198,7 @@ impl BertSentenceEncoder {
         let weights = plain::token_weights(&scores, &keep, s, pool.mean_share() as f32);
         let layers = states
             .iter()
-            .zip(self.pooled_layers())
+            .zip(self.pooled_layers().iter().copied())
             .map(|(st, layer)| {
                 let h = st.dim(2)?;
                 let mut v: Vec<f32> = if pool.weighs(layer) {
@@ -222,9 +212,9 @@ impl BertSentenceEncoder {
                 Ok(v)
             })
             .collect::<Result<Vec<_>, EncoderError>>()?;
-        let mut mixed = match (&self.model, layers.len()) {
+        let mut mixed = match (self.model.mix, layers.len()) {
             (_, 1) => layers.concat(),
-            (Backbone::Layers { mix: LayerMix::Concat, .. }, _) => plain::concat_rows(&layers, b),
+            (LayerMix::Concat, _) => plain::concat_rows(&layers, b),
             _ => plain::mean_rows(&layers),
         };
         let width = mixed.len() / b.max(1);
@@ -247,7 +237,7 @@ impl BertSentenceEncoder {
         let weights = attention.map(|p| p.weights(&Tensor::cat(states, 2)?, mask)).transpose()?;
         let pooled = states
             .iter()
-            .zip(self.pooled_layers())
+            .zip(self.pooled_layers().iter().copied())
             .map(|(s, layer)| {
                 let p = match (&weights, attention) {
                     (Some(w), Some(pool)) if pool.weighs(layer) => attention::weighted_sum(s, w)?,
@@ -262,9 +252,9 @@ impl BertSentenceEncoder {
                 }
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let mixed = match (&self.model, pooled.as_slice()) {
+        let mixed = match (self.model.mix, pooled.as_slice()) {
             (_, [one]) => one.clone(),
-            (Backbone::Layers { mix: LayerMix::Concat, .. }, _) => Tensor::cat(&pooled, 1)?,
+            (LayerMix::Concat, _) => Tensor::cat(&pooled, 1)?,
             _ => (Tensor::stack(&pooled, 0)?.sum(0)? / pooled.len() as f64)?,
         };
         if self.normalize {
@@ -303,7 +293,7 @@ impl BertSentenceEncoder {
         dir: &Path,
     ) -> Result<String, EncoderError> {
         let cfg = PoolConfig::parse(config)?;
-        check_plain_layers(&cfg.plain_layers, &self.pooled_layers())?;
+        check_plain_layers(&cfg.plain_layers, self.pooled_layers())?;
         let width = targets.len() / texts.len().max(1);
         let y = Tensor::from_slice(targets, (texts.len(), width), &self.device)?;
         let states = self.token_states(texts)?;
@@ -350,7 +340,7 @@ impl BertSentenceEncoder {
             bert: &self.files.bert,
             ids,
             mask,
-            layers: self.pooled_layers(),
+            layers: self.pooled_layers().to_vec(),
         };
         let sentence = |s: &[Tensor], m: &Tensor| self.sentence(s, m, None);
         let (tuned, report) = crate::threads::limited(cfg.train.threads, || {
@@ -410,17 +400,15 @@ fn load_weights(
     let wrong = |e: candle_core::Error| {
         corrupt(format!("does not hold the BERT described by {}: {e}", files::CONFIG))
     };
-    let Some(layers) = cfg.layers.clone() else {
-        return Ok(Backbone::Last(LayeredBert::load(vb, &files.bert).map_err(wrong)?));
-    };
     let depth = files.bert.num_hidden_layers;
+    let layers = cfg.layers.clone().unwrap_or_else(|| vec![depth]);
     if let Some(bad) = layers.iter().find(|&&l| l > depth) {
         return Err(EncoderError::Config(format!(
             "layers: {bad} is past the model's {depth} layers (0 = embeddings, {depth} = last)"
         )));
     }
     let model = LayeredBert::load(vb, &files.bert).map_err(wrong)?;
-    Ok(Backbone::Layers { model, layers, mix: cfg.layer_mix.unwrap_or_default() })
+    Ok(Backbone { model, layers, mix: cfg.layer_mix.unwrap_or_default() })
 }
 
 impl Encoder for BertSentenceEncoder {
