@@ -12,8 +12,8 @@ use serde::Serialize;
 use crate::embedding::{EmbedderOptions, TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
 use crate::plugins::Registry;
 use crate::probe::{
-    calibrate, cross_family, default_probe_dir, fold_families, plain_fold_data, score,
-    validate_families, Calibration, FlagCounts, FoldFamily, GoalData, GoalDecoder, Manifest,
+    calibrate, default_probe_dir, family, fold_families, plain_fold_data, score, validate_families,
+    Calibration, FamilyKind, FlagCounts, FoldFamily, GoalData, GoalDecoder, Manifest,
     ProbeSettings, SplitScore, Validation, BAD_ERROR_M, CONFIDENCE_FILE, DEFAULT_EPOCHS,
     DEFAULT_LR, DEFAULT_SEEDS,
 };
@@ -227,7 +227,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
 /// `families` plus the cross family in `folds` folds (0: none).
 fn with_cross(mut families: Vec<FoldFamily>, cat: &Catalogue, folds: usize) -> Vec<FoldFamily> {
     if folds > 0 {
-        families.push(cross_family(cat, folds));
+        families.push(family(cat, FamilyKind::Cross, folds));
     }
     families
 }

@@ -21,7 +21,7 @@ pub use locator::{default_probe_dir, SentenceLocator};
 pub use scoring::{mean, score, SplitScore, TaskScore};
 pub use settings::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 pub use validation::{
-    cross_family, fold_families, grouped, leave_one_location_out, leave_one_template_out,
-    plain_fold_data, select_rows, validate, validate_families, Curve, FamilyCurve, Fold, FoldData,
-    FoldFamily, Validation,
+    family, fold_families, grouped, leave_one_location_out, leave_one_template_out,
+    plain_fold_data, select_rows, validate, validate_families, Curve, FamilyCurve, FamilyKind,
+    Fold, FoldData, FoldFamily, Validation,
 };

@@ -119,6 +119,41 @@ pub fn grouped(folds: Vec<Fold>, groups: usize) -> Vec<Fold> {
         .collect()
 }
 
+/// A validation fold family.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FamilyKind {
+    /// Leave-one-template-out.
+    Template,
+    /// Leave-one-location-out (a phrase with its reorderings).
+    Location,
+    /// Leave-template-and-location-out, scored on their crossings ([`cross_family`]).
+    Cross,
+}
+
+impl FamilyKind {
+    /// Its name in files and reports (the fold family's name).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Template => "template",
+            Self::Location => "location",
+            Self::Cross => "cross",
+        }
+    }
+}
+
+/// The `kind` family, merged into `groups` folds (see [`grouped`]; 0 keeps one fold per
+/// template / location; the cross family takes at least 2).
+pub fn family(cat: &Catalogue, kind: FamilyKind, groups: usize) -> FoldFamily {
+    let merged =
+        |folds: Vec<Fold>| FoldFamily { name: kind.name().into(), folds: grouped(folds, groups) };
+    match kind {
+        FamilyKind::Template => merged(leave_one_template_out(cat)),
+        FamilyKind::Location => merged(leave_one_location_out(cat)),
+        FamilyKind::Cross => cross_family(cat, groups),
+    }
+}
+
 /// Both families; `Some(n)` merges a family into n folds (see [`grouped`]), `None` keeps one
 /// fold per template / location.
 pub fn fold_families(
@@ -126,13 +161,9 @@ pub fn fold_families(
     template_groups: Option<usize>,
     location_groups: Option<usize>,
 ) -> Vec<FoldFamily> {
-    let family = |name: &str, folds: Vec<Fold>, groups: Option<usize>| FoldFamily {
-        name: name.into(),
-        folds: groups.map_or_else(|| folds.clone(), |g| grouped(folds.clone(), g)),
-    };
     vec![
-        family("template", leave_one_template_out(cat), template_groups),
-        family("location", leave_one_location_out(cat), location_groups),
+        family(cat, FamilyKind::Template, template_groups.unwrap_or(0)),
+        family(cat, FamilyKind::Location, location_groups.unwrap_or(0)),
     ]
 }
 
@@ -141,7 +172,7 @@ pub fn fold_families(
 /// out template group g and location group g (merged as [`grouped`] merges them) together,
 /// trains on the sentences with neither and scores the sentences with both, so every
 /// scored sentence pairs a template and a location phrase the decoder never saw.
-pub fn cross_family(cat: &Catalogue, groups: usize) -> FoldFamily {
+fn cross_family(cat: &Catalogue, groups: usize) -> FoldFamily {
     let groups = groups.max(2);
     let templates = grouped(leave_one_template_out(cat), groups);
     let locations = grouped(leave_one_location_out(cat), groups);
@@ -160,7 +191,7 @@ pub fn cross_family(cat: &Catalogue, groups: usize) -> FoldFamily {
             }
         })
         .collect();
-    FoldFamily { name: "cross".into(), folds }
+    FoldFamily { name: FamilyKind::Cross.name().into(), folds }
 }
 
 /// One family's mean fold error at each sample epoch.

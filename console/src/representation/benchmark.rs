@@ -18,9 +18,9 @@ use super::tuned::tuned_embedder;
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
 use crate::probe::{
-    calibrate, cross_family, fold_families, score, validate_families, Calibration, FlagCounts,
-    Fold, FoldData, FoldFamily, GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings,
-    SplitScore, Validation,
+    calibrate, family, score, validate_families, Calibration, FamilyKind, FlagCounts, Fold,
+    FoldData, FoldFamily, GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings, SplitScore,
+    Validation,
 };
 use crate::tasks::{Catalogue, Task};
 
@@ -61,29 +61,6 @@ pub struct BenchmarkConfig {
     pub calibrate: bool,
 }
 
-/// A validation fold family (see `crate::probe::validation`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum FamilyKind {
-    /// Leave-one-template-out.
-    Template,
-    /// Leave-one-location-out (a phrase with its reorderings).
-    Location,
-    /// Leave-template-and-location-out, scored on their crossings.
-    Cross,
-}
-
-impl FamilyKind {
-    /// Its name in files and reports (the fold family's name).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Template => "template",
-            Self::Location => "location",
-            Self::Cross => "cross",
-        }
-    }
-}
-
 fn default_families() -> Vec<FamilyKind> {
     vec![FamilyKind::Template, FamilyKind::Location]
 }
@@ -103,17 +80,12 @@ fn default_max_epochs() -> usize {
 impl BenchmarkConfig {
     /// The configured fold families, in `families` order.
     pub fn fold_families(&self, cat: &Catalogue) -> Vec<FoldFamily> {
-        let mut both = fold_families(cat, Some(self.template_folds), Some(self.location_folds));
-        let location = both.pop();
-        let template = both.pop();
-        self.families
-            .iter()
-            .filter_map(|k| match k {
-                FamilyKind::Template => template.clone(),
-                FamilyKind::Location => location.clone(),
-                FamilyKind::Cross => Some(cross_family(cat, self.cross_folds)),
-            })
-            .collect()
+        let groups = |k: FamilyKind| match k {
+            FamilyKind::Template => self.template_folds,
+            FamilyKind::Location => self.location_folds,
+            FamilyKind::Cross => self.cross_folds,
+        };
+        self.families.iter().map(|&k| family(cat, k, groups(k))).collect()
     }
 
     /// What is wrong with the table, if anything.
