@@ -179,7 +179,7 @@ fn prune(a: &PruneArgs) -> anyhow::Result<()> {
     let mut removed = Vec::new();
     let mut failed = Vec::new();
     for e in store::selected(&entries, &rule) {
-        match if a.dry_run { Ok(()) } else { store::remove(e) } {
+        match if a.dry_run { Ok(()) } else { store::remove_dir(&e.path) } {
             Ok(()) => removed.push(e.clone()),
             Err(err) => failed.push(format!("{}: {err}", e.path.display())),
         }

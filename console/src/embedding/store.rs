@@ -120,11 +120,6 @@ pub fn selected<'a>(entries: &'a [Entry], rule: &PruneRule) -> Vec<&'a Entry> {
     out
 }
 
-/// Remove `entry` (see [`remove_dir`]).
-pub fn remove(entry: &Entry) -> std::io::Result<()> {
-    remove_dir(&entry.path)
-}
-
 /// Remove the entry directory `dir`: renamed out of the way first (so no later lookup finds
 /// half of it, and a removal cut short leaves a hidden name listings skip), then deleted.
 pub fn remove_dir(dir: &Path) -> std::io::Result<()> {
@@ -218,7 +213,7 @@ mod tests {
         mark_used(&dir);
         let all = entries(root.path(), &KINDS).unwrap();
         assert!(all[0].idle_s < 100, "{}", all[0].idle_s);
-        remove(&all[0]).unwrap();
+        remove_dir(&all[0].path).unwrap();
         assert!(!dir.exists());
         assert_eq!(std::fs::read_dir(root.path().join("tuned")).unwrap().count(), 0);
     }
