@@ -16,12 +16,9 @@ pub(crate) fn token_weights(scores: &[f32], mask: &[u32], s: usize, mean_share: 
         let total = e.iter().sum::<f32>().max(f32::MIN_POSITIVE);
         let tokens = m.iter().filter(|&&v| v != 0).count().max(1) as f32;
         out.extend((0..sc.len()).map(|i| {
+            // With a share of 0 this is exactly the softmax (0 * m = 0, p * 1 = p).
             let mean = if kept(i) { 1.0 / tokens } else { 0.0 };
-            if mean_share == 0.0 {
-                e[i] / total
-            } else {
-                mean * mean_share + e[i] / total * (1.0 - mean_share)
-            }
+            mean * mean_share + e[i] / total * (1.0 - mean_share)
         }));
     }
     out
