@@ -15,7 +15,7 @@ use crate::probe::{
     calibrate, default_probe_dir, family, fold_families, plain_fold_data, score, validate_families,
     Calibration, FamilyKind, FlagCounts, FoldFamily, GoalData, GoalDecoder, Manifest,
     ProbeSettings, SplitScore, Validation, BAD_ERROR_M, CONFIDENCE_FILE, DEFAULT_EPOCHS,
-    DEFAULT_LR, DEFAULT_SEEDS,
+    DEFAULT_LR, DEFAULT_SEEDS, MIN_CROSS_FOLDS,
 };
 use crate::tasks::{load_tsv, Catalogue, Task};
 
@@ -125,8 +125,9 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         "--calibrate needs --seeds 2 or more (the flag is the ensemble's spread)"
     );
     anyhow::ensure!(
-        args.cross_folds != 1,
-        "--cross-folds 1 would leave no training sentences: use 2 or more, or 0 for none"
+        args.cross_folds == 0 || args.cross_folds >= MIN_CROSS_FOLDS,
+        "--cross-folds {} would leave no training sentences: use {MIN_CROSS_FOLDS} or more, or 0 for none",
+        args.cross_folds
     );
     let cat = match &args.catalogue {
         Some(dir) => Catalogue::from_dir(dir)?,

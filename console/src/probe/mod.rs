@@ -23,5 +23,5 @@ pub use settings::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 pub use validation::{
     family, fold_families, grouped, leave_one_location_out, leave_one_template_out,
     plain_fold_data, select_rows, validate, validate_families, Curve, FamilyCurve, FamilyKind,
-    Fold, FoldData, FoldFamily, Validation,
+    Fold, FoldData, FoldFamily, Validation, MIN_CROSS_FOLDS,
 };

@@ -142,8 +142,12 @@ impl FamilyKind {
     }
 }
 
+/// The fewest folds the cross family takes: with one, every sentence would pair a held-out
+/// template with a held-out location, leaving nothing to train on.
+pub const MIN_CROSS_FOLDS: usize = 2;
+
 /// The `kind` family, merged into `groups` folds (see [`grouped`]; 0 keeps one fold per
-/// template / location; the cross family takes at least 2).
+/// template / location; the cross family takes at least [`MIN_CROSS_FOLDS`]).
 pub fn family(cat: &Catalogue, kind: FamilyKind, groups: usize) -> FoldFamily {
     let merged =
         |folds: Vec<Fold>| FoldFamily { name: kind.name().into(), folds: grouped(folds, groups) };
@@ -167,13 +171,13 @@ pub fn fold_families(
     ]
 }
 
-/// The leave-template-and-location-out family in `groups` folds (at least 2: one fold would
-/// leave nothing to train on): fold g holds
+/// The leave-template-and-location-out family in `groups` folds (at least
+/// [`MIN_CROSS_FOLDS`]): fold g holds
 /// out template group g and location group g (merged as [`grouped`] merges them) together,
 /// trains on the sentences with neither and scores the sentences with both, so every
 /// scored sentence pairs a template and a location phrase the decoder never saw.
 fn cross_family(cat: &Catalogue, groups: usize) -> FoldFamily {
-    let groups = groups.max(2);
+    let groups = groups.max(MIN_CROSS_FOLDS);
     let templates = grouped(leave_one_template_out(cat), groups);
     let locations = grouped(leave_one_location_out(cat), groups);
     let rows = cat.train_origins().len();

@@ -20,7 +20,7 @@ use crate::embedding::TaskEmbedder;
 use crate::probe::{
     calibrate, family, score, validate_families, Calibration, FamilyKind, FlagCounts, Fold,
     FoldData, FoldFamily, GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings, SplitScore,
-    Validation,
+    Validation, MIN_CROSS_FOLDS,
 };
 use crate::tasks::{Catalogue, Task};
 
@@ -97,11 +97,10 @@ impl BenchmarkConfig {
             Some("[benchmark] needs seeds >= 1, lrs and max_epochs".into())
         } else if self.families.is_empty() || kinds.len() != self.families.len() {
             Some("[benchmark] families must name each of \"template\", \"location\", \"cross\" at most once, at least one".into())
-        } else if self.families.contains(&FamilyKind::Cross) && self.cross_folds < 2 {
-            Some(
-                "[benchmark] cross_folds must be >= 2 (one fold would leave nothing to train on)"
-                    .into(),
-            )
+        } else if self.families.contains(&FamilyKind::Cross) && self.cross_folds < MIN_CROSS_FOLDS {
+            Some(format!(
+                "[benchmark] cross_folds must be >= {MIN_CROSS_FOLDS} (one fold would leave nothing to train on)"
+            ))
         } else {
             None
         }
