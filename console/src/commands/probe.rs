@@ -154,7 +154,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     let train = GoalData { dim, x: &splits[0].x, goals: &train_goals };
     let mut settings = ProbeSettings { lr: args.lr, epochs: args.epochs, ..Default::default() };
     let validation = if args.validate {
-        let families = with_cross(fold_families(&cat, None, None), &cat, args.cross_folds);
+        let families = with_cross(fold_families(&cat, 0, 0), &cat, args.cross_folds);
         let v = validate_families(&lib, &settings, &args.lrs, &families, 0, &mut |f| {
             Ok(plain_fold_data(train, f))
         })?;
@@ -183,7 +183,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         .map(|s| score(&s.name, &mut decoder, &s.tasks, &s.x))
         .collect::<Result<Vec<_>, _>>()?;
     let calibration = if args.calibrate {
-        let merged = fold_families(&cat, Some(args.calibrate_folds), Some(args.calibrate_folds));
+        let merged = fold_families(&cat, args.calibrate_folds, args.calibrate_folds);
         let families = with_cross(merged, &cat, args.cross_folds);
         Some(calibrate(&lib, &settings, &seeds, &families, &mut |f| Ok(plain_fold_data(train, f)))?)
     } else {

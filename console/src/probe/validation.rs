@@ -158,16 +158,16 @@ pub fn family(cat: &Catalogue, kind: FamilyKind, groups: usize) -> FoldFamily {
     }
 }
 
-/// Both families; `Some(n)` merges a family into n folds (see [`grouped`]), `None` keeps one
-/// fold per template / location.
+/// Both families, each merged into that many folds (see [`family`]; 0 keeps one fold per
+/// template / location).
 pub fn fold_families(
     cat: &Catalogue,
-    template_groups: Option<usize>,
-    location_groups: Option<usize>,
+    template_groups: usize,
+    location_groups: usize,
 ) -> Vec<FoldFamily> {
     vec![
-        family(cat, FamilyKind::Template, template_groups.unwrap_or(0)),
-        family(cat, FamilyKind::Location, location_groups.unwrap_or(0)),
+        family(cat, FamilyKind::Template, template_groups),
+        family(cat, FamilyKind::Location, location_groups),
     ]
 }
 
@@ -479,7 +479,7 @@ mod tests {
             assert_eq!(f.train.len() + f.val.len(), 396);
         }
         assert_eq!(grouped(leave_one_template_out(&cat), 0).len(), 11);
-        let fams = fold_families(&cat, None, Some(4));
+        let fams = fold_families(&cat, 0, 4);
         assert_eq!((fams[0].folds.len(), fams[1].folds.len()), (11, 4));
     }
 }
