@@ -278,6 +278,7 @@ pub fn run_variant(
     let settings = ProbeSettings {
         epochs: variant.max_epochs.unwrap_or(bench.max_epochs),
         eval_every: bench.eval_every,
+        extra: rep.decoder.shape_toml(),
         ..Default::default()
     };
     let validation = validate_families(lib, &settings, &bench.lrs, &families, 0, &mut |fold| {

@@ -82,7 +82,12 @@ impl TuneSettings {
         let p = PluginTune {
             top_layers: self.top_layers,
             lr: self.lr,
-            train: PluginPoolTrain { lr: self.decoder_lr, epochs: self.epochs, seed: self.seed },
+            train: PluginPoolTrain {
+                lr: self.decoder_lr,
+                epochs: self.epochs,
+                seed: self.seed,
+                blocks: None,
+            },
         };
         toml::to_string(&p).unwrap_or_default()
     }
@@ -131,10 +136,24 @@ pub struct AttentionSettings {
     /// 0..=0.9; default 0).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub token_dropout: f64,
+    /// Gate each token by its own sigmoid and sum the gated states, unnormalised, instead
+    /// of a softmax-weighted mean (default false): with a linear decoder (`blocks = 0`
+    /// here and in `[decoder]`) every word casts its own vote, so votes of words never
+    /// seen together still add up.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub gate: bool,
+    /// Blocks of the decoder trained jointly with the pool (default: the probe's 3;
+    /// 0 = a linear readout).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<usize>,
 }
 
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
+}
+
+fn is_false(x: &bool) -> bool {
+    !*x
 }
 
 /// What the plugin's `fit_pool` reads (its `PoolConfig`; unknown keys are refused there).
@@ -147,6 +166,8 @@ struct PluginPool {
     plain_layers: Vec<usize>,
     #[serde(skip_serializing_if = "is_zero")]
     token_dropout: f64,
+    #[serde(skip_serializing_if = "is_false")]
+    gate: bool,
     train: PluginPoolTrain,
 }
 
@@ -155,6 +176,8 @@ struct PluginPoolTrain {
     lr: f64,
     epochs: usize,
     seed: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    blocks: Option<usize>,
 }
 
 fn attention_hidden() -> usize {
@@ -175,7 +198,13 @@ impl AttentionSettings {
             mean_share: self.mean_share,
             plain_layers: self.plain_layers.clone(),
             token_dropout: self.token_dropout,
-            train: PluginPoolTrain { lr: self.lr, epochs: self.epochs, seed: self.seed },
+            gate: self.gate,
+            train: PluginPoolTrain {
+                lr: self.lr,
+                epochs: self.epochs,
+                seed: self.seed,
+                blocks: self.blocks,
+            },
         };
         toml::to_string(&p).unwrap_or_default()
     }
@@ -211,6 +240,13 @@ impl AttentionSettings {
                 "encoder.attention.mean_share must be within 0..=1, got {}",
                 self.mean_share
             )));
+        }
+        if self.gate && self.mean_share > 0.0 {
+            return Err(RepresentationError::Config(
+                "encoder.attention: gate = true has no softmax for mean_share to mix into; \
+                 set one of them"
+                    .into(),
+            ));
         }
         Ok(())
     }
@@ -288,11 +324,22 @@ pub struct DecoderConfig {
     /// Ensemble members (seeds 0..N).
     #[serde(default = "default_seeds")]
     pub seeds: usize,
+    /// Hidden blocks (default: the probe's 3; 0 = a linear readout, for a gated pool's
+    /// summed votes). Also the shape `murmur probe --variants` validates with.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<usize>,
 }
 
 impl Default for DecoderConfig {
     fn default() -> Self {
-        Self { lr: DEFAULT_LR, epochs: DEFAULT_EPOCHS, seeds: DEFAULT_SEEDS }
+        Self { lr: DEFAULT_LR, epochs: DEFAULT_EPOCHS, seeds: DEFAULT_SEEDS, blocks: None }
+    }
+}
+
+impl DecoderConfig {
+    /// The plugin probe-config lines for this shape (empty: the plugin's default).
+    pub fn shape_toml(&self) -> String {
+        self.blocks.map(|b| format!("blocks = {b}\n")).unwrap_or_default()
     }
 }
 
@@ -413,6 +460,7 @@ mod tests {
             "[encoder.attention]\nheads = 2",
             "[encoder.attention]\nmean_share = 1.5",
             "[encoder.attention]\ntoken_dropout = 0.95",
+            "[encoder.attention]\ngate = true\nmean_share = 0.5",
             "[encoder.attention]\nplain_layers = [0]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [3]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",

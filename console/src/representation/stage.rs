@@ -124,6 +124,7 @@ impl Representation {
                 let settings = ProbeSettings {
                     lr: config.decoder.lr,
                     epochs: config.decoder.epochs,
+                    extra: config.decoder.shape_toml(),
                     ..Default::default()
                 };
                 let seeds: Vec<u64> = (0..config.decoder.seeds as u64).collect();

@@ -195,7 +195,13 @@ impl BertSentenceEncoder {
         let (b, s) = mask.dims2()?;
         let scores: Vec<f32> = pool.scores(&Tensor::cat(states, 2)?)?.flatten_all()?.to_vec1()?;
         let keep: Vec<u32> = mask.flatten_all()?.to_vec1()?;
-        let weights = plain::token_weights(&scores, &keep, s, pool.mean_share() as f32);
+        let weights = if pool.gates() {
+            plain::gate_weights(&scores, &keep)
+        } else {
+            plain::token_weights(&scores, &keep, s, pool.mean_share() as f32)
+        };
+        // A gated pool's sum is the vote itself; normalising it would undo the adding up.
+        let normalize = self.normalize && !pool.gates();
         let layers = states
             .iter()
             .zip(self.pooled_layers().iter().copied())
@@ -206,7 +212,7 @@ impl BertSentenceEncoder {
                 } else {
                     self.pooling.apply(st, mask)?.flatten_all()?.to_vec1()?
                 };
-                if self.normalize && states.len() > 1 {
+                if normalize && states.len() > 1 {
                     plain::normalize_rows(&mut v, h);
                 }
                 Ok(v)
@@ -218,7 +224,7 @@ impl BertSentenceEncoder {
             _ => plain::mean_rows(&layers),
         };
         let width = mixed.len() / b.max(1);
-        if self.normalize {
+        if normalize {
             plain::normalize_rows(&mut mixed, width);
         }
         Ok(Tensor::from_vec(mixed, (b, width), &self.device)?)
@@ -235,6 +241,7 @@ impl BertSentenceEncoder {
         attention: Option<&AttentionPool>,
     ) -> Result<Tensor, EncoderError> {
         let weights = attention.map(|p| p.weights(&Tensor::cat(states, 2)?, mask)).transpose()?;
+        let normalize = self.normalize && !attention.is_some_and(AttentionPool::gates);
         let pooled = states
             .iter()
             .zip(self.pooled_layers().iter().copied())
@@ -245,7 +252,7 @@ impl BertSentenceEncoder {
                 };
                 // With normalisation on, each layer's vector is normalised first, so layers
                 // of different scale (the embedding layer's states are larger) weigh the same.
-                if self.normalize && states.len() > 1 {
+                if normalize && states.len() > 1 {
                     l2_normalize(&p)
                 } else {
                     Ok(p)
@@ -257,7 +264,7 @@ impl BertSentenceEncoder {
             (LayerMix::Concat, _) => Tensor::cat(&pooled, 1)?,
             _ => (Tensor::stack(&pooled, 0)?.sum(0)? / pooled.len() as f64)?,
         };
-        if self.normalize {
+        if normalize {
             l2_normalize(&mixed)
         } else {
             Ok(mixed)

@@ -29,6 +29,13 @@ pub struct PoolConfig {
     /// the words that carry them. Prediction always sees every token. Left out at 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub token_dropout: f64,
+    /// Gate each token on its own (weight = sigmoid(score), no softmax) and sum, without
+    /// normalising: the sentence vector is the sum of its relevant words' states, so with
+    /// a linear decoder (`train.blocks = 0`) each word adds its own vote and a word pair
+    /// never seen together still adds up ("north" + "west"), while words the catalogue
+    /// shows carry no direction get gates near 0. Left out of the file when false.
+    #[serde(skip_serializing_if = "is_false")]
+    pub gate: bool,
     /// The decoder trained jointly with the pool, and the schedule (lr, epochs, batch_size,
     /// seed, weight_decay) both are trained with: the probe's keys.
     pub train: ProbeConfig,
@@ -41,6 +48,7 @@ impl Default for PoolConfig {
             mean_share: 0.0,
             plain_layers: Vec::new(),
             token_dropout: 0.0,
+            gate: false,
             train: ProbeConfig { epochs: 60, lr: 1e-3, ..Default::default() },
         }
     }
@@ -63,6 +71,13 @@ impl PoolConfig {
                 )));
             }
         }
+        if cfg.gate && cfg.mean_share > 0.0 {
+            return Err(EncoderError::Config(
+                "attention pool: mean_share mixes mean pooling into a softmax, and a gated \
+                 pool has none; set one of gate and mean_share"
+                    .into(),
+            ));
+        }
         // The decoder's keys get the probe's own checks.
         let train = toml::to_string(&cfg.train).map_err(|e| EncoderError::Config(e.to_string()))?;
         ProbeConfig::parse(&train)?;
@@ -72,6 +87,10 @@ impl PoolConfig {
 
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
+}
+
+fn is_false(x: &bool) -> bool {
+    !*x
 }
 
 #[cfg(test)]
@@ -86,9 +105,11 @@ mod tests {
         assert_eq!(PoolConfig::parse("mean_share = 0.5").unwrap().mean_share, 0.5);
         let c = PoolConfig::parse("plain_layers = [0]\ntoken_dropout = 0.2").unwrap();
         assert_eq!((c.plain_layers, c.token_dropout), (vec![0], 0.2));
+        let c = PoolConfig::parse("gate = true\n[train]\nblocks = 0").unwrap();
+        assert_eq!((c.gate, c.train.blocks), (true, 0));
         // Defaults are not written, so older pools' descriptions stay the same.
         let default = toml::to_string(&PoolConfig::default()).unwrap();
-        for key in ["mean_share", "plain_layers", "token_dropout"] {
+        for key in ["mean_share", "plain_layers", "token_dropout", "gate"] {
             assert!(!default.contains(key), "{default}");
         }
         let bad = [
@@ -98,6 +119,7 @@ mod tests {
             "mean_share = 1.5",
             "token_dropout = 0.95",
             "token_dropout = -0.1",
+            "gate = true\nmean_share = 0.5",
         ];
         for bad in bad {
             assert!(PoolConfig::parse(bad).is_err(), "{bad}");

@@ -32,6 +32,8 @@ pub struct AttentionPool {
     mean_share: f64,
     /// Layers left to the model's own pooling.
     plain_layers: Vec<usize>,
+    /// Each token gated by its own sigmoid (no softmax), the weighted sum not normalised.
+    gate: bool,
 }
 
 impl AttentionPool {
@@ -48,12 +50,18 @@ impl AttentionPool {
             in_dim,
             mean_share: 0.0,
             plain_layers: Vec::new(),
+            gate: false,
         })
     }
 
     /// The same pool with `cfg`'s mean share and plain layers.
     pub fn configured(self, cfg: &PoolConfig) -> Self {
-        Self { mean_share: cfg.mean_share, plain_layers: cfg.plain_layers.clone(), ..self }
+        Self {
+            mean_share: cfg.mean_share,
+            plain_layers: cfg.plain_layers.clone(),
+            gate: cfg.gate,
+            ..self
+        }
     }
 
     /// Whether the learned weights pool `layer` (else it keeps the model's pooling).
@@ -71,6 +79,11 @@ impl AttentionPool {
         self.mean_share
     }
 
+    /// Whether tokens are gated one by one and summed (so sentence vectors stay unnormalised).
+    pub fn gates(&self) -> bool {
+        self.gate
+    }
+
     /// Each token's score `[b, s]` (before the softmax) for features `[b, s, in_dim]`.
     pub fn scores(&self, features: &Tensor) -> Result<Tensor, EncoderError> {
         let (b, s, f) = features.dims3()?;
@@ -84,12 +97,15 @@ impl AttentionPool {
         Ok(self.score.forward(&self.hidden.forward(&flat)?.tanh()?)?.reshape((b, s))?)
     }
 
-    /// Token weights `[b, s]` (rows sum to 1 over the tokens `mask` keeps) for features
-    /// `[b, s, in_dim]`.
+    /// Token weights `[b, s]` for features `[b, s, in_dim]`: rows sum to 1 over the tokens
+    /// `mask` keeps, or with `gate` each kept token's own sigmoid (padding at 0).
     pub fn weights(&self, features: &Tensor, mask: &Tensor) -> Result<Tensor, EncoderError> {
         let scores = self.scores(features)?;
-        // Padding gets a very negative score, so softmax gives it no weight.
         let m = mask.to_dtype(DType::F32)?;
+        if self.gate {
+            return Ok(candle_nn::ops::sigmoid(&scores)?.mul(&m)?);
+        }
+        // Padding gets a very negative score, so softmax gives it no weight.
         let masked = (scores + ((m.ones_like()? - &m)? * -1e9f64)?)?;
         let learned = candle_nn::ops::softmax(&masked, D::Minus1)?;
         if self.mean_share == 0.0 {
@@ -173,6 +189,32 @@ mod tests {
         }
         assert_eq!(mixed[0][3], 0.0);
         assert!((mixed[0].iter().sum::<f32>() - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_gated_pool_weighs_each_token_alone_and_sums() {
+        let dev = Device::Cpu;
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let cfg = PoolConfig { gate: true, ..Default::default() };
+        let mut pool = AttentionPool::init(6, 4, &mut rng, &dev).unwrap().configured(&cfg);
+        let states = Tensor::randn(0f32, 1.0, (2, 4, 6), &dev).unwrap();
+        let mask = Tensor::new(&[[1u32, 1, 1, 0], [1, 1, 1, 1]], &dev).unwrap();
+        // Untrained (score layer at zero): every token at 1/2, so half the plain sum.
+        let w = pool.weights(&states, &mask).unwrap().to_vec2::<f32>().unwrap();
+        assert_eq!(w, vec![vec![0.5, 0.5, 0.5, 0.0], vec![0.5; 4]]);
+        // A token's gate depends on that token only: one more token leaves the others'
+        // weights as they were (a softmax would shrink them).
+        let w = Tensor::new(&[[3f32, -2.0, 1.0, -1.0]], &dev).unwrap();
+        pool.score.set(&w, &Tensor::zeros(1, DType::F32, &dev).unwrap()).unwrap();
+        let one = states.narrow(0, 0, 1).unwrap();
+        let gates = |m: &[u32]| {
+            let mask = Tensor::new(m, &dev).unwrap().unsqueeze(0).unwrap();
+            pool.weights(&one, &mask).unwrap().to_vec2::<f32>().unwrap().remove(0)
+        };
+        let (three, four) = (gates(&[1, 1, 1, 0]), gates(&[1, 1, 1, 1]));
+        assert_eq!(three[..3], four[..3]);
+        assert_eq!(three[3], 0.0);
+        assert!(four[3] > 0.0 && four.iter().any(|&g| (g - 0.5).abs() > 0.01), "{four:?}");
     }
 
     #[test]

@@ -24,6 +24,15 @@ pub(crate) fn token_weights(scores: &[f32], mask: &[u32], s: usize, mean_share: 
     out
 }
 
+/// A gated pool's token weights: each kept token's own sigmoid, padding at zero.
+pub(crate) fn gate_weights(scores: &[f32], mask: &[u32]) -> Vec<f32> {
+    scores
+        .iter()
+        .zip(mask)
+        .map(|(&x, &m)| if m != 0 { 1.0 / (1.0 + (-x).exp()) } else { 0.0 })
+        .collect()
+}
+
 /// Weighted sums `[b, h]` of states `[b, s, h]` with token weights `[b, s]`.
 pub(crate) fn weighted_sum(states: &[f32], weights: &[f32], s: usize) -> Vec<f32> {
     let rows = weights.len() / s.max(1);
@@ -117,6 +126,23 @@ mod tests {
             normalize_rows(&mut normed, 6);
             assert!(worst(&normed, &l2_normalize(&summed).unwrap()) < 1e-6, "share {share}");
         }
+    }
+
+    #[test]
+    fn gate_weights_equal_candles() {
+        let dev = Device::Cpu;
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let mut pool = AttentionPool::init(6, 4, &mut rng, &dev).unwrap();
+        let w = Tensor::new(&[[2f32, -1.5, 0.7, 3.0]], &dev).unwrap();
+        pool.score.set(&w, &Tensor::new(&[-0.2f32], &dev).unwrap()).unwrap();
+        let pool = pool.configured(&PoolConfig { gate: true, ..Default::default() });
+        let states = Tensor::randn(0f32, 1.0, (2, 4, 6), &dev).unwrap();
+        let mask = Tensor::new(&[[1u32, 1, 0, 0], [1, 1, 1, 1]], &dev).unwrap();
+        let scores: Vec<f32> = pool.scores(&states).unwrap().flatten_all().unwrap().to_vec1().unwrap();
+        let keep: Vec<u32> = mask.flatten_all().unwrap().to_vec1().unwrap();
+        let got = gate_weights(&scores, &keep);
+        assert!(worst(&got, &pool.weights(&states, &mask).unwrap()) < 1e-6);
+        assert_eq!(&got[2..4], &[0.0, 0.0], "padding has no weight");
     }
 
     #[test]

@@ -12,7 +12,9 @@ use crate::error::EncoderError;
 pub struct ProbeConfig {
     /// Hidden width of each block.
     pub hidden: usize,
-    /// Number of Linear-LayerNorm-LeakyReLU blocks.
+    /// Number of Linear-LayerNorm-LeakyReLU blocks; 0 leaves the output layer alone, a
+    /// linear readout (what a gated attention pool's summed token votes need: a LayerNorm
+    /// would rescale the sum and undo the adding up).
     pub blocks: usize,
     /// AdamW learning rate.
     pub lr: f64,
@@ -60,7 +62,6 @@ impl ProbeConfig {
             toml::from_str(text).map_err(|e| EncoderError::Config(format!("probe: {e}")))?;
         let positive = [
             ("hidden", cfg.hidden),
-            ("blocks", cfg.blocks),
             ("epochs", cfg.epochs),
             ("batch_size", cfg.batch_size),
             ("eval_every", cfg.eval_every),
