@@ -125,3 +125,40 @@ fn plain_layers_keep_mean_pooling_and_token_dropout_changes_the_fit() {
         assert!(!tmp.path().join("bad").exists(), "nothing written on refusal");
     }
 }
+
+#[test]
+fn a_gated_pool_sums_unnormalised_votes_read_by_a_linear_decoder() {
+    let dir = model_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let (texts, goals) = data();
+    let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
+    let mut base = encoder_on(&dir, "layers = [0]").unwrap();
+    let p = tmp.path().join("gated");
+    let cfg =
+        "hidden = 16\ngate = true\n[train]\nblocks = 0\nepochs = 60\nlr = 3e-3\nbatch_size = 8\n";
+    let r = json(&base.fit_pool(cfg, &refs, &goals, p.to_str().unwrap()).unwrap());
+    let loss: Vec<f64> =
+        r["train_loss"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(loss.last().unwrap() < &(loss[0] * 0.5), "gates and votes learn: {loss:?}");
+    let meta = std::fs::read_to_string(p.join("pool.json")).unwrap();
+    assert!(meta.contains("\"gate\": true"), "{meta}");
+    let mut gated =
+        encoder_on(&dir, &format!("layers = [0]\nattention_pool = {:?}", p.to_str().unwrap()))
+            .unwrap();
+    assert_eq!(gated.dim(), 384);
+    let batch = gated.encode(&refs).unwrap();
+    assert!(refs.len() > 8, "the batch takes candle's path");
+    for (i, text) in refs.iter().enumerate() {
+        let row = &batch[i * 384..(i + 1) * 384];
+        let norm: f32 = row.iter().map(|v| v * v).sum::<f32>().sqrt();
+        assert!((norm - 1.0).abs() > 0.05, "{text}: a sum of gated states, not normalised");
+        let alone = gated.encode(&[text]).unwrap();
+        let worst = alone.iter().zip(row).map(|(a, b)| (a - b).abs()).fold(0f32, f32::max);
+        assert!(worst < 1e-4 * (1.0 + norm), "{text}: plain path {worst}");
+    }
+    let e = base
+        .fit_pool("gate = true\nmean_share = 0.5", &refs, &goals, p.to_str().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("gate") && e.contains("mean_share"), "{e}");
+}

@@ -138,7 +138,8 @@ mod tests {
         let pool = pool.configured(&PoolConfig { gate: true, ..Default::default() });
         let states = Tensor::randn(0f32, 1.0, (2, 4, 6), &dev).unwrap();
         let mask = Tensor::new(&[[1u32, 1, 0, 0], [1, 1, 1, 1]], &dev).unwrap();
-        let scores: Vec<f32> = pool.scores(&states).unwrap().flatten_all().unwrap().to_vec1().unwrap();
+        let scores: Vec<f32> =
+            pool.scores(&states).unwrap().flatten_all().unwrap().to_vec1().unwrap();
         let keep: Vec<u32> = mask.flatten_all().unwrap().to_vec1().unwrap();
         let got = gate_weights(&scores, &keep);
         assert!(worst(&got, &pool.weights(&states, &mask).unwrap()) < 1e-6);

@@ -264,6 +264,30 @@ mod tests {
     }
 
     #[test]
+    fn no_blocks_is_a_linear_readout() {
+        let dev = Device::Cpu;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let cfg = ProbeConfig { blocks: 0, ..Default::default() };
+        let mlp = Mlp::init(&cfg, 6, 2, &mut rng, &dev).unwrap();
+        let (a, b) = (
+            Tensor::randn(0f32, 3.0, (4, 6), &dev).unwrap(),
+            Tensor::randn(0f32, 3.0, (4, 6), &dev).unwrap(),
+        );
+        let f = |x: &Tensor| mlp.forward(x).unwrap();
+        // Affine: f(a + b) = f(a) + f(b) - f(0), so votes of summed states add up.
+        let zero = a.zeros_like().unwrap();
+        let lhs = f(&(&a + &b).unwrap());
+        let rhs = ((f(&a) + f(&b)).unwrap() - f(&zero)).unwrap();
+        let diff = (lhs - rhs).unwrap().abs().unwrap().max_all().unwrap();
+        assert!(diff.to_scalar::<f32>().unwrap() < 1e-4);
+        let flat = a.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let plain = mlp.to_plain().unwrap().unwrap().forward(&flat, 6);
+        let want = f(&a).flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        assert!(plain.iter().zip(&want).all(|(p, w)| (p - w).abs() < 1e-3 * (1.0 + w.abs())));
+        assert!(ProbeConfig::parse("blocks = 0").is_ok());
+    }
+
+    #[test]
     fn the_plain_forward_pass_equals_candles() {
         let dev = Device::Cpu;
         let mut rng = ChaCha8Rng::seed_from_u64(4);
