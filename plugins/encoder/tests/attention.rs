@@ -14,6 +14,11 @@ fn data() -> (Vec<String>, Vec<f32>) {
     directions(&["Agent, go to the {} edge", "robot, head {}", "move to the {} side please", "{}"])
 }
 
+/// The joint training's loss curve from a fit report.
+fn train_loss(report: &serde_json::Value) -> Vec<f64> {
+    report["train_loss"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+}
+
 fn key(enc: &murmur_policy_api::host::EncoderInstance) -> String {
     let v: serde_json::Value = serde_json::from_str(&enc.describe().unwrap()).unwrap();
     v["embedding_key"].as_str().unwrap().to_string()
@@ -30,8 +35,7 @@ fn fit_pool_learns_saves_and_loads_deterministically() {
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     let r = json(&base.fit_pool(cfg, &refs, &goals, a.to_str().unwrap()).unwrap());
     assert_eq!(r["rows"], 16);
-    let loss: Vec<f64> =
-        r["train_loss"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let loss = train_loss(&r);
     assert!(loss.last().unwrap() < &(loss[0] * 0.5), "the joint training learns: {loss:?}");
     assert!(r["final_train_mean_dist"].as_f64().unwrap() < 0.3, "{r}");
     base.fit_pool(cfg, &refs, &goals, b.to_str().unwrap()).unwrap();
@@ -137,8 +141,7 @@ fn a_gated_pool_sums_unnormalised_votes_read_by_a_linear_decoder() {
     let cfg =
         "hidden = 16\ngate = true\n[train]\nblocks = 0\nepochs = 60\nlr = 3e-3\nbatch_size = 8\n";
     let r = json(&base.fit_pool(cfg, &refs, &goals, p.to_str().unwrap()).unwrap());
-    let loss: Vec<f64> =
-        r["train_loss"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let loss = train_loss(&r);
     assert!(loss.last().unwrap() < &(loss[0] * 0.5), "gates and votes learn: {loss:?}");
     let meta = std::fs::read_to_string(p.join("pool.json")).unwrap();
     assert!(meta.contains("\"gate\": true"), "{meta}");
