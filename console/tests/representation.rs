@@ -152,3 +152,45 @@ fn attention_stage_fits_its_pool_saves_it_and_needs_it_to_load() {
     let e = Representation::load(&dir, &lib).unwrap_err().to_string();
     assert!(e.contains("pool.json") && e.contains("fit the stage again"), "{e}");
 }
+
+#[test]
+fn gated_goal_stage_decodes_with_linear_readouts_and_round_trips() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The shipped stage's shape (configs/ci-language.toml) with CI-sized schedules.
+    let cfg = RepresentationConfig::parse(
+        "output = \"goal\"\n[encoder]\nlayers = [0]\n\
+         [encoder.attention]\nepochs = 5\nhidden = 16\ngate = true\nblocks = 0\n\
+         [decoder]\nlr = 3e-3\nepochs = 40\nseeds = 2\nblocks = 0\n",
+    )
+    .unwrap();
+    let (mut emb, lib) = open(&cfg, tmp.path());
+    let mut rep = Representation::fit(&cfg, &Catalogue::builtin(), &mut emb, &lib).unwrap();
+    assert_eq!(rep.dim(), 3);
+    let x = emb.embed(&SENTENCES[..2]).unwrap().concat();
+    let norm: f32 = x[..384].iter().map(|v| v * v).sum::<f32>().sqrt();
+    assert!((norm - 1.0).abs() > 0.05, "gated sums are not normalised: {norm}");
+    let y = rep.apply(&x).unwrap();
+    let err = (f64::from(y[0]) - 0.0).hypot(f64::from(y[1]) + 1.1);
+    assert!(err < 0.3, "a training sentence decodes near its goal: {y:?}");
+    let dir = tmp.path().join("gated");
+    rep.save(&dir).unwrap();
+    let mut back = Representation::load(&dir, &lib).unwrap();
+    assert_eq!(back.apply(&x).unwrap(), y);
+    // The saved decoder members are linear readouts, as configured.
+    let meta = std::fs::read_dir(&dir)
+        .unwrap()
+        .flat_map(|e| walk(&e.unwrap().path()))
+        .find(|p| p.ends_with("decoder.json"))
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .expect("a saved decoder member");
+    assert!(meta.contains("\"blocks\": 0"), "{meta}");
+}
+
+/// Every file under `p`.
+fn walk(p: &std::path::Path) -> Vec<std::path::PathBuf> {
+    if p.is_dir() {
+        std::fs::read_dir(p).unwrap().flat_map(|e| walk(&e.unwrap().path())).collect()
+    } else {
+        vec![p.to_path_buf()]
+    }
+}
