@@ -1,6 +1,7 @@
 //! A learned attention pooling over the encoder's token states, in place of mean pooling:
 //! each token gets a score from a small network on its states (every pooled layer's,
-//! concatenated), the sentence vector is the softmax-weighted sum. It is trained jointly
+//! concatenated), the sentence vector is the softmax-weighted sum (or, with `gate`, the
+//! unnormalised sum of each token's state times its own sigmoid gate). It is trained jointly
 //! with a goal decoder on the training catalogue ([`fit`]), so the weights learn which
 //! tokens carry the direction, then saved ([`save`]) and loaded by the encoder when its
 //! config names the directory: every later vector (probe, policy, console) goes through it.
