@@ -5,7 +5,8 @@
 //! with a goal decoder on the training catalogue ([`fit`]), so the weights learn which
 //! tokens carry the direction, then saved ([`save`]) and loaded by the encoder when its
 //! config names the directory: every later vector (probe, policy, console) goes through it.
-//! The score layer starts at zero, so an untrained pool is exactly mean pooling.
+//! The score layer starts at zero, so an untrained pool is exactly mean pooling (gated: half
+//! the plain sum).
 
 mod config;
 mod file;
