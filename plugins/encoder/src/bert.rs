@@ -182,6 +182,12 @@ impl BertSentenceEncoder {
         }
     }
 
+    /// Whether sentence vectors are L2-normalised: as the model says, except through a gated
+    /// pool, whose sum is the vote itself (normalising it would undo the adding up).
+    fn normalizes(&self, pool: Option<&AttentionPool>) -> bool {
+        self.normalize && !pool.is_some_and(AttentionPool::gates)
+    }
+
     /// [`Self::sentence`] with a pool, for a few sentences: the scorer by candle, the rest
     /// on plain arrays (`attention::plain`: its ~25 small ops cost more in candle's fixed
     /// overhead than in arithmetic). The same vectors, to float rounding (tested).
@@ -195,13 +201,8 @@ impl BertSentenceEncoder {
         let (b, s) = mask.dims2()?;
         let scores: Vec<f32> = pool.scores(&Tensor::cat(states, 2)?)?.flatten_all()?.to_vec1()?;
         let keep: Vec<u32> = mask.flatten_all()?.to_vec1()?;
-        let weights = if pool.gates() {
-            plain::gate_weights(&scores, &keep)
-        } else {
-            plain::token_weights(&scores, &keep, s, pool.mean_share() as f32)
-        };
-        // A gated pool's sum is the vote itself; normalising it would undo the adding up.
-        let normalize = self.normalize && !pool.gates();
+        let weights = pool.plain_weights(&scores, &keep, s);
+        let normalize = self.normalizes(Some(pool));
         let layers = states
             .iter()
             .zip(self.pooled_layers().iter().copied())
@@ -241,7 +242,7 @@ impl BertSentenceEncoder {
         attention: Option<&AttentionPool>,
     ) -> Result<Tensor, EncoderError> {
         let weights = attention.map(|p| p.weights(&Tensor::cat(states, 2)?, mask)).transpose()?;
-        let normalize = self.normalize && !attention.is_some_and(AttentionPool::gates);
+        let normalize = self.normalizes(attention);
         let pooled = states
             .iter()
             .zip(self.pooled_layers().iter().copied())

@@ -76,11 +76,6 @@ impl AttentionPool {
         self.in_dim
     }
 
-    /// Share of mean pooling in every token weight.
-    pub fn mean_share(&self) -> f64 {
-        self.mean_share
-    }
-
     /// Whether tokens are gated one by one and summed (so sentence vectors stay unnormalised).
     pub fn gates(&self) -> bool {
         self.gate
@@ -115,6 +110,15 @@ impl AttentionPool {
         }
         let mean = m.broadcast_div(&m.sum_keepdim(D::Minus1)?.clamp(1.0, f64::MAX)?)?;
         Ok(((mean * self.mean_share)? + (learned * (1.0 - self.mean_share))?)?)
+    }
+
+    /// [`Self::weights`] on plain arrays, from this pool's `scores` `[b, s]` and `mask`.
+    pub(crate) fn plain_weights(&self, scores: &[f32], mask: &[u32], s: usize) -> Vec<f32> {
+        if self.gate {
+            plain::gate_weights(scores, mask)
+        } else {
+            plain::token_weights(scores, mask, s, self.mean_share as f32)
+        }
     }
 
     /// Every trainable parameter.
