@@ -6,7 +6,9 @@ use std::sync::Arc;
 
 use murmur_console::embedding::TaskEmbedder;
 use murmur_console::plugins::Registry;
-use murmur_console::representation::{Representation, RepresentationConfig, POOL_DIR, STAGE_FILE};
+use murmur_console::representation::{
+    Representation, RepresentationConfig, DECODER_DIR, POOL_DIR, STAGE_FILE,
+};
 use murmur_console::tasks::Catalogue;
 use murmur_policy_api::host::PluginLibrary;
 use murmur_policy_api::PluginKind;
@@ -177,20 +179,7 @@ fn gated_goal_stage_decodes_with_linear_readouts_and_round_trips() {
     let mut back = Representation::load(&dir, &lib).unwrap();
     assert_eq!(back.apply(&x).unwrap(), y);
     // The saved decoder members are linear readouts, as configured.
-    let meta = std::fs::read_dir(&dir)
-        .unwrap()
-        .flat_map(|e| walk(&e.unwrap().path()))
-        .find(|p| p.ends_with("decoder.json"))
-        .map(|p| std::fs::read_to_string(p).unwrap())
-        .expect("a saved decoder member");
+    let member = dir.join(DECODER_DIR).join("seed-0").join("decoder.json");
+    let meta = std::fs::read_to_string(&member).unwrap();
     assert!(meta.contains("\"blocks\": 0"), "{meta}");
-}
-
-/// Every file under `p`.
-fn walk(p: &std::path::Path) -> Vec<std::path::PathBuf> {
-    if p.is_dir() {
-        std::fs::read_dir(p).unwrap().flat_map(|e| walk(&e.unwrap().path())).collect()
-    } else {
-        vec![p.to_path_buf()]
-    }
 }
