@@ -328,18 +328,30 @@ pub struct DecoderConfig {
     /// summed votes). Also the shape `murmur probe --variants` validates with.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blocks: Option<usize>,
+    /// Clamp each member's goal to the box of its training goals (default false): never
+    /// farther from a goal inside that box (docs/generalisation.md, Bounded decoders).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub bounded: bool,
 }
 
 impl Default for DecoderConfig {
     fn default() -> Self {
-        Self { lr: DEFAULT_LR, epochs: DEFAULT_EPOCHS, seeds: DEFAULT_SEEDS, blocks: None }
+        Self {
+            lr: DEFAULT_LR,
+            epochs: DEFAULT_EPOCHS,
+            seeds: DEFAULT_SEEDS,
+            blocks: None,
+            bounded: false,
+        }
     }
 }
 
 impl DecoderConfig {
     /// The plugin probe-config lines for this shape (empty: the plugin's default).
     pub fn shape_toml(&self) -> String {
-        self.blocks.map(|b| format!("blocks = {b}\n")).unwrap_or_default()
+        let blocks = self.blocks.map(|b| format!("blocks = {b}\n")).unwrap_or_default();
+        let bounded = if self.bounded { "bounded = true\n" } else { "" };
+        format!("{blocks}{bounded}")
     }
 }
 
@@ -527,5 +539,20 @@ mod tests {
         assert_ne!(a.key("k", "builtin"), b.key("k", "builtin"));
         assert_ne!(a.key("k", "builtin"), a.key("other", "builtin"));
         assert_eq!(a.key("k", "builtin"), a.clone().key("k", "builtin"));
+    }
+
+    #[test]
+    fn a_bounded_decoder_is_sent_to_the_plugin_and_keyed_only_when_set() {
+        let c = RepresentationConfig::parse("[decoder]\nblocks = 0\nbounded = true\n").unwrap();
+        assert_eq!(c.decoder.shape_toml(), "blocks = 0\nbounded = true\n");
+        let v: toml::Value = toml::from_str(&c.decoder.shape_toml()).unwrap();
+        assert_eq!(v["bounded"].as_bool(), Some(true));
+        let plain = RepresentationConfig::parse("[decoder]\nblocks = 0\n").unwrap();
+        assert_eq!(plain.decoder.shape_toml(), "blocks = 0\n");
+        assert_ne!(c.key("k", "builtin"), plain.key("k", "builtin"));
+        // Unset, it is not serialised: stages fitted before the key existed keep their keys.
+        let json = serde_json::to_string(&plain).unwrap();
+        assert!(!json.contains("bounded"), "{json}");
+        assert!(RepresentationConfig::parse("[decoder]\nbounded = 1\n").is_err());
     }
 }

@@ -79,3 +79,55 @@ fn bad_input_is_an_error_not_a_panic() {
     let e = ProbeInstance::load(&lib, dir.path().to_str().unwrap()).unwrap_err().to_string();
     assert!(e.contains("decoder.safetensors") && e.contains("not a safetensors file"), "{e}");
 }
+
+/// Clamp row-major 2-wide `v` to the per-column range of `y`.
+fn clamped_to_range_of(v: &[f32], y: &[f32]) -> Vec<f32> {
+    let col = |j: usize| y.iter().skip(j).step_by(2).copied();
+    let lo = [0, 1].map(|j| col(j).fold(f32::INFINITY, f32::min));
+    let hi = [0, 1].map(|j| col(j).fold(f32::NEG_INFINITY, f32::max));
+    v.chunks(2).flat_map(|r| [r[0].clamp(lo[0], hi[0]), r[1].clamp(lo[1], hi[1])]).collect()
+}
+
+#[test]
+fn a_bounded_probe_predicts_the_unbounded_one_clamped_to_its_training_targets() {
+    let lib = common::library();
+    let (x, y) = data(256, 1);
+    // Inputs three times as far out as any training input: raw outputs leave the range.
+    let (vx, vy) = data(64, 2);
+    let far: Vec<f32> = vx.iter().map(|v| v * 3.0).collect();
+    let inside = clamped_to_range_of(&vy, &y);
+    let base = "epochs = 40\nhidden = 32\nseed = 3";
+    let fit = |cfg: &str| ProbeInstance::fit(&lib, cfg, &view(&x, &y, &far, &inside)).unwrap();
+    let (mut raw, raw_report) = fit(base);
+    let (mut bounded, report) = fit(&format!("{base}\nbounded = true"));
+    let (r, b) = (raw.predict(&far).unwrap(), bounded.predict(&far).unwrap());
+    assert_ne!(r, clamped_to_range_of(&r, &y), "the raw probe stays inside: no test");
+    // Training is the same (same seed, loss on raw outputs); only the prediction is clamped.
+    assert_eq!(b, clamped_to_range_of(&r, &y));
+    // One row at a time goes through the plain path (f16 weights): clamped as well.
+    for row in far.chunks(16) {
+        let one = raw.predict(row).unwrap();
+        assert_eq!(bounded.predict(row).unwrap(), clamped_to_range_of(&one, &y));
+    }
+    // The report scores what it predicts: never worse towards targets inside the box.
+    let last = |rep: &str| {
+        let v: serde_json::Value = serde_json::from_str(rep).unwrap();
+        v["val_mean_dist"].as_array().unwrap().last().unwrap().as_f64().unwrap()
+    };
+    assert!(last(&report) < last(&raw_report), "{report} vs {raw_report}");
+    let dir = tempfile::tempdir().unwrap();
+    bounded.save(dir.path().to_str().unwrap()).unwrap();
+    let mut loaded = ProbeInstance::load(&lib, dir.path().to_str().unwrap()).unwrap();
+    assert_eq!(loaded.predict(&far).unwrap(), b);
+    let d: serde_json::Value = serde_json::from_str(&loaded.describe().unwrap()).unwrap();
+    assert_eq!(d["config"]["bounded"], true);
+    assert_eq!(d["bounds"]["lo"].as_array().unwrap().len(), 2);
+    // A decoder.json that says bounded but lost its box is refused, naming the file.
+    let meta = dir.path().join("decoder.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&meta).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("bounds");
+    std::fs::write(&meta, v.to_string()).unwrap();
+    let e = ProbeInstance::load(&lib, dir.path().to_str().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("decoder.json") && e.contains("no bounds"), "{e}");
+}

@@ -16,6 +16,9 @@ pub struct ProbeConfig {
     /// linear readout (what a gated attention pool's summed token votes need: a LayerNorm
     /// would rescale the sum and undo the adding up).
     pub blocks: usize,
+    /// Clamp each output to the range of that output over the training rows (a projection
+    /// onto the box of the training targets: never farther from a target inside it).
+    pub bounded: bool,
     /// AdamW learning rate.
     pub lr: f64,
     /// AdamW weight decay.
@@ -42,6 +45,7 @@ impl Default for ProbeConfig {
         Self {
             hidden: 256,
             blocks: 3,
+            bounded: false,
             lr: 3e-3,
             weight_decay: 0.01,
             epochs: 270,

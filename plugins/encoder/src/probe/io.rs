@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use super::net::Mlp;
-use super::{MlpProbe, ProbeConfig};
+use super::{Bounds, MlpProbe, ProbeConfig};
 use crate::error::EncoderError;
 
 /// Weights file.
@@ -25,11 +25,30 @@ pub struct Meta {
     in_dim: usize,
     out_dim: usize,
     config: ProbeConfig,
+    /// The training targets' box, with `config.bounded` only (absent in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    bounds: Option<Bounds>,
 }
 
 impl Meta {
     pub fn of(p: &MlpProbe) -> Self {
-        Self { format: 1, in_dim: p.in_dim, out_dim: p.out_dim, config: p.cfg.clone() }
+        Self {
+            format: 1,
+            in_dim: p.in_dim,
+            out_dim: p.out_dim,
+            config: p.cfg.clone(),
+            bounds: p.bounds.clone(),
+        }
+    }
+
+    /// `bounds` present exactly when `config.bounded`, and usable for `out_dim`.
+    fn checked_bounds(&self) -> Result<Option<Bounds>, String> {
+        match (&self.bounds, self.config.bounded) {
+            (Some(b), true) => b.check(self.out_dim).map(|()| Some(b.clone())),
+            (None, false) => Ok(None),
+            (None, true) => Err("bounded = true but no bounds".into()),
+            (Some(_), false) => Err("bounds given but bounded = false".into()),
+        }
     }
 
     pub fn to_json(&self) -> String {
@@ -85,6 +104,7 @@ pub fn load(dir: &Path) -> Result<MlpProbe, EncoderError> {
     if meta.format != 1 {
         return Err(io_err(&m, "unsupported format", meta.format));
     }
+    let bounds = meta.checked_bounds().map_err(|e| io_err(&m, "damaged", e))?;
     let device = Device::Cpu;
     let tensors = candle_core::safetensors::load(&w, &device)
         .map_err(|e| io_err(&w, "not a safetensors file", e))?;
@@ -92,5 +112,5 @@ pub fn load(dir: &Path) -> Result<MlpProbe, EncoderError> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let mut net = Mlp::init(&meta.config, meta.in_dim, meta.out_dim, &mut rng, &device)?;
     net.set_from(&tensors).map_err(|e| io_err(&w, "does not match decoder.json", e))?;
-    MlpProbe::new(meta.config, net, meta.in_dim, meta.out_dim, device)
+    MlpProbe::new(meta.config, net, bounds, (meta.in_dim, meta.out_dim), device)
 }

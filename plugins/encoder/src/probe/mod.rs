@@ -1,6 +1,7 @@
 //! The latent-space probe: the paper's decoder from a task vector to its 2-D goal, trained
 //! and run here with candle (the host sees only flat buffers through the encoder contract).
 
+mod bounds;
 mod config;
 mod dot_f16;
 pub(crate) mod io;
@@ -14,6 +15,7 @@ use murmur_policy_api::PluginError;
 
 use crate::error::EncoderError;
 
+pub use bounds::Bounds;
 pub use config::ProbeConfig;
 pub use train::TrainReport;
 
@@ -31,6 +33,8 @@ pub struct MlpProbe {
     /// The same weights as plain arrays (none when they do not fit f16: then candle
     /// decodes every batch).
     plain: Option<PlainMlp>,
+    /// The training targets' box (`bounded = true` only).
+    bounds: Option<Bounds>,
     in_dim: usize,
     out_dim: usize,
     device: Device,
@@ -58,23 +62,37 @@ impl MlpProbe {
             ))
         };
         let val = val.as_ref().map(|(a, b)| (a, b));
-        let (net, report) =
-            crate::threads::limited(cfg.threads, || train::fit(&cfg, &x, &y, val, &device))?;
-        Ok((Self::new(cfg, net, data.in_dim, data.out_dim, device)?, report))
+        let bounds =
+            if cfg.bounded { Some(Bounds::of_targets(data.y, data.out_dim)?) } else { None };
+        let (net, report) = crate::threads::limited(cfg.threads, || {
+            train::fit(&cfg, &x, &y, val, bounds.as_ref(), &device)
+        })?;
+        Ok((Self::new(cfg, net, bounds, (data.in_dim, data.out_dim), device)?, report))
     }
 
+    /// `dims` = (in, out).
     fn new(
         cfg: ProbeConfig,
         net: Mlp,
-        in_dim: usize,
-        out_dim: usize,
+        bounds: Option<Bounds>,
+        dims: (usize, usize),
         device: Device,
     ) -> Result<Self, EncoderError> {
-        Ok(Self { cfg, plain: net.to_plain()?, net, in_dim, out_dim, device })
+        let (in_dim, out_dim) = dims;
+        Ok(Self { cfg, plain: net.to_plain()?, net, bounds, in_dim, out_dim, device })
     }
 
     /// Decode `x` (`rows * in_dim`) into `rows * out_dim` values.
     pub fn decode(&self, x: &[f32]) -> Result<Vec<f32>, EncoderError> {
+        let mut out = self.decode_raw(x)?;
+        if let Some(b) = &self.bounds {
+            b.clamp_rows(&mut out);
+        }
+        Ok(out)
+    }
+
+    /// The network's outputs, before any bounds.
+    fn decode_raw(&self, x: &[f32]) -> Result<Vec<f32>, EncoderError> {
         let few = x.len() <= PLAIN_ROWS * self.in_dim && x.len().is_multiple_of(self.in_dim.max(1));
         if let (true, Some(plain)) = (few, &self.plain) {
             return Ok(plain.forward(x, self.in_dim));
@@ -146,7 +164,7 @@ mod tests {
         let w = state.get_mut(&key.unwrap()).unwrap();
         *w = (w.ones_like().unwrap() * 1e5).unwrap();
         net.set_from(&state).unwrap();
-        let probe = MlpProbe::new(cfg, net, 8, 2, dev.clone()).unwrap();
+        let probe = MlpProbe::new(cfg, net, None, (8, 2), dev.clone()).unwrap();
         assert!(probe.plain.is_none(), "1e5 does not fit f16");
         let row = [0.1f32; 8];
         let one = probe.decode(&row).unwrap();

@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::net::Mlp;
-use super::ProbeConfig;
+use super::{Bounds, ProbeConfig};
 use crate::error::EncoderError;
 
 /// What training reports (as JSON to the host).
@@ -34,12 +34,29 @@ pub fn mean_dist(pred: &Tensor, target: &Tensor) -> Result<f32, EncoderError> {
     Ok((pred - target)?.sqr()?.sum(1)?.sqrt()?.mean_all()?.to_scalar::<f32>()?)
 }
 
-/// Train a fresh decoder on `x` `[n, in]` -> `y` `[n, out]`.
+/// The decoder's outputs for `x`, clamped to `bounds` if given (what it will predict).
+fn predicted(
+    net: &Mlp,
+    x: &Tensor,
+    bounds: Option<&Bounds>,
+    dev: &Device,
+) -> Result<Tensor, EncoderError> {
+    let raw = net.forward(x)?;
+    match bounds {
+        Some(b) => b.clamp_tensor(&raw, dev),
+        None => Ok(raw),
+    }
+}
+
+/// Train a fresh decoder on `x` `[n, in]` -> `y` `[n, out]`. The loss is on the raw outputs
+/// (a clamped output has no gradient); the reported distances are on what it will predict,
+/// clamped to `bounds` when given.
 pub fn fit(
     cfg: &ProbeConfig,
     x: &Tensor,
     y: &Tensor,
     val: Option<(&Tensor, &Tensor)>,
+    bounds: Option<&Bounds>,
     dev: &Device,
 ) -> Result<(Mlp, TrainReport), EncoderError> {
     let started = std::time::Instant::now();
@@ -69,11 +86,11 @@ pub fn fit(
             report.epochs.push(epoch);
             report.train_loss.push(loss_sum / batches.max(1) as f32);
             if let Some((vx, vy)) = val {
-                report.val_mean_dist.push(mean_dist(&net.forward(vx)?, vy)?);
+                report.val_mean_dist.push(mean_dist(&predicted(&net, vx, bounds, dev)?, vy)?);
             }
         }
     }
-    report.final_train_mean_dist = mean_dist(&net.forward(x)?, y)?;
+    report.final_train_mean_dist = mean_dist(&predicted(&net, x, bounds, dev)?, y)?;
     report.seconds = started.elapsed().as_secs_f64();
     Ok((net, report))
 }
