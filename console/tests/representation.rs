@@ -156,13 +156,13 @@ fn attention_stage_fits_its_pool_saves_it_and_needs_it_to_load() {
 }
 
 #[test]
-fn gated_goal_stage_decodes_with_linear_readouts_and_round_trips() {
+fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     let tmp = tempfile::tempdir().unwrap();
     // The shipped stage's shape (configs/ci-language.toml) with CI-sized schedules.
     let cfg = RepresentationConfig::parse(
         "output = \"goal\"\n[encoder]\nlayers = [0]\n\
          [encoder.attention]\nepochs = 5\nhidden = 16\ngate = true\nblocks = 0\n\
-         [decoder]\nlr = 3e-3\nepochs = 40\nseeds = 2\nblocks = 0\n",
+         [decoder]\nlr = 3e-3\nepochs = 40\nseeds = 2\nblocks = 0\nbounded = true\n",
     )
     .unwrap();
     let (mut emb, lib) = open(&cfg, tmp.path());
@@ -182,4 +182,13 @@ fn gated_goal_stage_decodes_with_linear_readouts_and_round_trips() {
     let member = dir.join(DECODER_DIR).join("seed-0").join("decoder.json");
     let meta = std::fs::read_to_string(&member).unwrap();
     assert!(meta.contains("\"blocks\": 0"), "{meta}");
+    assert!(meta.contains("\"bounded\": true"), "{meta}");
+    // Bounded: a word said thirty times casts thirty votes, and the goal still stays in the
+    // box of the training goals (+-1.1 m), as every decode does.
+    let loud = format!("Agent, go to the {}edge", "north ".repeat(30));
+    let far = back.apply(&emb.embed(&[loud.as_str()]).unwrap().concat()).unwrap();
+    for g in [&y[..2], &y[3..5], &far[..2]] {
+        assert!(g.iter().all(|v| v.abs() <= 1.1 + 1e-6), "outside the training goals: {g:?}");
+    }
+    assert!(far[0] > 1.0, "thirty norths point north, to the box's edge: {far:?}");
 }
