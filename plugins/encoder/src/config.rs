@@ -69,3 +69,10 @@ impl EncoderConfig {
         Ok(cfg)
     }
 }
+
+/// For `skip_serializing_if`: a flag left at its default false is not written, so the JSON
+/// (and every content hash over it: pool hashes, embedding keys) of settings made before the
+/// flag existed stays the same.
+pub(crate) fn is_false(x: &bool) -> bool {
+    !*x
+}

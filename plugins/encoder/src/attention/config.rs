@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::is_false;
 use crate::error::EncoderError;
 use crate::probe::ProbeConfig;
 
@@ -87,10 +88,6 @@ impl PoolConfig {
 
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
-}
-
-fn is_false(x: &bool) -> bool {
-    !*x
 }
 
 #[cfg(test)]

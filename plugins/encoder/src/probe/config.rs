@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::is_false;
 use crate::error::EncoderError;
 
 /// Decoder shape and training schedule. Defaults: the paper's decoder (three
@@ -17,7 +18,10 @@ pub struct ProbeConfig {
     /// would rescale the sum and undo the adding up).
     pub blocks: usize,
     /// Clamp each output to the range of that output over the training rows (a projection
-    /// onto the box of the training targets: never farther from a target inside it).
+    /// onto the box of the training targets: never farther from a target inside it). Not
+    /// written when false: a pool's `[train]` table is part of its content hash, and so of
+    /// the embedding key every checkpoint made before this key checks.
+    #[serde(skip_serializing_if = "is_false")]
     pub bounded: bool,
     /// AdamW learning rate.
     pub lr: f64,
@@ -85,5 +89,28 @@ impl ProbeConfig {
             )));
         }
         Ok(cfg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_serialises_as_it_did_before_bounded_existed() {
+        // A pool hashes its `[train]` table into the embedding key: a new key written at its
+        // default would change every pool's hash and refuse every checkpoint made before it
+        // (it did, for one commit in session 10).
+        let json = serde_json::to_string(&ProbeConfig::default()).unwrap();
+        assert_eq!(
+            json,
+            "{\"hidden\":256,\"blocks\":3,\"lr\":0.003,\"weight_decay\":0.01,\"epochs\":270,\
+             \"batch_size\":32,\"seed\":0,\"leaky_slope\":0.01,\"layer_norm_eps\":0.00001,\
+             \"eval_every\":10,\"threads\":1}"
+        );
+        let bounded = ProbeConfig::parse("bounded = true").unwrap();
+        let json = serde_json::to_string(&bounded).unwrap();
+        assert!(json.contains("\"bounded\":true"), "{json}");
+        assert_eq!(serde_json::from_str::<ProbeConfig>(&json).unwrap(), bounded);
     }
 }
