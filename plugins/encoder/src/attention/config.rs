@@ -79,9 +79,7 @@ impl PoolConfig {
                     .into(),
             ));
         }
-        // The decoder's keys get the probe's own checks.
-        let train = toml::to_string(&cfg.train).map_err(|e| EncoderError::Config(e.to_string()))?;
-        ProbeConfig::parse(&train)?;
+        cfg.train.check_joint("attention pool")?;
         Ok(cfg)
     }
 }
@@ -106,7 +104,8 @@ mod tests {
         assert_eq!((c.gate, c.train.blocks), (true, 0));
         // Defaults are not written, so older pools' descriptions stay the same.
         let default = toml::to_string(&PoolConfig::default()).unwrap();
-        for key in ["mean_share", "plain_layers", "token_dropout", "gate"] {
+        // (The `[train]` table too: it is hashed with the pool into the embedding key.)
+        for key in ["mean_share", "plain_layers", "token_dropout", "gate", "bounded"] {
             assert!(!default.contains(key), "{default}");
         }
         let bad = [
@@ -121,5 +120,7 @@ mod tests {
         for bad in bad {
             assert!(PoolConfig::parse(bad).is_err(), "{bad}");
         }
+        let e = PoolConfig::parse("[train]\nbounded = true").unwrap_err().to_string();
+        assert!(e.contains("attention pool: train.bounded"), "{e}");
     }
 }

@@ -90,6 +90,21 @@ impl ProbeConfig {
         }
         Ok(cfg)
     }
+
+    /// Check the `[train]` table of a decoder trained jointly with something else (`what`:
+    /// an attention pool, fine-tuning): the probe's own checks, and no `bounded`, which only
+    /// clamps predictions and so cannot shape what the joint training learns.
+    pub fn check_joint(&self, what: &str) -> Result<(), EncoderError> {
+        let text = toml::to_string(self).map_err(|e| EncoderError::Config(e.to_string()))?;
+        Self::parse(&text)?;
+        if self.bounded {
+            return Err(EncoderError::Config(format!(
+                "{what}: train.bounded clamps a goal decoder's predictions and has no effect on \
+                 joint training; set bounded on the goal decoders ([decoder] of the stage), not here"
+            )));
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

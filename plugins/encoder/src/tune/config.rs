@@ -40,8 +40,7 @@ impl TuneConfig {
                 "fine-tuning: top_layers must be at least 1 and lr positive".into(),
             ));
         }
-        let train = toml::to_string(&cfg.train).map_err(|e| EncoderError::Config(e.to_string()))?;
-        ProbeConfig::parse(&train)?;
+        cfg.train.check_joint("fine-tuning")?;
         Ok(cfg)
     }
 }
@@ -58,5 +57,7 @@ mod tests {
         for bad in ["top_layers = 0", "lr = -1", "layers = 2", "[train]\nepochs = 0"] {
             assert!(TuneConfig::parse(bad).is_err(), "{bad}");
         }
+        let e = TuneConfig::parse("[train]\nbounded = true").unwrap_err().to_string();
+        assert!(e.contains("fine-tuning: train.bounded"), "{e}");
     }
 }
