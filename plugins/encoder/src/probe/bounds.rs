@@ -4,7 +4,7 @@
 //! point of the box, so for every target inside the training targets' range the clamped
 //! prediction is at least as close as the raw one (docs/generalisation.md, Bounded decoders).
 
-use candle_core::{Device, Tensor};
+use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 
 use crate::error::EncoderError;
@@ -64,16 +64,18 @@ impl Bounds {
         }
     }
 
-    /// Clamp the rows of `t` `[n, width]`.
-    pub fn clamp_tensor(&self, t: &Tensor, dev: &Device) -> Result<Tensor, EncoderError> {
-        let lo = Tensor::from_slice(&self.lo, (1, self.lo.len()), dev)?;
-        let hi = Tensor::from_slice(&self.hi, (1, self.hi.len()), dev)?;
+    /// Clamp the rows of `t` `[n, width]` (on `t`'s device).
+    pub fn clamp_tensor(&self, t: &Tensor) -> Result<Tensor, EncoderError> {
+        let lo = Tensor::from_slice(&self.lo, (1, self.lo.len()), t.device())?;
+        let hi = Tensor::from_slice(&self.hi, (1, self.hi.len()), t.device())?;
         Ok(t.broadcast_maximum(&lo)?.broadcast_minimum(&hi)?)
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use candle_core::Device;
+
     use super::*;
 
     fn unit_box() -> Bounds {
@@ -110,8 +112,7 @@ mod tests {
         let dev = Device::Cpu;
         let v = vec![2.18f32, 0.3, -0.5, -3.0, 1.5, -1.5];
         let t = Tensor::from_slice(&v, (3, 2), &dev).unwrap();
-        let got =
-            b.clamp_tensor(&t, &dev).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let got = b.clamp_tensor(&t).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
         let mut want = v;
         b.clamp_rows(&mut want);
         assert_eq!(got, want);

@@ -35,15 +35,10 @@ pub fn mean_dist(pred: &Tensor, target: &Tensor) -> Result<f32, EncoderError> {
 }
 
 /// The decoder's outputs for `x`, clamped to `bounds` if given (what it will predict).
-fn predicted(
-    net: &Mlp,
-    x: &Tensor,
-    bounds: Option<&Bounds>,
-    dev: &Device,
-) -> Result<Tensor, EncoderError> {
+fn predicted(net: &Mlp, x: &Tensor, bounds: Option<&Bounds>) -> Result<Tensor, EncoderError> {
     let raw = net.forward(x)?;
     match bounds {
-        Some(b) => b.clamp_tensor(&raw, dev),
+        Some(b) => b.clamp_tensor(&raw),
         None => Ok(raw),
     }
 }
@@ -86,11 +81,11 @@ pub fn fit(
             report.epochs.push(epoch);
             report.train_loss.push(loss_sum / batches.max(1) as f32);
             if let Some((vx, vy)) = val {
-                report.val_mean_dist.push(mean_dist(&predicted(&net, vx, bounds, dev)?, vy)?);
+                report.val_mean_dist.push(mean_dist(&predicted(&net, vx, bounds)?, vy)?);
             }
         }
     }
-    report.final_train_mean_dist = mean_dist(&predicted(&net, x, bounds, dev)?, y)?;
+    report.final_train_mean_dist = mean_dist(&predicted(&net, x, bounds)?, y)?;
     report.seconds = started.elapsed().as_secs_f64();
     Ok((net, report))
 }
