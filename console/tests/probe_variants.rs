@@ -1,5 +1,5 @@
 //! `murmur probe --variants` on a CI-sized file (tests/data/probe-variants-ci.toml): the real
-//! encoder and probe, all three fold families, augmentation, post-processing, and the learned
+//! encoder and probe, all four fold families, augmentation, post-processing, and the learned
 //! attention pool and the fine-tuned encoder fitted per fold.
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
@@ -25,8 +25,8 @@ fn variant_benchmark_reports_every_split_per_variant() {
         assert_eq!(names, ["train", "test", "paraphrases"]);
         let fams = r["validation"]["best_per_family"].as_array().unwrap();
         let fam_names: Vec<&str> = fams.iter().map(|f| f[0].as_str().unwrap()).collect();
-        assert_eq!(fam_names, ["template", "location", "cross"]);
-        assert_eq!(r["validation"]["folds"].as_array().unwrap().len(), 6);
+        assert_eq!(fam_names, ["template", "location", "cross", "word"]);
+        assert_eq!(r["validation"]["folds"].as_array().unwrap().len(), 10);
         let train = r["splits"][0]["mean_m"].as_f64().unwrap();
         let test = r["splits"][1]["mean_m"].as_f64().unwrap();
         assert!(train < 0.3 && test.is_finite(), "{}: train {train}, test {test}", r["name"]);
@@ -46,11 +46,14 @@ fn variant_benchmark_reports_every_split_per_variant() {
         .unwrap();
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(table.contains("| val | val template | val location | val cross | train |"), "{table}");
+    assert!(
+        table.contains("| val | val template | val location | val cross | val word | train |"),
+        "{table}"
+    );
     let rows: Vec<&str> =
         table.lines().filter(|l| l.starts_with("| ") && !l.contains("---")).collect();
     assert_eq!(rows.len(), 2, "header and the one variant: {table}");
-    assert!(rows[1].starts_with("| plain |") && rows[1].matches('|').count() == 12, "{}", rows[1]);
+    assert!(rows[1].starts_with("| plain |") && rows[1].matches('|').count() == 13, "{}", rows[1]);
     let out = Command::new(env!("CARGO_BIN_EXE_murmur"))
         .args(["probe", "--variants", file, "--only", "plain,nosuch"])
         .output()

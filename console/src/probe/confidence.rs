@@ -99,6 +99,7 @@ pub fn calibrate(
     if seeds.len() < 2 {
         return Err(ProbeError::Invalid("a spread needs at least 2 seeds".into()));
     }
+    super::validation::check_trainable(families)?;
     let mut points = Vec::new();
     for fold in families.iter().flat_map(|f| &f.folds) {
         let d = data(fold)?;

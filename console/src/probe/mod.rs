@@ -22,6 +22,6 @@ pub use scoring::{mean, score, SplitScore, TaskScore};
 pub use settings::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 pub use validation::{
     family, fold_families, grouped, leave_one_location_out, leave_one_template_out,
-    plain_fold_data, select_rows, validate, validate_families, Curve, FamilyCurve, FamilyKind,
-    Fold, FoldData, FoldFamily, Validation, MIN_CROSS_FOLDS,
+    leave_one_word_out, plain_fold_data, select_rows, validate, validate_families, Curve,
+    FamilyCurve, FamilyKind, Fold, FoldData, FoldFamily, Validation, MIN_CROSS_FOLDS,
 };

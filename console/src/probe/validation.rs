@@ -8,6 +8,8 @@
 //! A third family, leave-template-and-location-out ([`cross_family`]), holds out a template
 //! and a location together and scores only their crossings, as the test split's "go to the
 //! north east corner" (unseen template, unseen location) is scored.
+//! A fourth, leave-one-word-out ([`leave_one_word_out`]), hides one word of the location
+//! phrases from training, as an operator's own words are hidden from the catalogue.
 //! The validation score is the mean over the families of each family's mean fold error.
 
 use std::sync::Arc;
@@ -85,15 +87,41 @@ pub fn leave_one_location_out(cat: &Catalogue) -> Vec<Fold> {
     leave_one_out(cat, |o| sets[o.location], name)
 }
 
+/// One fold per word of the training location phrases (any case): every training sentence
+/// whose location phrase has that word is held out, so the decoder never sees the word and
+/// must read the held-out sentences through what the encoder knows of it ("upper" with
+/// "top" still in training; "edge" with only corners left). The other families hold out a
+/// phrase or a template, but every direction word stays in training; an operator's own
+/// words ("side", "northern") are the case this family measures. Folds overlap (a sentence
+/// has several words), so each word's fold is scored on its own.
+pub fn leave_one_word_out(cat: &Catalogue) -> Vec<Fold> {
+    let origins = cat.train_origins();
+    let phrase_words: Vec<Vec<String>> =
+        cat.locations().iter().map(|l| location_words(&l.phrase)).collect();
+    let words: std::collections::BTreeSet<&String> =
+        origins.iter().flat_map(|o| &phrase_words[o.location]).collect();
+    words
+        .into_iter()
+        .map(|w| {
+            let (val, train): (Vec<usize>, Vec<usize>) =
+                (0..origins.len()).partition(|&i| phrase_words[origins[i].location].contains(w));
+            Fold { name: format!("word \"{w}\""), train, val }
+        })
+        .collect()
+}
+
+/// A location phrase's words, lowercased, sorted.
+fn location_words(phrase: &str) -> Vec<String> {
+    let mut w: Vec<String> = phrase.split_whitespace().map(str::to_lowercase).collect();
+    w.sort_unstable();
+    w
+}
+
 /// For each location phrase, the index of the first phrase made of the same words (in any
 /// order, any case).
 fn word_sets(cat: &Catalogue) -> Vec<usize> {
-    let words = |p: &str| {
-        let mut w: Vec<String> = p.split_whitespace().map(str::to_lowercase).collect();
-        w.sort_unstable();
-        w
-    };
-    let keys: Vec<Vec<String>> = cat.locations().iter().map(|l| words(&l.phrase)).collect();
+    let keys: Vec<Vec<String>> =
+        cat.locations().iter().map(|l| location_words(&l.phrase)).collect();
     keys.iter().enumerate().map(|(i, k)| keys.iter().position(|o| o == k).unwrap_or(i)).collect()
 }
 
@@ -129,6 +157,8 @@ pub enum FamilyKind {
     Location,
     /// Leave-template-and-location-out, scored on their crossings ([`cross_family`]).
     Cross,
+    /// Leave-one-word-out over the location phrases' words ([`leave_one_word_out`]).
+    Word,
 }
 
 impl FamilyKind {
@@ -138,6 +168,7 @@ impl FamilyKind {
             Self::Template => "template",
             Self::Location => "location",
             Self::Cross => "cross",
+            Self::Word => "word",
         }
     }
 }
@@ -155,6 +186,22 @@ pub fn family(cat: &Catalogue, kind: FamilyKind, groups: usize) -> FoldFamily {
         FamilyKind::Template => merged(leave_one_template_out(cat)),
         FamilyKind::Location => merged(leave_one_location_out(cat)),
         FamilyKind::Cross => cross_family(cat, groups),
+        FamilyKind::Word => merged(leave_one_word_out(cat)),
+    }
+}
+
+/// Refuse a family with a fold that holds out every training sentence (merged folds hold
+/// out their members' union: two word groups with "corner" and "edge" leave nothing).
+pub fn check_trainable(families: &[FoldFamily]) -> Result<(), ProbeError> {
+    let mut folds = families.iter().flat_map(|f| f.folds.iter().map(move |x| (f, x)));
+    match folds.find(|(_, fold)| fold.train.is_empty()) {
+        None => Ok(()),
+        Some((fam, fold)) => Err(ProbeError::Invalid(format!(
+            "validation fold {} of the {} family holds out every training sentence (a merged \
+             fold holds out all its members' sentences): merge the {} family into more folds \
+             (0 = one fold each)",
+            fold.name, fam.name, fam.name
+        ))),
     }
 }
 
@@ -303,6 +350,7 @@ pub fn validate_families(
             "validation needs at least one fold and one learning rate".into(),
         ));
     }
+    check_trainable(families)?;
     // reports[family][lr][fold]
     let mut reports: Vec<Vec<Vec<Report>>> = Vec::new();
     for fam in families.iter().filter(|f| !f.folds.is_empty()) {
@@ -427,6 +475,45 @@ mod tests {
         let alone = folds.iter().find(|f| f.name.contains("NW corner")).unwrap();
         assert_eq!(alone.val.len(), 11);
         assert!(folds.iter().all(|f| !f.name.contains("north east corner")));
+    }
+
+    #[test]
+    fn word_folds_hide_each_location_word_from_training() {
+        let cat = Catalogue::builtin();
+        let folds = leave_one_word_out(&cat);
+        let names: Vec<&str> = folds.iter().map(|f| f.name.as_str()).collect();
+        // The 16 words of the 36 training phrases: 4 compass words, 6 other direction
+        // words (top, bottom, upper, lower, left, right), 4 abbreviations, 2 kinds of place.
+        assert_eq!(folds.len(), 16, "{names:?}");
+        let words = |i: usize| -> Vec<String> {
+            cat.train()[i]
+                .command
+                .split(|c: char| !c.is_alphanumeric())
+                .map(str::to_lowercase)
+                .collect()
+        };
+        for f in &folds {
+            let w = f.name.trim_start_matches("word \"").trim_end_matches('"');
+            assert_eq!(f.train.len() + f.val.len(), 396, "{}", f.name);
+            assert!(f.val.iter().all(|&i| words(i).iter().any(|x| x == w)), "{}", f.name);
+            assert!(f.train.iter().all(|&i| !words(i).iter().any(|x| x == w)), "{}", f.name);
+        }
+        let held = |w: &str| folds.iter().find(|f| f.name == format!("word \"{w}\"")).unwrap();
+        // 10 edge phrases and 26 corner phrases, 11 templates each; "north" in three
+        // phrases ("north east corner" is test-only); "ne" in one.
+        let sizes: Vec<usize> =
+            ["edge", "corner", "north", "ne"].iter().map(|w| held(w).val.len()).collect();
+        assert_eq!(sizes, [110, 286, 33, 11]);
+        let bench = family(&cat, FamilyKind::Word, 4);
+        assert_eq!((bench.name.as_str(), bench.folds.len()), ("word", 4));
+        assert!(check_trainable(&[bench]).is_ok());
+        // Two groups: one holds "corner" and "edge" together, so nothing is left to train on.
+        let two = family(&cat, FamilyKind::Word, 2);
+        let e = check_trainable(&[two]).unwrap_err().to_string();
+        assert!(
+            e.contains("holds out every training sentence") && e.contains("word family"),
+            "{e}"
+        );
     }
 
     #[test]

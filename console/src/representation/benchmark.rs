@@ -52,6 +52,9 @@ pub struct BenchmarkConfig {
     /// The cross family's folds (at least 2; template and location groups paired).
     #[serde(default = "three")]
     pub cross_folds: usize,
+    /// Leave-one-word-out folds merged into this many (0 = one per location word).
+    #[serde(default)]
+    pub word_folds: usize,
     /// Paraphrase file (TSV, relative to the variants file), reported only.
     #[serde(default)]
     pub paraphrases: Option<PathBuf>,
@@ -84,6 +87,7 @@ impl BenchmarkConfig {
             FamilyKind::Template => self.template_folds,
             FamilyKind::Location => self.location_folds,
             FamilyKind::Cross => self.cross_folds,
+            FamilyKind::Word => self.word_folds,
         };
         self.families.iter().map(|&k| family(cat, k, groups(k))).collect()
     }
@@ -96,7 +100,7 @@ impl BenchmarkConfig {
         if self.seeds == 0 || self.lrs.is_empty() || self.max_epochs == 0 {
             Some("[benchmark] needs seeds >= 1, lrs and max_epochs".into())
         } else if self.families.is_empty() || kinds.len() != self.families.len() {
-            Some("[benchmark] families must name each of \"template\", \"location\", \"cross\" at most once, at least one".into())
+            Some("[benchmark] families must name each of \"template\", \"location\", \"cross\", \"word\" at most once, at least one".into())
         } else if self.families.contains(&FamilyKind::Cross) && self.cross_folds < MIN_CROSS_FOLDS {
             Some(format!(
                 "[benchmark] cross_folds must be >= {MIN_CROSS_FOLDS} (one fold would leave nothing to train on)"
@@ -118,6 +122,7 @@ impl Default for BenchmarkConfig {
             location_folds: 0,
             families: default_families(),
             cross_folds: 3,
+            word_folds: 0,
             paraphrases: None,
             calibrate: false,
         }
@@ -378,6 +383,13 @@ mod tests {
         let default = BenchmarkConfig::default().fold_families(&Catalogue::builtin());
         let names: Vec<&str> = default.iter().map(|f| f.name.as_str()).collect();
         assert_eq!(names, ["template", "location"]);
+        let f = load_benchmark("families = [\"word\", \"template\"]\nword_folds = 5").unwrap();
+        let fams = f.benchmark.fold_families(&Catalogue::builtin());
+        let shape: Vec<(&str, usize)> =
+            fams.iter().map(|f| (f.name.as_str(), f.folds.len())).collect();
+        assert_eq!(shape, [("word", 5), ("template", 11)]);
+        let f = load_benchmark("families = [\"word\"]").unwrap();
+        assert_eq!(f.benchmark.fold_families(&Catalogue::builtin())[0].folds.len(), 16);
     }
 
     #[test]
@@ -385,6 +397,7 @@ mod tests {
         for (table, says) in [
             ("families = []", "at most once, at least one"),
             ("families = [\"cross\", \"cross\"]", "at most once"),
+            ("families = [\"word\", \"word\"]", "\"word\" at most once"),
             ("families = [\"cross\"]\ncross_folds = 1", "cross_folds must be >= 2"),
             ("families = [\"crosses\"]", "unknown variant"),
             ("seeds = 0", "seeds >= 1"),
