@@ -81,7 +81,7 @@ fn probe_reports_scores_a_task_file_and_saves() {
 }
 
 #[test]
-fn probe_validates_on_three_families_and_calibrates_its_flag() {
+fn probe_validates_on_four_families_and_calibrates_its_flag() {
     let cache = tempfile::tempdir().unwrap();
     let tsv = task_file(cache.path());
     let args = [
@@ -97,6 +97,8 @@ fn probe_validates_on_three_families_and_calibrates_its_flag() {
         "1e-3,3e-3",
         "--cross-folds",
         "2",
+        "--word-folds",
+        "3",
         "--calibrate",
         "--calibrate-folds",
         "2",
@@ -106,11 +108,12 @@ fn probe_validates_on_three_families_and_calibrates_its_flag() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let v = &r["validation"];
-    // 11 templates, 25 locations (a phrase with its reorderings), 2 cross folds.
-    assert_eq!(v["folds"].as_array().unwrap().len(), 11 + 25 + 2);
+    // 11 templates, 25 locations (a phrase with its reorderings), 2 cross folds, the 16
+    // location words in 3 folds.
+    assert_eq!(v["folds"].as_array().unwrap().len(), 11 + 25 + 2 + 3);
     let fams: Vec<&str> =
         v["best_per_family"].as_array().unwrap().iter().map(|f| f[0].as_str().unwrap()).collect();
-    assert_eq!(fams, ["template", "location", "cross"]);
+    assert_eq!(fams, ["template", "location", "cross", "word"]);
     assert_eq!(v["curves"].as_array().unwrap().len(), 2, "one curve per lr");
     // The run trains with what validation chose.
     assert_eq!(r["lr"], v["best_lr"]);
@@ -122,13 +125,14 @@ fn probe_validates_on_three_families_and_calibrates_its_flag() {
         .iter()
         .map(|f| f[1].as_f64().unwrap())
         .sum::<f64>()
-        / 3.0;
+        / 4.0;
     assert!((best - mean).abs() < 1e-9, "the score is the mean over families: {best} vs {mean}");
     // Calibration: every held-out sentence of the merged folds (2 + 2 families' folds hold
-    // out each training task once; the cross folds hold out their crossings) is counted.
+    // out each training task once; the cross folds hold out their crossings; the word folds
+    // each task at least once, a task with words in two groups twice) is counted.
     let c = &r["calibration"]["validation"];
     let counted = c["bad"].as_u64().unwrap() + c["good"].as_u64().unwrap();
-    assert!(counted > 2 * 396 && counted < 3 * 396, "{c}");
+    assert!(counted > 3 * 396 && counted < 6 * 396, "{c}");
     assert!(r["calibration"]["threshold_m"].as_f64().unwrap() > 0.0);
     let flags = r["flags"].as_array().unwrap();
     let total =
@@ -137,6 +141,10 @@ fn probe_validates_on_three_families_and_calibrates_its_flag() {
     let bad = run(cache.path(), &["probe", "--validate", "--cross-folds", "1", "--epochs", "1"]);
     let e = String::from_utf8_lossy(&bad.stderr);
     assert!(!bad.status.success() && e.contains("--cross-folds 1"), "{e}");
+    // Two word folds: one holds "corner" and "edge", so every sentence.
+    let bad = run(cache.path(), &["probe", "--validate", "--word-folds", "2", "--epochs", "1"]);
+    let e = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && e.contains("holds out every training sentence"), "{e}");
 }
 
 #[test]

@@ -68,6 +68,11 @@ pub struct Args {
     /// out together, scored on their crossings) in this many folds (>= 2; 0 = not used).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub cross_folds: usize,
+    /// With --validate and --calibrate, also the word family (every sentence with one word of
+    /// the location phrases held out), its 16 folds merged into N (16 or more: one per word;
+    /// too few can hold out every sentence, which is refused).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub word_folds: Option<u64>,
     /// Flag sentences whose ensemble spread exceeds this many metres (instead of --calibrate).
     #[arg(long, value_name = "M")]
     pub flag_spread: Option<f64>,
@@ -154,7 +159,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     let train = GoalData { dim, x: &splits[0].x, goals: &train_goals };
     let mut settings = ProbeSettings { lr: args.lr, epochs: args.epochs, ..Default::default() };
     let validation = if args.validate {
-        let families = with_cross(fold_families(&cat, 0, 0), &cat, args.cross_folds);
+        let families = with_extra(fold_families(&cat, 0, 0), &cat, args);
         let v = validate_families(&lib, &settings, &args.lrs, &families, 0, &mut |f| {
             Ok(plain_fold_data(train, f))
         })?;
@@ -184,7 +189,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let calibration = if args.calibrate {
         let merged = fold_families(&cat, args.calibrate_folds, args.calibrate_folds);
-        let families = with_cross(merged, &cat, args.cross_folds);
+        let families = with_extra(merged, &cat, args);
         Some(calibrate(&lib, &settings, &seeds, &families, &mut |f| Ok(plain_fold_data(train, f)))?)
     } else {
         None
@@ -225,10 +230,14 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     super::print_report(args.json, &report, print_text)
 }
 
-/// `families` plus the cross family in `folds` folds (0: none).
-fn with_cross(mut families: Vec<FoldFamily>, cat: &Catalogue, folds: usize) -> Vec<FoldFamily> {
-    if folds > 0 {
-        families.push(family(cat, FamilyKind::Cross, folds));
+/// `families` plus the cross family (`--cross-folds`, 0: none) and the word family
+/// (`--word-folds`).
+fn with_extra(mut families: Vec<FoldFamily>, cat: &Catalogue, args: &Args) -> Vec<FoldFamily> {
+    if args.cross_folds > 0 {
+        families.push(family(cat, FamilyKind::Cross, args.cross_folds));
+    }
+    if let Some(n) = args.word_folds {
+        families.push(family(cat, FamilyKind::Word, usize::try_from(n).unwrap_or(usize::MAX)));
     }
     families
 }
