@@ -127,6 +127,14 @@ fn probe_validates_on_four_families_and_calibrates_its_flag() {
         .sum::<f64>()
         / 4.0;
     assert!((best - mean).abs() < 1e-9, "the score is the mean over families: {best} vs {mean}");
+    // Per fold, in fold order; a family's score is the mean of its folds' (the last 3: words).
+    let per_fold = v["best_per_fold"].as_array().unwrap();
+    let names: Vec<&serde_json::Value> = per_fold.iter().map(|f| &f[0]).collect();
+    assert_eq!(names, v["folds"].as_array().unwrap().iter().collect::<Vec<_>>());
+    let words: f64 = per_fold[38..].iter().map(|f| f[1].as_f64().unwrap()).sum::<f64>() / 3.0;
+    let word_family = v["best_per_family"][3][1].as_f64().unwrap();
+    assert!((words - word_family).abs() < 1e-9, "{words} vs {word_family}");
+    assert!(per_fold[38][0].as_str().unwrap().starts_with("word \""), "{}", per_fold[38][0]);
     // Calibration: every held-out sentence of the merged folds (2 + 2 families' folds hold
     // out each training task once; the cross folds hold out their crossings; the word folds
     // each task at least once, a task with words in two groups twice) is counted.

@@ -282,6 +282,9 @@ pub struct Validation {
     pub best_val_m: f64,
     /// Each family's mean fold error at the best point, `(family, metres)`.
     pub best_per_family: Vec<(String, f64)>,
+    /// Each fold's error at the best point, `(fold, metres)`, in `folds` order: which
+    /// template, phrase or word a representation fails on.
+    pub best_per_fold: Vec<(String, f64)>,
 }
 
 #[derive(Deserialize)]
@@ -390,6 +393,14 @@ pub fn validate_families(
         .min_by(|a, b| curves[a.0].val_mean_m[a.1].total_cmp(&curves[b.0].val_mean_m[b.1]))
         .ok_or_else(|| ProbeError::Invalid("no validation samples".into()))?;
     let best = &curves[ci];
+    let best_per_fold = names
+        .iter()
+        .zip(&reports)
+        .flat_map(|(fam, r)| fam.folds.iter().zip(&r[ci]))
+        .map(|(fold, rep)| {
+            (fold.name.clone(), rep.val_mean_dist.get(k).copied().unwrap_or(f64::NAN))
+        })
+        .collect();
     Ok(Validation {
         folds: names.iter().flat_map(|f| f.folds.iter().map(|x| x.name.clone())).collect(),
         best_lr: best.lr,
@@ -400,6 +411,7 @@ pub fn validate_families(
             .iter()
             .map(|f| (f.family.clone(), f.val_mean_m[k]))
             .collect(),
+        best_per_fold,
         curves,
     })
 }
