@@ -198,9 +198,9 @@ pub fn check_trainable(families: &[FoldFamily]) -> Result<(), ProbeError> {
         None => Ok(()),
         Some((fam, fold)) => Err(ProbeError::Invalid(format!(
             "validation fold {} of the {} family holds out every training sentence (a merged \
-             fold holds out all its members' sentences): merge the {} family into more folds \
-             (0 = one fold each)",
-            fold.name, fam.name, fam.name
+             fold holds out all its members' sentences): merge the {} family into more folds, \
+             up to one fold per {}",
+            fold.name, fam.name, fam.name, fam.name
         ))),
     }
 }
