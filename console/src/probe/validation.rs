@@ -93,7 +93,8 @@ pub fn leave_one_location_out(cat: &Catalogue) -> Vec<Fold> {
 /// "top" still in training; "edge" with only corners left). The other families hold out a
 /// phrase or a template, but every direction word stays in training; an operator's own
 /// words ("side", "northern") are the case this family measures. Folds overlap (a sentence
-/// has several words), so each word's fold is scored on its own.
+/// has several words), so each word's fold is scored on its own. A word in every training
+/// phrase (a catalogue of corners only) would leave nothing to train on and gets no fold.
 pub fn leave_one_word_out(cat: &Catalogue) -> Vec<Fold> {
     let origins = cat.train_origins();
     let phrase_words: Vec<Vec<String>> =
@@ -107,6 +108,7 @@ pub fn leave_one_word_out(cat: &Catalogue) -> Vec<Fold> {
                 (0..origins.len()).partition(|&i| phrase_words[origins[i].location].contains(w));
             Fold { name: format!("word \"{w}\""), train, val }
         })
+        .filter(|f| !f.train.is_empty())
         .collect()
 }
 
@@ -526,6 +528,27 @@ mod tests {
             e.contains("holds out every training sentence") && e.contains("word family"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_word_in_every_phrase_gets_no_fold() {
+        let dir = tempfile::tempdir().unwrap();
+        let tasks = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/tasks");
+        for entry in std::fs::read_dir(tasks).unwrap() {
+            let p = entry.unwrap().path();
+            std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+        }
+        let write = |f: &str, t: &str| std::fs::write(dir.path().join(f), t).unwrap();
+        write("locations.tsv", "north west corner\t1\t-1\nsouth east corner\t-1\t1\n");
+        write(
+            "train.txt",
+            "Agent, reach the north west corner\nAgent, reach the south east corner\n",
+        );
+        write("test.txt", "# none\n");
+        let cat = Catalogue::from_dir(dir.path()).unwrap();
+        let names: Vec<String> = leave_one_word_out(&cat).into_iter().map(|f| f.name).collect();
+        assert_eq!(names, ["word \"east\"", "word \"north\"", "word \"south\"", "word \"west\""]);
+        assert!(check_trainable(&[family(&cat, FamilyKind::Word, 0)]).is_ok());
     }
 
     #[test]
