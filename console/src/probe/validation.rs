@@ -532,19 +532,14 @@ mod tests {
 
     #[test]
     fn a_word_in_every_phrase_gets_no_fold() {
-        let dir = tempfile::tempdir().unwrap();
-        let tasks = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/tasks");
-        for entry in std::fs::read_dir(tasks).unwrap() {
-            let p = entry.unwrap().path();
-            std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
-        }
-        let write = |f: &str, t: &str| std::fs::write(dir.path().join(f), t).unwrap();
-        write("locations.tsv", "north west corner\t1\t-1\nsouth east corner\t-1\t1\n");
-        write(
-            "train.txt",
-            "Agent, reach the north west corner\nAgent, reach the south east corner\n",
-        );
-        write("test.txt", "# none\n");
+        let dir = crate::tasks::tests::catalogue_dir_with(&[
+            ("locations.tsv", "north west corner\t1\t-1\nsouth east corner\t-1\t1\n"),
+            (
+                "train.txt",
+                "Agent, reach the north west corner\nAgent, reach the south east corner\n",
+            ),
+            ("test.txt", "# none\n"),
+        ]);
         let cat = Catalogue::from_dir(dir.path()).unwrap();
         let names: Vec<String> = leave_one_word_out(&cat).into_iter().map(|f| f.name).collect();
         assert_eq!(names, ["word \"east\"", "word \"north\"", "word \"south\"", "word \"west\""]);

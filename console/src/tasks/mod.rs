@@ -293,4 +293,4 @@ fn check_disjoint(
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

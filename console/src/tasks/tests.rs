@@ -6,17 +6,25 @@ fn configs_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/tasks")
 }
 
-/// A copy of the default catalogue in a temp dir, with one file replaced.
-fn catalogue_with(
-    file: &str,
-    text: &str,
-) -> (tempfile::TempDir, Result<Catalogue, CatalogueError>) {
+/// A copy of the default catalogue in a temp dir, with `files` (name, text) replaced.
+pub(crate) fn catalogue_dir_with(files: &[(&str, &str)]) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     for entry in std::fs::read_dir(configs_dir()).unwrap() {
         let p = entry.unwrap().path();
         std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
     }
-    std::fs::write(dir.path().join(file), text).unwrap();
+    for (file, text) in files {
+        std::fs::write(dir.path().join(file), text).unwrap();
+    }
+    dir
+}
+
+/// A copy of the default catalogue in a temp dir, with one file replaced.
+fn catalogue_with(
+    file: &str,
+    text: &str,
+) -> (tempfile::TempDir, Result<Catalogue, CatalogueError>) {
+    let dir = catalogue_dir_with(&[(file, text)]);
     let cat = Catalogue::from_dir(dir.path());
     (dir, cat)
 }
