@@ -9,6 +9,7 @@ pub mod dataset;
 pub mod embedding;
 pub mod evaluation;
 pub mod files;
+pub mod operator;
 pub mod plugins;
 pub mod probe;
 pub mod progress;

@@ -19,6 +19,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Command robots in plain language: the TUI, or --script FILE headless.
+    Console(commands::console::Args),
     /// List the plugins on the search path: name, kind, versions, path, or why refused.
     Plugins(commands::plugins::Args),
     /// Print sentence embeddings.
@@ -53,6 +55,7 @@ fn main() -> std::process::ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     let registry = || Registry::scan(&cli.plugin_path);
     match &cli.command {
+        Command::Console(a) => commands::console::run(a, &registry()),
         Command::Plugins(a) => {
             commands::plugins::run(a, &registry(), &mut std::io::stdout().lock())
         }

@@ -7,103 +7,12 @@
 //! MiniLM model that `scripts/setup` installs.
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Command;
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_murmur");
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn require_plugins() {
-    let dir = Path::new(BIN).parent().expect("binary dir");
-    for lib in [
-        "murmur_policy_model",
-        "murmur_encoder",
-        "murmur_objective_soft_q",
-        "murmur_objective_mean_q",
-    ] {
-        let p = dir.join(format!("lib{lib}.so"));
-        assert!(
-            p.is_file(),
-            "{} is missing: build the plugins first (cargo build -p murmur-policy-model -p murmur-encoder -p murmur-objective-soft-q -p murmur-objective-mean-q)",
-            p.display()
-        );
-    }
-}
-
-fn murmur(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run murmur")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = murmur(args);
-    assert!(
-        out.status.success(),
-        "murmur {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).to_string()
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = murmur(args);
-    assert!(!out.status.success(), "murmur {args:?} should have failed");
-    String::from_utf8_lossy(&out.stderr).to_string()
-}
-
-fn collect(dir: &Path, minutes: &str) -> PathBuf {
-    let data = dir.join("data.csv");
-    ok(&["collect", "--out", data.to_str().unwrap(), "--minutes", minutes, "--seed", "0"]);
-    data
-}
-
-/// `text` with the first `key = ...` line set to `key = value` (the key must be there).
-fn set(text: &str, key: &str, value: &str) -> String {
-    let prefix = format!("{key} = ");
-    let at = text.lines().position(|l| l.starts_with(&prefix)).unwrap_or_else(|| {
-        panic!("configs/ci.toml has no `{key} = ` line");
-    });
-    let lines: Vec<String> = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| if i == at { format!("{prefix}{value}") } else { l.to_string() })
-        .collect();
-    lines.join("\n") + "\n"
-}
-
-/// configs/ci.toml with `changes` applied, written into `dir/name`.
-fn ci_config(dir: &Path, name: &str, changes: &[(&str, &str)]) -> PathBuf {
-    let mut text = std::fs::read_to_string(repo().join("configs/ci.toml")).unwrap();
-    for (k, v) in changes {
-        text = set(&text, k, v);
-    }
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-/// configs/ci.toml, shrunk for the mechanics tests (learning is not the point there).
-fn tiny_config(dir: &Path, updates: u64) -> PathBuf {
-    let updates = updates.to_string();
-    ci_config(
-        dir,
-        "tiny.toml",
-        &[
-            ("hidden", "32"),
-            ("size", "16"),
-            ("updates", &updates),
-            ("decay_until", "0"),
-            ("checkpoint_every", "100"),
-            ("eval_every", "0"),
-            ("episodes", "2"),
-            ("log_every", "10"),
-        ],
-    )
-}
+mod common;
+use common::*;
 
 fn records(run: &Path) -> Vec<serde_json::Value> {
     std::fs::read_to_string(run.join("metrics.jsonl"))
@@ -111,10 +20,6 @@ fn records(run: &Path) -> Vec<serde_json::Value> {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 /// Success rate and final distance on train tasks, 3 agents, 20 episodes (robot model).
@@ -190,6 +95,70 @@ fn collect_train_eval_learns_the_ci_target() {
     ]);
     eprintln!("{out}");
     assert!(out.contains("mine"), "{out}");
+    console_drives_the_fleet(dir.path(), &run);
+}
+
+/// The trained policy through the operator console (the session the TUI drives): the robots
+/// reach their goals, simulated and over Zenoh (murmur-bridge's simulated Freyja robots on
+/// real DDS, murmur-bridge between DDS and Zenoh, the console on a Zenoh session).
+fn console_drives_the_fleet(dir: &Path, run: &Path) {
+    // The demo's script (scripts/demo runs it): three training sentences, distinct goals.
+    let script = std::fs::read_to_string(repo().join("configs/console/demo.txt")).unwrap();
+    let (success, r, err) = console(run, &script, &[]);
+    assert!(success, "{err}\n{r}");
+    for i in 0..3 {
+        assert!(final_distance(&r, i) < 0.4, "simulated robot {} ended off its goal:\n{r}", i + 1);
+    }
+    // DDS domain and Zenoh port of this test (bridge/tests use domains 28-39, ports 17628-17640;
+    // tests/tests/collect_bridge.rs 40 and 17641).
+    let bridge = Path::new(BIN).parent().unwrap().join("murmur-bridge");
+    assert!(bridge.is_file(), "{} is missing: build the workspace first", bridge.display());
+    let _sim = Proc::spawn(&bridge, &["sim", "--robots", "3", "--domain", "41"]);
+    let cfg = dir.join("bridge.toml");
+    let text = "[ros]\ndomain_id = 41\ndiscovery_interval = 0.2\n\n[zenoh]\nlisten = [\"tcp/127.0.0.1:17642\"]\n\n[status]\ninterval = 0.0\n";
+    std::fs::write(&cfg, text).unwrap();
+    let _relay = Proc::spawn(&bridge, &["run", "--config", s(&cfg)]);
+    let zenoh = [
+        "--fleet",
+        "zenoh",
+        "--connect",
+        "tcp/127.0.0.1:17642",
+        "--robots",
+        "3",
+        "--wait-robots",
+        "30",
+    ];
+    let (success, r, err) = console(run, &script, &zenoh);
+    assert!(success, "{err}\n{r}");
+    let names: Vec<&str> =
+        r["robots"].as_array().unwrap().iter().map(|x| x["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["robomaster_1", "robomaster_2", "robomaster_3"]);
+    for i in 0..3 {
+        assert!(final_distance(&r, i) < 0.5, "robot {} over Zenoh ended off its goal:\n{r}", i + 1);
+    }
+}
+
+/// A child process killed on drop.
+struct Proc(std::process::Child);
+
+impl Proc {
+    fn spawn(bin: &Path, args: &[&str]) -> Self {
+        let child = Command::new(bin)
+            .args(args)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        Self(child)
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
 }
 
 #[test]

@@ -76,7 +76,10 @@ pub fn run(args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<
     let mut link: Box<dyn RobotLink> = match args.source {
         Source::Sim => Box::new(SimLink::new(cfg.clone(), args.seed)?),
         Source::Bridge => {
-            let mut opts = BridgeOptions::new(fleet_config(args)?, &args.robot);
+            let mut opts = BridgeOptions::new(
+                fleet_config(args.fleet_config.as_deref(), &args.connect)?,
+                &args.robot,
+            );
             opts.first_state_timeout = std::time::Duration::from_secs_f64(args.wait_state.max(0.0));
             Box::new(BridgeLink::open(opts)?)
         }
@@ -120,9 +123,13 @@ pub fn run(args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<
     Ok(())
 }
 
-/// The fleet settings for `--source bridge`: the file's, with `--connect` on top.
-fn fleet_config(args: &Args) -> anyhow::Result<murmur_bridge::FleetConfig> {
-    let mut cfg = match &args.fleet_config {
+/// Fleet settings: `file`'s (TOML, see docs/bridge.md), else the defaults, with `connect`
+/// endpoints on top when given (`murmur collect --source bridge`, `murmur console --fleet zenoh`).
+pub(crate) fn fleet_config(
+    file: Option<&std::path::Path>,
+    connect: &[String],
+) -> anyhow::Result<murmur_bridge::FleetConfig> {
+    let mut cfg = match file {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| anyhow::anyhow!("fleet config {}: {e}", path.display()))?;
@@ -131,8 +138,8 @@ fn fleet_config(args: &Args) -> anyhow::Result<murmur_bridge::FleetConfig> {
         }
         None => murmur_bridge::FleetConfig::default(),
     };
-    if !args.connect.is_empty() {
-        cfg.zenoh.connect = Some(args.connect.clone());
+    if !connect.is_empty() {
+        cfg.zenoh.connect = Some(connect.to_vec());
     }
     Ok(cfg)
 }

@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod cache;
 pub mod collect;
+pub mod console;
 pub mod embed;
 pub mod eval;
 pub mod plugins;

@@ -30,7 +30,20 @@ impl QPolicy for ModelPolicy<'_> {
         agents: usize,
         out: &mut [f32],
     ) -> anyhow::Result<()> {
-        Ok(self.0.q_values(obs, tasks, 1, agents, out)?)
+        QPolicy::q_values(self.0, obs, tasks, agents, out)
+    }
+}
+
+/// An owned instance (the operator console keeps its policy for the whole session).
+impl QPolicy for ModelInstance {
+    fn q_values(
+        &mut self,
+        obs: &[f32],
+        tasks: &[f32],
+        agents: usize,
+        out: &mut [f32],
+    ) -> anyhow::Result<()> {
+        Ok(ModelInstance::q_values(self, obs, tasks, 1, agents, out)?)
     }
 }
 

@@ -1,0 +1,196 @@
+//! The control loop's core: which robot has which task, the e-stop, and one policy step for
+//! every robot that has a task and a fresh state. Everything else is commanded to stand
+//! still, so a robot never keeps an old velocity because the console lost track of it.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::fleet::State;
+use super::understanding::Understood;
+use crate::actions;
+use crate::evaluation::{boltzmann, QPolicy};
+
+/// A robot's task.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assignment {
+    /// What the operator typed after the address.
+    pub instruction: String,
+    /// What it was understood as.
+    pub understood: Understood,
+}
+
+/// Why a control request was refused (nothing changed).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ControlError {
+    /// Tasks are refused while the e-stop is engaged.
+    #[error(
+        "the e-stop is engaged: type `release` first (robots stay stopped until given a task)"
+    )]
+    EStopped,
+}
+
+/// Tasks per robot and the e-stop.
+#[derive(Debug)]
+pub struct Controller {
+    tasks: Vec<Option<Assignment>>,
+    estop: bool,
+    tau: f64,
+    rng: ChaCha8Rng,
+}
+
+impl Controller {
+    /// `n` idle robots, acting with Boltzmann temperature `tau` (seeded).
+    pub fn new(n: usize, tau: f64, seed: u64) -> Self {
+        Self { tasks: vec![None; n], estop: false, tau, rng: ChaCha8Rng::seed_from_u64(seed) }
+    }
+
+    /// Give robots `idx` (0-based, in range) the task `a`.
+    pub fn assign(&mut self, idx: &[usize], a: &Assignment) -> Result<(), ControlError> {
+        if self.estop {
+            return Err(ControlError::EStopped);
+        }
+        for &i in idx {
+            if let Some(t) = self.tasks.get_mut(i) {
+                *t = Some(a.clone());
+            }
+        }
+        Ok(())
+    }
+
+    /// Drop the tasks of robots `idx` (they stand still).
+    pub fn stop(&mut self, idx: &[usize]) {
+        for &i in idx {
+            if let Some(t) = self.tasks.get_mut(i) {
+                *t = None;
+            }
+        }
+    }
+
+    /// Engage the e-stop: every task dropped, tasks refused until [`Self::release`].
+    pub fn estop(&mut self) {
+        self.estop = true;
+        self.tasks.iter_mut().for_each(|t| *t = None);
+    }
+
+    /// Release the e-stop (robots stay idle).
+    pub fn release(&mut self) {
+        self.estop = false;
+    }
+
+    /// Whether the e-stop is engaged.
+    pub fn engaged(&self) -> bool {
+        self.estop
+    }
+
+    /// Robot `i`'s task.
+    pub fn task(&self, i: usize) -> Option<&Assignment> {
+        self.tasks.get(i).and_then(Option::as_ref)
+    }
+
+    /// One velocity per robot: a policy action for each robot with a task and a state, zero
+    /// for the rest. The policy sees only the robots it is moving (the others stand still).
+    pub fn decide(
+        &mut self,
+        states: &[Option<State>],
+        policy: &mut dyn QPolicy,
+    ) -> anyhow::Result<Vec<[f64; 2]>> {
+        let mut out = vec![[0.0; 2]; self.tasks.len()];
+        if self.estop {
+            return Ok(out);
+        }
+        let active: Vec<(usize, State, &[f32])> = self
+            .tasks
+            .iter()
+            .zip(states)
+            .enumerate()
+            .filter_map(|(i, (t, s))| Some((i, (*s)?, t.as_ref()?.understood.vector.as_slice())))
+            .collect();
+        if active.is_empty() {
+            return Ok(out);
+        }
+        let obs: Vec<f32> = active.iter().flat_map(|(_, s, _)| s.map(|x| x as f32)).collect();
+        let tasks: Vec<f32> = active.iter().flat_map(|(_, _, v)| v.iter().copied()).collect();
+        let mut q = vec![0.0f32; active.len() * actions::COUNT];
+        policy.q_values(&obs, &tasks, active.len(), &mut q)?;
+        for ((i, _, _), row) in active.iter().zip(q.chunks(actions::COUNT)) {
+            let a = boltzmann(row, self.tau, &mut self.rng);
+            out[*i] = actions::velocity(a).unwrap_or([0.0; 2]);
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::operator::understanding::Basis;
+
+    /// Prefers the action towards the goal written in the task vector (for the mechanics
+    /// only: the real policy is tested end to end).
+    struct Towards;
+
+    impl QPolicy for Towards {
+        fn q_values(
+            &mut self,
+            obs: &[f32],
+            tasks: &[f32],
+            n: usize,
+            out: &mut [f32],
+        ) -> anyhow::Result<()> {
+            for i in 0..n {
+                let d = [tasks[2 * i] - obs[4 * i], tasks[2 * i + 1] - obs[4 * i + 1]];
+                for a in 0..actions::COUNT {
+                    let v = actions::velocity(a).unwrap();
+                    out[i * actions::COUNT + a] = (v[0] as f32) * d[0] + (v[1] as f32) * d[1];
+                }
+            }
+            Ok(())
+        }
+    }
+
+    fn task(goal: [f32; 2]) -> Assignment {
+        Assignment {
+            instruction: "go".into(),
+            understood: Understood {
+                sentence: "Agent, go".into(),
+                vector: goal.to_vec(),
+                goal: [f64::from(goal[0]), f64::from(goal[1])],
+                basis: Basis::Decoded { spread: 0.0 },
+                unsure: None,
+            },
+        }
+    }
+
+    #[test]
+    fn only_robots_with_a_task_and_a_state_move() {
+        let mut c = Controller::new(3, 0.0, 0);
+        c.assign(&[0], &task([1.0, 0.0])).unwrap();
+        c.assign(&[2], &task([0.0, -1.0])).unwrap();
+        let states = [Some([0.0; 4]), Some([0.0; 4]), Some([0.0; 4])];
+        let v = c.decide(&states, &mut Towards).unwrap();
+        assert_eq!(v[0], actions::velocity(1).unwrap(), "north");
+        assert_eq!(v[1], [0.0; 2], "no task");
+        assert_eq!(v[2], actions::velocity(7).unwrap(), "west");
+        // A robot without a fresh state is held.
+        let v = c.decide(&[None, Some([0.0; 4]), Some([0.0; 4])], &mut Towards).unwrap();
+        assert_eq!(v[0], [0.0; 2]);
+        c.stop(&[2]);
+        assert!(c.task(2).is_none());
+        assert_eq!(c.decide(&states, &mut Towards).unwrap()[2], [0.0; 2]);
+    }
+
+    #[test]
+    fn the_estop_stops_everything_and_refuses_tasks_until_released() {
+        let mut c = Controller::new(2, 0.0, 0);
+        c.assign(&[0, 1], &task([1.0, 1.0])).unwrap();
+        c.estop();
+        let states = [Some([0.0; 4]), Some([0.0; 4])];
+        assert_eq!(c.decide(&states, &mut Towards).unwrap(), vec![[0.0; 2]; 2]);
+        assert_eq!(c.assign(&[0], &task([1.0, 0.0])), Err(ControlError::EStopped));
+        c.release();
+        assert!(c.task(0).is_none() && c.task(1).is_none(), "released robots stay idle");
+        assert_eq!(c.decide(&states, &mut Towards).unwrap(), vec![[0.0; 2]; 2]);
+        c.assign(&[1], &task([1.0, 0.0])).unwrap();
+        assert_ne!(c.decide(&states, &mut Towards).unwrap()[1], [0.0; 2]);
+    }
+}

@@ -1,0 +1,24 @@
+//! The operator console: the command language, what a sentence is understood as, the control
+//! loop over a fleet (simulated, or real over Zenoh), and the two front ends that drive one
+//! [`Session`]: the terminal UI and headless scripts.
+//!
+//! ```text
+//! typed line -> command::parse -> Interpreter (encoder, stage, standardisation) -> Understood
+//!            -> Controller (tasks, e-stop) -> policy (Boltzmann) -> Fleet::send, every tick
+//! ```
+
+pub mod command;
+pub mod control;
+pub mod fleet;
+pub mod journal;
+pub mod launch;
+pub mod script;
+pub mod session;
+pub mod ui;
+pub mod understanding;
+pub mod zenoh_fleet;
+
+pub use fleet::{Fleet, SimFleet};
+pub use session::{FleetView, Flow, Level, Note, Session, SessionSettings, Unsure};
+pub use understanding::{Interpreter, Understood};
+pub use zenoh_fleet::ZenohFleet;

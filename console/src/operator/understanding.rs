@@ -1,0 +1,191 @@
+//! What a typed sentence was understood as, before anything moves: the policy's task vector
+//! (the checkpoint's own encoder, representation stage and standardisation, as in training)
+//! and the goal it points at. With a stage whose output is a goal, that is the decoder
+//! ensemble's estimate and its spread, and a spread above the flag threshold makes the console
+//! ask first (docs/generalisation.md, "Confidence"). Without one it is the goal of the
+//! nearest training task, said so.
+
+use crate::batch::{TaskTable, TaskTransform};
+use crate::representation::Output;
+use crate::tasks::Task;
+use crate::training::TaskEncoder;
+
+/// How the goal shown to the operator was found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Basis {
+    /// Decoded by the stage's ensemble; `spread` is its members' disagreement, metres.
+    Decoded { spread: f64 },
+    /// The goal of the most similar training task (cosine of the policy's task vectors).
+    Nearest { task: String, cosine: f64 },
+}
+
+/// One sentence, understood.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Understood {
+    /// The sentence the encoder saw (the catalogue's prefix, then what was typed).
+    pub sentence: String,
+    /// The policy's task vector.
+    pub vector: Vec<f32>,
+    /// Where it points, `[north, east]` metres.
+    pub goal: [f64; 2],
+    /// How `goal` was found.
+    pub basis: Basis,
+    /// Why the console should ask before moving, if it should.
+    pub unsure: Option<String>,
+}
+
+impl Understood {
+    /// "(+1.10 N, -1.10 E) +- 0.04 m" or "(+1.10 N, -1.10 E) like \"...\"".
+    pub fn describe(&self) -> String {
+        let g = format!("({:+.2} N, {:+.2} E)", self.goal[0], self.goal[1]);
+        match &self.basis {
+            Basis::Decoded { spread } => format!("{g} +- {spread:.2} m"),
+            Basis::Nearest { task, cosine } => {
+                format!("{g}, as the training task \"{task}\" (cosine {cosine:.2})")
+            }
+        }
+    }
+}
+
+/// Turns sentences into [`Understood`] the way the checkpoint was trained.
+#[derive(Debug)]
+pub struct Interpreter {
+    encoder: TaskEncoder,
+    transform: TaskTransform,
+    prefix: String,
+    train: TaskTable,
+    train_commands: Vec<String>,
+    decodes: bool,
+    flag_spread: f64,
+    half: f64,
+}
+
+/// What an [`Interpreter`] is built from.
+#[derive(Debug)]
+pub struct InterpreterParts {
+    /// The checkpoint's encoder (and stage).
+    pub encoder: TaskEncoder,
+    /// Its standardisation.
+    pub transform: TaskTransform,
+    /// The catalogue's sentence prefix ("Agent, ").
+    pub prefix: String,
+    /// The training tasks, standardised, and their sentences.
+    pub train: TaskTable,
+    /// Their sentences.
+    pub train_commands: Vec<String>,
+    /// Ask first when the decoded spread exceeds this, metres.
+    pub flag_spread: f64,
+    /// Half the arena's side: a goal outside is refused.
+    pub arena_half: f64,
+}
+
+impl Interpreter {
+    /// Assemble one.
+    pub fn new(p: InterpreterParts) -> Self {
+        let decodes = p.encoder.stage().is_some_and(|s| s.config().output == Output::Goal);
+        Self {
+            encoder: p.encoder,
+            transform: p.transform,
+            prefix: p.prefix,
+            train: p.train,
+            train_commands: p.train_commands,
+            decodes,
+            flag_spread: p.flag_spread,
+            half: p.arena_half,
+        }
+    }
+
+    /// The flag threshold, metres.
+    pub fn flag_spread(&self) -> f64 {
+        self.flag_spread
+    }
+
+    /// Understand `instruction` (what followed the address).
+    pub fn understand(&mut self, instruction: &str) -> anyhow::Result<Understood> {
+        let sentence = format!("{}{}", self.prefix, instruction.trim());
+        let task = Task { command: sentence.clone(), goal: [0.0; 2] };
+        let (table, _) = self.encoder.table(std::slice::from_ref(&task))?;
+        let raw = table.vector(0).to_vec();
+        let mut vector = raw.clone();
+        self.transform.apply(&mut vector);
+        let (goal, basis) = if self.decodes && raw.len() >= 3 {
+            ([f64::from(raw[0]), f64::from(raw[1])], Basis::Decoded { spread: f64::from(raw[2]) })
+        } else {
+            self.nearest(&vector)
+        };
+        let unsure = self.doubt(goal, &basis);
+        Ok(Understood { sentence, vector, goal, basis, unsure })
+    }
+
+    fn doubt(&self, goal: [f64; 2], basis: &Basis) -> Option<String> {
+        if goal.iter().any(|g| !g.is_finite() || g.abs() > self.half) {
+            return Some(format!("the goal is outside the arena (+-{:.2} m)", self.half));
+        }
+        match basis {
+            Basis::Decoded { spread } if *spread > self.flag_spread => Some(format!(
+                "the decoders disagree by {spread:.2} m (more than {:.2} m): the sentence may not be understood",
+                self.flag_spread
+            )),
+            _ => None,
+        }
+    }
+
+    fn nearest(&self, v: &[f32]) -> ([f64; 2], Basis) {
+        let mut best = (0, f64::NEG_INFINITY);
+        for i in 0..self.train.len() {
+            let c = cosine(v, self.train.vector(i));
+            if c > best.1 {
+                best = (i, c);
+            }
+        }
+        let task = self.train_commands.get(best.0).cloned().unwrap_or_default();
+        let task = task.strip_prefix(&self.prefix).map_or(task.clone(), str::to_string);
+        let goal = self.train.goals.get(best.0).copied().unwrap_or([0.0; 2]);
+        (goal, Basis::Nearest { task, cosine: best.1 })
+    }
+}
+
+fn cosine(a: &[f32], b: &[f32]) -> f64 {
+    let (mut ab, mut aa, mut bb) = (0.0f64, 0.0f64, 0.0f64);
+    for (x, y) in a.iter().zip(b) {
+        let (x, y) = (f64::from(*x), f64::from(*y));
+        ab += x * y;
+        aa += x * x;
+        bb += y * y;
+    }
+    if aa == 0.0 || bb == 0.0 {
+        return 0.0;
+    }
+    ab / (aa.sqrt() * bb.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cosine_is_the_angle_and_zero_for_a_zero_vector() {
+        assert!((cosine(&[1.0, 0.0], &[2.0, 0.0]) - 1.0).abs() < 1e-12);
+        assert!(cosine(&[1.0, 0.0], &[0.0, 3.0]).abs() < 1e-12);
+        assert!((cosine(&[1.0, 1.0], &[-1.0, -1.0]) + 1.0).abs() < 1e-12);
+        assert_eq!(cosine(&[0.0, 0.0], &[1.0, 0.0]), 0.0);
+    }
+
+    #[test]
+    fn descriptions_say_how_the_goal_was_found() {
+        let mut u = Understood {
+            sentence: "Agent, go north".into(),
+            vector: vec![],
+            goal: [1.1, -1.1],
+            basis: Basis::Decoded { spread: 0.04 },
+            unsure: None,
+        };
+        assert_eq!(u.describe(), "(+1.10 N, -1.10 E) +- 0.04 m");
+        u.basis = Basis::Nearest { task: "reach the north edge".into(), cosine: 0.91 };
+        assert!(
+            u.describe().contains("\"reach the north edge\" (cosine 0.91)"),
+            "{}",
+            u.describe()
+        );
+    }
+}

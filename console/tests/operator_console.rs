@@ -1,0 +1,255 @@
+//! `murmur console --script`: the operator's session headless, with the real plugins and
+//! encoder on a small checkpoint. Bad lines are refused with what to type and change nothing;
+//! the e-stop stops everything and refuses tasks until released; a task moves only its robot.
+//! (That a trained policy brings robots to their goals, simulated and over Zenoh, is checked
+//! in pipeline_e2e.rs, which trains one.)
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
+
+mod common;
+use common::*;
+
+fn small_run(dir: &std::path::Path) -> std::path::PathBuf {
+    let data = collect(dir, "5");
+    let cfg = tiny_config(dir, 100);
+    let run = dir.join("run");
+    ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"]);
+    run
+}
+
+fn notes(report: &serde_json::Value, line: usize) -> Vec<(String, String)> {
+    report["lines"][line]["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| {
+            (n["level"].as_str().unwrap().to_string(), n["text"].as_str().unwrap().to_string())
+        })
+        .collect()
+}
+
+fn positions(report: &serde_json::Value, line: usize) -> Vec<[f64; 2]> {
+    report["lines"][line]["positions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect()
+}
+
+fn moved(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+#[test]
+fn bad_lines_are_refused_and_the_estop_holds_until_released() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let run = small_run(dir.path());
+    let script = "\
+wait 1
+robot 4, navigate to the NE corner
+navigate to the NE corner
+robot two, navigate to the NE corner
+wait 5
+estop
+robot 1, navigate to the NE corner
+wait 3
+release
+";
+    let (success, r, err) = console(&run, script, &[]);
+    assert!(!success, "refused lines make the exit status fail");
+    assert!(err.contains("4 script line(s) were refused"), "{err}");
+    assert_eq!(r["refused"], 4, "{r}");
+    let first = notes(&r, 1);
+    assert_eq!(first[0].0, "error");
+    assert!(first[0].1.contains("there is no robot 4: the fleet has 3"), "{first:?}");
+    assert!(
+        notes(&r, 2)[0].1.contains("say which robot: \"robot 2, navigate"),
+        "{:?}",
+        notes(&r, 2)
+    );
+    assert!(notes(&r, 3)[0].1.contains("\"two\" is not a robot number"));
+    assert!(notes(&r, 6)[0].1.contains("the e-stop is engaged"), "{:?}", notes(&r, 6));
+    // Nothing moved: no line was accepted, so every robot is where it started.
+    let start = positions(&r, 0);
+    let end = positions(&r, 8);
+    for (i, (a, b)) in start.iter().zip(&end).enumerate() {
+        assert!(moved(*a, *b) < 0.05, "robot {} moved {} m", i + 1, moved(*a, *b));
+    }
+    assert!(r["robots"].as_array().unwrap().iter().all(|x| x["task"].is_null()), "{r}");
+}
+
+#[test]
+fn a_task_moves_only_its_robot_and_stop_and_estop_stop_it() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let run = small_run(dir.path());
+    let script = "\
+robot 2, travel to the south west corner
+wait 6
+robot 2, stop
+wait 3
+all, travel to the south west corner
+wait 2
+estop
+wait 3
+";
+    let (success, r, err) = console(&run, script, &[]);
+    assert!(success, "{err}\n{r}");
+    assert_eq!(r["refused"], 0);
+    let said = notes(&r, 0);
+    assert!(said[0].1.starts_with("robot 2 \"travel to the south west corner\" -> ("), "{said:?}");
+    assert!(said[0].1.contains("as the training task"), "ci.toml has no goal stage: {said:?}");
+    assert!(
+        said[0].1.contains("(-1.10 N, -1.10 E)"),
+        "a training sentence is its own nearest task: {said:?}"
+    );
+    let (t0, t1) = (positions(&r, 0), positions(&r, 1));
+    assert!(
+        moved(t0[0], t1[0]) < 0.05 && moved(t0[2], t1[2]) < 0.05,
+        "only robot 2 moves: {t0:?} {t1:?}"
+    );
+    // After stop and after the e-stop the robots stand (within a short coast).
+    let (s0, s1) = (positions(&r, 2), positions(&r, 3));
+    assert!(moved(s0[1], s1[1]) < 0.1, "robot 2 kept going after stop: {s0:?} -> {s1:?}");
+    let (e0, e1) = (positions(&r, 6), positions(&r, 7));
+    for i in 0..3 {
+        assert!(moved(e0[i], e1[i]) < 0.1, "robot {} kept going after the e-stop", i + 1);
+    }
+    assert!(notes(&r, 6).iter().any(|n| n.1.contains("E-STOP engaged")), "{:?}", notes(&r, 6));
+    // The same script with the same seed gives the same run.
+    let (_, again, _) = console(&run, script, &[]);
+    assert_eq!(again["robots"], r["robots"]);
+}
+
+#[test]
+fn the_console_refuses_what_it_cannot_do_before_anything_moves() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let run = small_run(dir.path());
+    let bad = dir.path().join("bad.txt");
+    std::fs::write(&bad, "robot 1, navigate to the NE corner\nwait soon\n").unwrap();
+    let e = fails(&["console", "--checkpoint", s(&run), "--script", s(&bad)]);
+    assert!(e.contains("script line 2") && e.contains("wait takes seconds"), "{e}");
+    // Without a terminal and without a script there is nobody to type.
+    let e = fails(&["console", "--checkpoint", s(&run)]);
+    assert!(e.contains("needs a terminal") && e.contains("--script"), "{e}");
+    let ok_script = dir.path().join("ok.txt");
+    std::fs::write(&ok_script, "wait 1\n").unwrap();
+    let e =
+        fails(&["console", "--checkpoint", s(&run), "--script", s(&ok_script), "--unsure", "ask"]);
+    assert!(e.contains("--unsure ask needs an operator"), "{e}");
+    let e =
+        fails(&["console", "--checkpoint", s(&run), "--script", s(&ok_script), "--robots", "12"]);
+    assert!(e.contains("--robots must be 1 to 9"), "{e}");
+    let e =
+        fails(&["console", "--checkpoint", s(&dir.path().join("nope")), "--script", s(&ok_script)]);
+    assert!(e.contains("nope"), "{e}");
+}
+
+#[test]
+fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let data = collect(dir.path(), "5");
+    let tiny = std::fs::read_to_string(tiny_config(dir.path(), 100)).unwrap();
+    let stage = "\n[tasks.representation]\noutput = \"goal\"\ndecoder = { lr = 3e-3, epochs = 20, seeds = 2 }\n";
+    let cfg = dir.path().join("goal.toml");
+    std::fs::write(&cfg, format!("{}{stage}", set(&tiny, "task_dim", "3"))).unwrap();
+    let run = dir.path().join("run");
+    ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"]);
+    let script = "robot 1, travel to the south west corner\nwait 2\n";
+    // A threshold nobody passes: a script refuses the sentence and nothing moves.
+    let (success, r, _) = console(&run, script, &["--flag-spread", "0"]);
+    assert!(!success);
+    let said = notes(&r, 0);
+    assert_eq!(said[0].0, "error", "{said:?}");
+    assert!(said[0].1.contains("not moved, the decoders disagree by"), "{said:?}");
+    assert!(r["robots"][0]["task"].is_null());
+    // --unsure go moves anyway and says so; the goal shown is the decoders' (with a spread).
+    let (success, r, err) = console(&run, script, &["--flag-spread", "0", "--unsure", "go"]);
+    assert!(success, "{err}");
+    let said = notes(&r, 0);
+    assert_eq!(said[0].0, "warn", "{said:?}");
+    assert!(said[0].1.contains("moving anyway"), "{said:?}");
+    assert!(
+        said[1].1.contains(" m") && said[1].1.contains("+- "),
+        "decoded, with its spread: {said:?}"
+    );
+    assert_eq!(r["robots"][0]["task"], "travel to the south west corner");
+    // A generous threshold: understood and moved without a question.
+    let (success, r, err) = console(&run, script, &["--flag-spread", "50"]);
+    assert!(success, "{err}");
+    assert_eq!(notes(&r, 0).len(), 1, "{r}");
+}
+
+/// Waits up to `secs` for `done`, polling.
+fn wait_until(secs: u64, what: &str, mut done: impl FnMut() -> bool) {
+    let end = std::time::Instant::now() + std::time::Duration::from_secs(secs);
+    while !done() {
+        assert!(std::time::Instant::now() < end, "timed out waiting for {what}");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn the_tui_runs_in_a_real_terminal_stops_on_esc_and_gives_the_terminal_back() {
+    use std::io::{Read, Write};
+    use std::process::{Command, Stdio};
+    use std::sync::{Arc, Mutex};
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let run = small_run(dir.path());
+    let journal = dir.path().join("journal.jsonl");
+    // util-linux `script` gives the console a real pseudo-terminal of 80x24.
+    let cmd = format!(
+        "stty rows 24 cols 80; exec {BIN} console --checkpoint {} --journal {}",
+        s(&run),
+        s(&journal)
+    );
+    let mut child = Command::new("script")
+        .args(["-qefc", &cmd, "/dev/null"])
+        .env("TERM", "xterm")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("util-linux `script` (apt-get install bsdutils)");
+    let mut keys = child.stdin.take().unwrap();
+    let screen = Arc::new(Mutex::new(Vec::<u8>::new()));
+    let mut stdout = child.stdout.take().unwrap();
+    let sink = screen.clone();
+    let reader = std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        while let Ok(n) = stdout.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            sink.lock().unwrap().extend_from_slice(&buf[..n]);
+        }
+    });
+    let shown = |s: &str| String::from_utf8_lossy(&screen.lock().unwrap()).contains(s);
+    let said = |s: &str| std::fs::read_to_string(&journal).is_ok_and(|j| j.contains(s));
+    wait_until(180, "the first screen", || shown("E-STOP"));
+    keys.write_all(b"robot 1, navigate to the NE corner\r").unwrap();
+    wait_until(60, "the task", || {
+        said(r#"robot 1 \"navigate to the NE corner\" -> (+1.10 N, +1.10 E)"#)
+    });
+    keys.write_all(b"robot 4, go\r").unwrap();
+    wait_until(60, "the refusal", || said("there is no robot 4: the fleet has 3"));
+    keys.write_all(b"\x1b").unwrap();
+    wait_until(60, "the e-stop", || said("E-STOP engaged") && shown("ENGAGED"));
+    keys.write_all(b"q").unwrap();
+    let status = child.wait().unwrap();
+    reader.join().unwrap();
+    assert!(status.success(), "{status}");
+    assert!(shown("\x1b[?1049l"), "the alternate screen was left");
+    assert!(said("shutdown: every robot commanded to zero"));
+    let j = std::fs::read_to_string(&journal).unwrap();
+    let typed: Vec<serde_json::Value> = j
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|e| e["kind"] == "typed")
+        .collect();
+    assert_eq!(typed.len(), 2, "two lines typed (Esc and q are keys):\n{j}");
+}
