@@ -84,15 +84,18 @@ fn a_task_moves_only_its_robot_and_stop_and_estop_stop_it() {
     require_plugins();
     let dir = tempfile::tempdir().unwrap();
     let run = small_run(dir.path());
+    // After a stop, the first wait lets the robot coast to rest; the second must see no motion.
     let script = "\
 robot 2, travel to the south west corner
 wait 6
 robot 2, stop
-wait 3
+wait 2
+wait 2
 all, travel to the south west corner
 wait 2
 estop
-wait 3
+wait 2
+wait 2
 ";
     let (success, r, err) = console(&run, script, &[]);
     assert!(success, "{err}\n{r}");
@@ -105,18 +108,26 @@ wait 3
         "a training sentence is its own nearest task: {said:?}"
     );
     let (t0, t1) = (positions(&r, 0), positions(&r, 1));
+    assert!(moved(t0[1], t1[1]) > 0.3, "robot 2 was not moved by its task: {t0:?} -> {t1:?}");
     assert!(
         moved(t0[0], t1[0]) < 0.05 && moved(t0[2], t1[2]) < 0.05,
         "only robot 2 moves: {t0:?} {t1:?}"
     );
-    // After stop and after the e-stop the robots stand (within a short coast).
-    let (s0, s1) = (positions(&r, 2), positions(&r, 3));
-    assert!(moved(s0[1], s1[1]) < 0.1, "robot 2 kept going after stop: {s0:?} -> {s1:?}");
-    let (e0, e1) = (positions(&r, 6), positions(&r, 7));
+    let (s0, s1) = (positions(&r, 3), positions(&r, 4));
+    // Positions are the measured ones (a few centimetres of noise); moving is 0.3 m/s.
+    assert!(moved(s0[1], s1[1]) < 0.05, "robot 2 moves after stop: {s0:?} -> {s1:?}");
+    let (a0, a1) = (positions(&r, 5), positions(&r, 6));
+    let moving = (0..3).filter(|i| moved(a0[*i], a1[*i]) > 0.3).count();
+    assert!(moving >= 2, "\"all\" set the robots going: {a0:?} -> {a1:?}");
+    let (e0, e1) = (positions(&r, 8), positions(&r, 9));
     for i in 0..3 {
-        assert!(moved(e0[i], e1[i]) < 0.1, "robot {} kept going after the e-stop", i + 1);
+        assert!(
+            moved(e0[i], e1[i]) < 0.05,
+            "robot {} moves after the e-stop: {e0:?} -> {e1:?}",
+            i + 1
+        );
     }
-    assert!(notes(&r, 6).iter().any(|n| n.1.contains("E-STOP engaged")), "{:?}", notes(&r, 6));
+    assert!(notes(&r, 7).iter().any(|n| n.1.contains("E-STOP engaged")), "{:?}", notes(&r, 7));
     // The same script with the same seed gives the same run.
     let (_, again, _) = console(&run, script, &[]);
     assert_eq!(again["robots"], r["robots"]);
