@@ -4,15 +4,13 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use murmur_policy_api::host::ModelInstance;
-use murmur_policy_api::PluginKind;
 
 use crate::evaluation::{
-    evaluate, plot_trajectories, GoalDraw, LearnedSim, ModelPolicy, RobotSim, SimKind, Simulator,
-    SplitReport,
+    evaluate, plot_trajectories, GoalDraw, LearnedSim, RobotSim, SimKind, Simulator, SplitReport,
 };
 use crate::training::{
-    eval_settings, load_transition, resolve_checkpoint, robot_config_for, task_tables, TrainState,
+    checkpoint_tasks, eval_settings, load_policy, load_transition, resolve_checkpoint,
+    robot_config_for, TrainState,
 };
 
 /// Options of `murmur eval`.
@@ -65,11 +63,7 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
     eval.sim = args.sim.unwrap_or(eval.sim);
     eval.tau = args.tau.unwrap_or(eval.tau);
     eval.goals = args.goals.unwrap_or(eval.goals);
-    let model_lib = registry.load(PluginKind::PolicyModel, &cfg.model_plugin)?;
-    let mut model = ModelInstance::create(&model_lib, &cfg.model_toml()?)
-        .with_context(|| format!("rebuilding the model of {}", dir.display()))?;
-    let d = dir.to_str().ok_or_else(|| anyhow::anyhow!("{} is not UTF-8", dir.display()))?;
-    model.load(d).with_context(|| format!("loading checkpoint {}", dir.display()))?;
+    let mut model = load_policy(registry, &cfg, &dir)?;
     let dataset = crate::dataset::load(&state.dataset).ok();
     let robot = robot_config_for(&eval, dataset.as_ref())?;
     let set = eval_settings(&eval, &robot, cfg.batch.collision_radius, args.seed);
@@ -83,8 +77,7 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
     let mut reports: Vec<SplitReport> = Vec::new();
     let mut details = Vec::new();
     for (name, table, commands) in &splits {
-        let (report, episodes) =
-            evaluate(sim.as_mut(), &mut ModelPolicy(&mut model), table, name, &set)?;
+        let (report, episodes) = evaluate(sim.as_mut(), &mut model, table, name, &set)?;
         if let (Some(plots), Some(first)) = (&args.plots, episodes.first()) {
             std::fs::create_dir_all(plots)
                 .with_context(|| format!("creating {}", plots.display()))?;
@@ -108,14 +101,7 @@ fn splits(
     state: &TrainState,
 ) -> anyhow::Result<Vec<Split>> {
     let dir = args.checkpoint_dir()?;
-    let t = task_tables(registry, &cfg.tasks, Some(&dir))?;
-    if t.encoder_id != state.encoder_id {
-        anyhow::bail!(
-            "the checkpoint was trained with another sentence encoder (id {}), this one is {}",
-            state.encoder_id,
-            t.encoder_id
-        );
-    }
+    let t = checkpoint_tasks(registry, cfg, state, &dir)?;
     if let Some(file) = &args.tasks {
         let tasks = crate::tasks::load_tsv(file)?;
         let mut encoder = t.encoder;

@@ -12,7 +12,7 @@ mod transition;
 
 pub use episode::{evaluate, run_episode, EpisodeResult, EvalSettings, GoalDraw};
 pub use plots::{plot_learning_curves, plot_trajectories};
-pub use policy::{boltzmann, ModelPolicy, QPolicy};
+pub use policy::{boltzmann, QPolicy};
 pub use report::SplitReport;
 pub use sim::{LearnedSim, RobotSim, SimKind, Simulator};
 pub use transition::LinearDynamics;

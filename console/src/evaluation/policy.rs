@@ -18,23 +18,7 @@ pub trait QPolicy {
     ) -> anyhow::Result<()>;
 }
 
-/// A policy-model plugin instance as a [`QPolicy`].
-#[derive(Debug)]
-pub struct ModelPolicy<'a>(pub &'a mut ModelInstance);
-
-impl QPolicy for ModelPolicy<'_> {
-    fn q_values(
-        &mut self,
-        obs: &[f32],
-        tasks: &[f32],
-        agents: usize,
-        out: &mut [f32],
-    ) -> anyhow::Result<()> {
-        QPolicy::q_values(self.0, obs, tasks, agents, out)
-    }
-}
-
-/// An owned instance (the operator console keeps its policy for the whole session).
+/// A policy-model plugin instance.
 impl QPolicy for ModelInstance {
     fn q_values(
         &mut self,

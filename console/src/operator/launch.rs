@@ -3,14 +3,14 @@
 
 use std::path::Path;
 
-use anyhow::Context;
 use murmur_policy_api::host::ModelInstance;
-use murmur_policy_api::PluginKind;
 use murmur_robot_model::RobotConfig;
 
 use super::understanding::{Interpreter, InterpreterParts};
 use crate::plugins::Registry;
-use crate::training::{catalogue, resolve_checkpoint, robot_config_for, task_tables, TrainState};
+use crate::training::{
+    catalogue, checkpoint_tasks, load_policy, resolve_checkpoint, robot_config_for, TrainState,
+};
 
 /// A checkpoint, loaded for the console.
 #[derive(Debug)]
@@ -38,19 +38,8 @@ pub fn load(registry: &Registry, checkpoint: &Path, flag_spread: f64) -> anyhow:
     let dir = resolve_checkpoint(checkpoint)?;
     let state = TrainState::load(&dir)?;
     let cfg = state.config()?;
-    let model_lib = registry.load(PluginKind::PolicyModel, &cfg.model_plugin)?;
-    let mut policy = ModelInstance::create(&model_lib, &cfg.model_toml()?)
-        .with_context(|| format!("rebuilding the model of {}", dir.display()))?;
-    let d = dir.to_str().ok_or_else(|| anyhow::anyhow!("{} is not UTF-8", dir.display()))?;
-    policy.load(d).with_context(|| format!("loading checkpoint {}", dir.display()))?;
-    let t = task_tables(registry, &cfg.tasks, Some(&dir))?;
-    if t.encoder_id != state.encoder_id {
-        anyhow::bail!(
-            "the checkpoint was trained with another sentence encoder (id {}), this one is {}",
-            state.encoder_id,
-            t.encoder_id
-        );
-    }
+    let policy = load_policy(registry, &cfg, &dir)?;
+    let t = checkpoint_tasks(registry, &cfg, &state, &dir)?;
     let dataset = crate::dataset::load(&state.dataset).ok();
     let robot = robot_config_for(&cfg.eval, dataset.as_ref())?;
     let period = dataset.as_ref().map_or(1.0, |d| 1.0 / d.meta.rate_hz);

@@ -17,6 +17,6 @@ pub use config::{
 pub use metrics::{read as read_metrics, MetricsLog};
 pub use run::{train, TrainOptions, TrainSummary};
 pub use setup::{
-    catalogue, eval_settings, robot_config_for, table as setup_table, task_tables, TaskEncoder,
-    TaskTables, REPRESENTATION_DIR,
+    catalogue, checkpoint_tasks, eval_settings, load_policy, robot_config_for,
+    table as setup_table, task_tables, TaskEncoder, TaskTables, REPRESENTATION_DIR,
 };

@@ -19,7 +19,7 @@ use super::{
 use crate::batch::{Batch, RewardSettings, Sampler};
 use crate::dataset::{self, Dataset};
 use crate::evaluation::{
-    evaluate, LearnedSim, LinearDynamics, ModelPolicy, RobotSim, SimKind, Simulator, SplitReport,
+    evaluate, LearnedSim, LinearDynamics, RobotSim, SimKind, Simulator, SplitReport,
 };
 use crate::plugins::Registry;
 
@@ -276,7 +276,7 @@ fn run_eval(p: &mut Prepared, log: &mut MetricsLog) -> anyhow::Result<Vec<SplitR
     for (name, table) in [("train", &p.tables.train), ("test", &p.tables.test)] {
         let mut agents = set;
         agents.agents = set.agents.min(table.len());
-        let (r, _) = evaluate(sim.as_mut(), &mut ModelPolicy(&mut p.model), table, name, &agents)?;
+        let (r, _) = evaluate(sim.as_mut(), &mut p.model, table, name, &agents)?;
         record[format!("{name}_success")] = json!(r.success_rate);
         record[format!("{name}_mean_distance")] = json!(r.mean_distance);
         record[format!("{name}_final_distance")] = json!(r.final_distance);

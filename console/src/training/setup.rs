@@ -1,13 +1,16 @@
-//! What training and evaluation share: task tables (sentences through the encoder), the robot
-//! model for evaluation and the evaluation settings.
+//! What training, evaluation and the console share: task tables (sentences through the
+//! encoder), a checkpoint's policy, the robot model for evaluation and the evaluation settings.
 
 use std::path::Path;
 
 use anyhow::Context;
+use murmur_policy_api::host::ModelInstance;
 use murmur_policy_api::PluginKind;
 use murmur_robot_model::RobotConfig;
 
-use super::{load_task_transform, EvalConfig, TasksConfig, TASK_TRANSFORM_FILE};
+use super::{
+    load_task_transform, EvalConfig, TasksConfig, TrainConfig, TrainState, TASK_TRANSFORM_FILE,
+};
 use crate::batch::{TaskTable, TaskTransform};
 use crate::collect::load_robot_config;
 use crate::dataset::Dataset;
@@ -189,6 +192,39 @@ pub fn task_tables(
     transform.apply_table(&mut test);
     let encoder_id = encoder.model_id().to_string();
     Ok(TaskTables { train, train_commands, test, test_commands, encoder_id, transform, encoder })
+}
+
+/// The policy of checkpoint `dir` (trained with `cfg`): its model plugin, rebuilt and loaded.
+pub fn load_policy(
+    registry: &Registry,
+    cfg: &TrainConfig,
+    dir: &Path,
+) -> anyhow::Result<ModelInstance> {
+    let lib = registry.load(PluginKind::PolicyModel, &cfg.model_plugin)?;
+    let mut model = ModelInstance::create(&lib, &cfg.model_toml()?)
+        .with_context(|| format!("rebuilding the model of {}", dir.display()))?;
+    let d = dir.to_str().ok_or_else(|| anyhow::anyhow!("{} is not UTF-8", dir.display()))?;
+    model.load(d).with_context(|| format!("loading checkpoint {}", dir.display()))?;
+    Ok(model)
+}
+
+/// The task tables of checkpoint `dir` (its own stage and standardisation); refused when this
+/// machine's encoder is not the one the checkpoint was trained with.
+pub fn checkpoint_tasks(
+    registry: &Registry,
+    cfg: &TrainConfig,
+    state: &TrainState,
+    dir: &Path,
+) -> anyhow::Result<TaskTables> {
+    let t = task_tables(registry, &cfg.tasks, Some(dir))?;
+    if t.encoder_id != state.encoder_id {
+        anyhow::bail!(
+            "the checkpoint was trained with another sentence encoder (id {}), this one is {}",
+            state.encoder_id,
+            t.encoder_id
+        );
+    }
+    Ok(t)
 }
 
 /// Embed `tasks` into a table (and their sentences).
