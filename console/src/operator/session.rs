@@ -393,8 +393,9 @@ impl Session {
                 notes.push(Note::new(
                     Level::Info,
                     format!(
-                        "robot {} reached its goal ({d:.2} m off): \"{}\"",
+                        "robot {} reached its goal at {:.1} s ({d:.2} m off): \"{}\"",
                         i + 1,
+                        self.clock,
                         t.instruction
                     ),
                 ));
