@@ -134,6 +134,34 @@ wait 2
 }
 
 #[test]
+fn without_a_goal_stage_a_new_sentence_drives_as_its_nearest_training_task_only_if_allowed() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let run = small_run(dir.path());
+    let script = "robot 1, please head over to the top right corner\nwait 3\n";
+    let (success, r, _) = console(&run, script, &[]);
+    assert!(!success, "a script refuses a sentence it would only guess at");
+    let said = notes(&r, 0);
+    assert_eq!(said[0].0, "error", "{said:?}");
+    assert!(
+        said[0].1.contains("was not trained on this sentence: it would drive as \""),
+        "{said:?}"
+    );
+    let (p0, p1) = (positions(&r, 0), positions(&r, 1));
+    assert!(moved(p0[0], p1[0]) < 0.05, "robot 1 moved on a refused line");
+    let (success, r, err) = console(&run, script, &["--unsure", "go"]);
+    assert!(success, "{err}");
+    let said = notes(&r, 0);
+    assert!(said[0].1.contains("moving anyway"), "{said:?}");
+    assert!(said[1].1.contains("as the training task \""), "{said:?}");
+    // The goal shown is a training task's goal, one of the eight the catalogue has.
+    let g = &r["robots"][0]["goal"];
+    for c in [g[0].as_f64().unwrap(), g[1].as_f64().unwrap()] {
+        assert!([-1.1, 0.0, 1.1].iter().any(|k| (c - k).abs() < 1e-9), "{g}");
+    }
+}
+
+#[test]
 fn the_console_refuses_what_it_cannot_do_before_anything_moves() {
     require_plugins();
     let dir = tempfile::tempdir().unwrap();

@@ -126,8 +126,12 @@ pub struct Session {
     pending: Option<Pending>,
     clock: f64,
     since_decision: f64,
+    budget: f64,
     journal: Option<Journal>,
 }
+
+/// A simulated fleet's sub-steps per policy period.
+const SUB_STEPS: f64 = 10.0;
 
 impl std::fmt::Debug for Session {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -161,6 +165,7 @@ impl Session {
             pending: None,
             clock: 0.0,
             since_decision: 0.0,
+            budget: 0.0,
             journal: None,
         }
     }
@@ -342,8 +347,25 @@ impl Session {
     }
 
     /// Let `dt` seconds pass: the fleet moves, the policy acts once per period, and the
-    /// current commands are sent every tick (the bridge's deadman wants them repeated).
+    /// current commands are sent every tick (the bridge's deadman wants them repeated). A
+    /// simulated fleet moves in fixed sub-steps of a tenth of the period, so the policy acts
+    /// exactly once per period of simulated time, as in its data, whatever the tick.
     pub fn tick(&mut self, dt: f64) -> Vec<Note> {
+        let mut notes = Vec::new();
+        if self.fleet.simulated() {
+            let step = self.set.period / SUB_STEPS;
+            self.budget += dt;
+            while self.budget + 1e-9 >= step {
+                self.budget -= step;
+                notes.extend(self.step(step));
+            }
+        } else {
+            notes.extend(self.step(dt));
+        }
+        self.record(notes)
+    }
+
+    fn step(&mut self, dt: f64) -> Vec<Note> {
         let mut notes = Vec::new();
         self.fleet.advance(dt);
         self.clock += dt;
@@ -356,7 +378,7 @@ impl Session {
         if let Err(e) = self.fleet.send(&self.commands) {
             notes.push(Note::new(Level::Error, format!("commands not sent: {e:#}")));
         }
-        self.record(notes)
+        notes
     }
 
     fn decide(&mut self) -> Vec<Note> {

@@ -2,20 +2,25 @@
 //! (the checkpoint's own encoder, representation stage and standardisation, as in training)
 //! and the goal it points at. With a stage whose output is a goal, that is the decoder
 //! ensemble's estimate and its spread, and a spread above the flag threshold makes the console
-//! ask first (docs/generalisation.md, "Confidence"). Without one it is the goal of the
-//! nearest training task, said so.
+//! ask first (docs/generalisation.md, "Confidence"). Without one the robots drive the nearest
+//! training task, which is shown, and a sentence that is not itself a training task is asked
+//! about first.
 
 use crate::batch::{TaskTable, TaskTransform};
 use crate::representation::Output;
 use crate::tasks::Task;
 use crate::training::TaskEncoder;
 
+/// A sentence this close (cosine of task vectors) to a training task is that task.
+const SAME_TASK_COSINE: f64 = 0.9999;
+
 /// How the goal shown to the operator was found.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Basis {
     /// Decoded by the stage's ensemble; `spread` is its members' disagreement, metres.
     Decoded { spread: f64 },
-    /// The goal of the most similar training task (cosine of the policy's task vectors).
+    /// The most similar training task (cosine of the policy's task vectors), which the robots
+    /// then drive.
     Nearest { task: String, cosine: f64 },
 }
 
@@ -111,7 +116,11 @@ impl Interpreter {
         let (goal, basis) = if self.decodes && raw.len() >= 3 {
             ([f64::from(raw[0]), f64::from(raw[1])], Basis::Decoded { spread: f64::from(raw[2]) })
         } else {
-            self.nearest(&vector)
+            // Drive the nearest training task itself, so the robots do what the operator was
+            // shown; a sentence that is not one of them is asked about (see `doubt`).
+            let (i, goal, basis) = self.nearest(&vector);
+            vector = self.train.vector(i).to_vec();
+            (goal, basis)
         };
         let unsure = self.doubt(goal, &basis);
         Ok(Understood { sentence, vector, goal, basis, unsure })
@@ -126,11 +135,15 @@ impl Interpreter {
                 "the decoders disagree by {spread:.2} m (more than {:.2} m): the sentence may not be understood",
                 self.flag_spread
             )),
+            Basis::Nearest { task, cosine } if *cosine < SAME_TASK_COSINE => Some(format!(
+                "this policy has no stage that decodes goals and was not trained on this sentence: it would drive as \"{task}\""
+            )),
             _ => None,
         }
     }
 
-    fn nearest(&self, v: &[f32]) -> ([f64; 2], Basis) {
+    /// The nearest training task: its index, goal and the basis naming it.
+    fn nearest(&self, v: &[f32]) -> (usize, [f64; 2], Basis) {
         let mut best = (0, f64::NEG_INFINITY);
         for i in 0..self.train.len() {
             let c = cosine(v, self.train.vector(i));
@@ -141,7 +154,7 @@ impl Interpreter {
         let task = self.train_commands.get(best.0).cloned().unwrap_or_default();
         let task = task.strip_prefix(&self.prefix).map_or(task.clone(), str::to_string);
         let goal = self.train.goals.get(best.0).copied().unwrap_or([0.0; 2]);
-        (goal, Basis::Nearest { task, cosine: best.1 })
+        (best.0, goal, Basis::Nearest { task, cosine: best.1 })
     }
 }
 
