@@ -184,3 +184,16 @@ fn typing_history_and_completion() {
     assert_eq!(a.update(Action::Submit), None, "an empty line does nothing");
     assert_eq!(a.update(Action::EStop), Some(Request::EStop));
 }
+
+#[test]
+fn long_notes_wrap_at_words_and_the_newest_stay_in_view() {
+    assert_eq!(view::wrap("aa bb cc", 5), ["aa bb", "cc"]);
+    assert_eq!(view::wrap("abcdefgh", 3), ["abc", "def", "gh"]);
+    assert_eq!(view::wrap("", 5), [""]);
+    let mut a = app(false, true);
+    let question = "robot 3 \"reach the west\" -> (+0.00 N, -1.10 E), as the training task \"reach the west edge\" (cosine 0.93): this policy was not trained on this sentence. Move anyway? y / n";
+    a.push_notes(vec![Note { level: Level::Ask, text: question.into() }]);
+    let t = text(&draw(&a, 80, 24));
+    assert!(t.contains("Move anyway? y / n"), "the question's end is on screen:\n{t}");
+    assert!(t.contains("? robot 3 \"reach the west\""), "{t}");
+}

@@ -27,7 +27,7 @@ pub fn render(f: &mut Frame, app: &App) {
     f.render_widget(status_line(app), status);
     f.render_widget(arena_map(app, map), map);
     f.render_widget(robot_table(app), table);
-    f.render_widget(log_lines(app, log.height.saturating_sub(1)), log);
+    f.render_widget(log_lines(app, log), log);
     f.render_widget(Paragraph::new(format!("> {}", app.input)), input);
     f.set_cursor_position((input.x + 2 + app.input.chars().count() as u16, input.y));
     f.render_widget(hint_line(app), hint);
@@ -135,23 +135,56 @@ fn robot_table(app: &App) -> Table<'static> {
         .block(Block::bordered().title(" robots "))
 }
 
-fn log_lines(app: &App, rows: u16) -> Paragraph<'static> {
-    let start = app.log.len().saturating_sub(rows as usize);
-    let lines: Vec<Line> = app
-        .log
-        .iter()
-        .skip(start)
-        .map(|n| {
-            let (tag, color) = match n.level {
-                Level::Info => ("  ", Color::Reset),
-                Level::Warn => ("~ ", Color::Yellow),
-                Level::Error => ("! ", Color::Red),
-                Level::Ask => ("? ", Color::Cyan),
-            };
-            Line::styled(format!("{tag}{}", n.text), paint(app, color))
-        })
-        .collect();
+/// The newest notes that fit, each wrapped at word boundaries to the width (a question or an
+/// error is read whole, not cut at the edge).
+fn log_lines(app: &App, area: Rect) -> Paragraph<'static> {
+    let (rows, width) = (area.height.saturating_sub(1) as usize, area.width as usize);
+    let mut lines: Vec<Line> = Vec::new();
+    for n in app.log.iter().rev() {
+        let (tag, color) = match n.level {
+            Level::Info => ("  ", Color::Reset),
+            Level::Warn => ("~ ", Color::Yellow),
+            Level::Error => ("! ", Color::Red),
+            Level::Ask => ("? ", Color::Cyan),
+        };
+        let wrapped = wrap(&n.text, width.saturating_sub(2).max(8));
+        for (i, part) in wrapped.into_iter().enumerate().rev() {
+            let lead = if i == 0 { tag } else { "  " };
+            lines.push(Line::styled(format!("{lead}{part}"), paint(app, color)));
+        }
+        if lines.len() >= rows {
+            break;
+        }
+    }
+    let skip = lines.len().saturating_sub(rows);
+    let lines: Vec<Line> = lines.into_iter().skip(skip).rev().collect();
     Paragraph::new(lines).block(Block::default().borders(Borders::TOP).title(" log "))
+}
+
+/// Greedy word wrap at `width` characters; a word longer than the width is split.
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        let mut word: Vec<char> = word.chars().collect();
+        while word.len() > width {
+            if !line.is_empty() {
+                out.push(std::mem::take(&mut line));
+            }
+            out.push(word.drain(..width).collect());
+        }
+        let word: String = word.into_iter().collect();
+        let len = line.chars().count();
+        if len > 0 && len + 1 + word.chars().count() > width {
+            out.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(&word);
+    }
+    out.push(line);
+    out
 }
 
 fn hint_line(app: &App) -> Paragraph<'static> {
