@@ -132,7 +132,7 @@ impl Interpreter {
         }
         match basis {
             Basis::Decoded { spread } if *spread > self.flag_spread => Some(format!(
-                "the decoders disagree by {spread:.2} m (more than {:.2} m): the sentence may not be understood",
+                "the decoders disagree by {spread:.2} m (more than {:.3} m): the sentence may not be understood",
                 self.flag_spread
             )),
             Basis::Nearest { task, cosine } if *cosine < SAME_TASK_COSINE => Some(format!(
