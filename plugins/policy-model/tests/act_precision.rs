@@ -29,9 +29,13 @@ fn argmax(row: &[f32]) -> usize {
 }
 
 /// Stated tolerance: |Q_bf16 - Q_f32| <= 0.01 * (1 + |Q_f32|) on freshly initialised nets
-/// (5 agents, hidden 1024 and 128, several seeds).
+/// (5 agents, hidden 1024 and 128, several seeds). Where the CPU has no native bf16 dot
+/// product, `act_precision = "bf16"` acts in exact f32 (docs/model.md), so the two must agree
+/// bit for bit there instead.
 #[test]
 fn bf16_q_values_agree_with_f32_within_tolerance() {
+    let native = murmur_policy_model::matvec_bf16::native();
+    eprintln!("native bf16 dot product on this CPU: {native}");
     for (hidden, seed) in [(1024, 1), (128, 2), (128, 3)] {
         let (mut a, mut b) = pair(&format!("hidden = {hidden}\nseed = {seed}"));
         let mut worst = 0f32;
@@ -39,7 +43,11 @@ fn bf16_q_values_agree_with_f32_within_tolerance() {
             let obs = random(5 * 4, 1.5, 100 + call);
             let tasks = random(5 * 6, 1.0, 200 + call);
             let (qa, qb) = (q(&mut a, &obs, &tasks, 5), q(&mut b, &obs, &tasks, 5));
-            assert_ne!(qa, qb, "the bf16 path must actually round something");
+            if native {
+                assert_ne!(qa, qb, "the bf16 path must actually round something");
+            } else {
+                assert_eq!(qa, qb, "without native bf16 the model must act in exact f32");
+            }
             for (x, y) in qa.iter().zip(&qb) {
                 let rel = (x - y).abs() / (1.0 + x.abs());
                 worst = worst.max(rel);
