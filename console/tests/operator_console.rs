@@ -96,6 +96,7 @@ wait 2
 estop
 wait 2
 wait 2
+status
 ";
     let (success, r, err) = console(&run, script, &[]);
     assert!(success, "{err}\n{r}");
@@ -128,6 +129,13 @@ wait 2
         );
     }
     assert!(notes(&r, 7).iter().any(|n| n.1.contains("E-STOP engaged")), "{:?}", notes(&r, 7));
+    let status = notes(&r, 10);
+    assert_eq!(status.len(), 4, "a line per robot and the e-stop: {status:?}");
+    assert!(
+        status[0].1.starts_with("robot 1 (sim_1): at (") && status[0].1.ends_with("idle"),
+        "{status:?}"
+    );
+    assert_eq!(status[3], ("warn".to_string(), "the e-stop is engaged".to_string()));
     // The same script with the same seed gives the same run.
     let (_, again, _) = console(&run, script, &[]);
     assert_eq!(again["robots"], r["robots"]);

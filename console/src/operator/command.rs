@@ -7,6 +7,7 @@
 //! stop | robot 2, stop | stop robots 1 and 3
 //! estop | e-stop | emergency stop           stop everything until `release`
 //! release                                   end the e-stop (robots stay stopped)
+//! status                                    every robot's position and task, in the log
 //! help | ?      quit | exit
 //! ```
 //!
@@ -63,6 +64,8 @@ pub enum Command {
     EStop,
     /// End the emergency stop.
     Release,
+    /// Say where every robot is and what it is doing.
+    Status,
     /// Show the help.
     Help,
     /// Leave the console (robots are stopped first).
@@ -102,6 +105,7 @@ pub fn parse(line: &str) -> Result<Command, CommandError> {
         "estop" | "e-stop" | "emergency stop" | "stop all now" => return Ok(Command::EStop),
         "release" | "release estop" | "release e-stop" => return Ok(Command::Release),
         "help" | "?" => return Ok(Command::Help),
+        "status" | "list" | "robots" => return Ok(Command::Status),
         "quit" | "exit" | ":q" => return Ok(Command::Quit),
         "stop" | "halt" => return Ok(Command::Stop(Targets::All)),
         _ => {}
@@ -266,6 +270,7 @@ mod tests {
             assert_eq!(parse(line).unwrap(), Command::EStop, "{line}");
         }
         assert_eq!(parse("release").unwrap(), Command::Release);
+        assert_eq!(parse("Status").unwrap(), Command::Status);
         assert_eq!(parse("?").unwrap(), Command::Help);
         assert_eq!(parse("quit").unwrap(), Command::Quit);
     }

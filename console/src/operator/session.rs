@@ -214,6 +214,7 @@ impl Session {
             Ok(Command::Help) => notes.push(Note::new(Level::Info, HELP_LINE)),
             Ok(Command::EStop) => notes.extend(self.engage_estop()),
             Ok(Command::Release) => notes.push(self.release()),
+            Ok(Command::Status) => notes.extend(self.status()),
             Ok(Command::Stop(t)) => notes.push(self.stop(&t)),
             Ok(Command::Task { targets, instruction }) => {
                 notes.extend(self.task(targets, &instruction));
@@ -326,6 +327,35 @@ impl Session {
             Level::Warn,
             "E-STOP engaged: every task dropped; `release` to command again",
         ));
+        notes
+    }
+
+    /// One note per robot: where it is, what it was told, how far from its goal.
+    fn status(&self) -> Vec<Note> {
+        let v = self.view();
+        let mut notes: Vec<Note> = v
+            .robots
+            .iter()
+            .map(|r| {
+                let at = r.position.map_or("no fresh state".into(), |p| {
+                    format!("at ({:+.2}, {:+.2})", p[0], p[1])
+                });
+                let task = match (&r.task, r.position) {
+                    (Some((t, g)), Some(p)) => format!(
+                        "\"{t}\" -> ({:+.2}, {:+.2}), {:.2} m away",
+                        g[0],
+                        g[1],
+                        (p[0] - g[0]).hypot(p[1] - g[1])
+                    ),
+                    (Some((t, _)), None) => format!("\"{t}\""),
+                    (None, _) => "idle".into(),
+                };
+                Note::new(Level::Info, format!("robot {} ({}): {at}, {task}", r.number, r.name))
+            })
+            .collect();
+        if v.estop {
+            notes.push(Note::new(Level::Warn, "the e-stop is engaged"));
+        }
         notes
     }
 
@@ -466,4 +496,4 @@ impl Session {
 /// The one-line help a `help` command prints (the TUI's `?` shows the full screen).
 pub const HELP_LINE: &str =
     "\"robot 2, go to the north west corner\" · \"robots 1 and 3, ...\" · \"all, ...\" · \
-     \"stop [robot N]\" · \"estop\" / Esc · \"release\" · \"quit\"";
+     \"stop [robot N]\" · \"estop\" / Esc · \"release\" · \"status\" · \"quit\"";

@@ -197,13 +197,14 @@ fn hint_line(app: &App) -> Paragraph<'static> {
 }
 
 /// The help, over the middle of the screen.
-pub const HELP: [&str; 14] = [
+pub const HELP: [&str; 15] = [
     "robot 2, go to the north west corner   one robot, any sentence",
     "robots 1 and 3, reach the top edge     several (1, 3 / 1-3)",
     "all, navigate to the SW corner         every robot",
     "stop | robot 2, stop                   stop and drop the task",
     "estop (or Esc, any time)               stop everything",
     "release                                end the e-stop",
+    "status                                 each robot's place and task",
     "",
     "Before robots move, the log shows where a sentence was",
     "understood to point. If the decoders disagree, it asks: y / n.",
