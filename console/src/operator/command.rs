@@ -100,7 +100,9 @@ pub fn parse(line: &str) -> Result<Command, CommandError> {
     if line.is_empty() {
         return Err(CommandError::Empty);
     }
-    let lower = line.to_lowercase();
+    // ASCII lower-casing keeps byte offsets, so the original line is cut where `lower` is
+    // (every keyword is ASCII; `to_lowercase` can change the length of other letters).
+    let lower = line.to_ascii_lowercase();
     match lower.trim_end_matches(['.', '!']) {
         "estop" | "e-stop" | "emergency stop" | "stop all now" => return Ok(Command::EStop),
         "release" | "release estop" | "release e-stop" => return Ok(Command::Release),
@@ -132,8 +134,17 @@ pub fn parse(line: &str) -> Result<Command, CommandError> {
     Ok(Command::Task { targets, instruction: instruction.to_string() })
 }
 
+/// Where the instruction starts in `line` (a byte offset), when `line` begins with an address
+/// and a separator (`,` `:` `;`): what Tab completion completes.
+pub fn instruction_start(line: &str) -> Option<usize> {
+    let lower = line.to_ascii_lowercase();
+    let (_, tail) = address(&lower).ok()??;
+    let rest = tail.trim_start().strip_prefix([',', ':', ';'])?.trim_start();
+    Some(line.len() - rest.len())
+}
+
 fn is_stop(s: &str) -> bool {
-    matches!(s.to_lowercase().trim_end_matches(['.', '!']), "stop" | "halt")
+    matches!(s.to_ascii_lowercase().trim_end_matches(['.', '!']), "stop" | "halt")
 }
 
 /// `s` without a leading `word` and the spaces after it (only at a word boundary).
@@ -287,6 +298,23 @@ mod tests {
         // A word that only starts like an address is not one.
         assert!(matches!(parse("robotic arm, go"), Err(CommandError::NoAddress(_))));
         assert!(matches!(parse("allow it"), Err(CommandError::NoAddress(_))));
+    }
+
+    #[test]
+    fn letters_that_change_length_when_lower_cased_do_not_break_the_cut() {
+        // "İ" is two bytes and lower-cases to three: the instruction must still be cut whole.
+        assert_eq!(
+            parse("İİ robot 2, go").unwrap_err(),
+            CommandError::NoAddress("İİ robot 2, go".into())
+        );
+        assert_eq!(
+            parse("robot 2, İstanbul köşesine git").unwrap(),
+            task(Targets::Robots(vec![2]), "İstanbul köşesine git")
+        );
+        assert_eq!(instruction_start("robot 2, go"), Some(9));
+        assert_eq!(instruction_start("all: İ"), Some(5));
+        assert_eq!(instruction_start("robot 2"), None, "no separator yet");
+        assert_eq!(instruction_start("go north"), None);
     }
 
     #[test]

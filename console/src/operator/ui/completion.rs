@@ -18,8 +18,9 @@ const COMMANDS: [&str; 8] =
 
 /// Complete `line` against the catalogue's `phrases` (instructions without an address).
 pub fn complete(line: &str, phrases: &[String]) -> Completion {
-    match split_address(line) {
-        Some((address, instruction)) => {
+    match crate::operator::command::instruction_start(line) {
+        Some(at) => {
+            let (address, instruction) = line.split_at(at);
             let c = extend(instruction, phrases.iter().map(String::as_str));
             Completion { line: format!("{address}{}", c.line), ..c }
         }
@@ -27,23 +28,11 @@ pub fn complete(line: &str, phrases: &[String]) -> Completion {
     }
 }
 
-/// `(address and separator, instruction)` once the line has an address and a separator.
-fn split_address(line: &str) -> Option<(&str, &str)> {
-    let lower = line.to_lowercase();
-    let starts = ["robot", "all", "everyone", "r"].iter().any(|w| lower.starts_with(w));
-    let sep = line.find([',', ':'])?;
-    if !starts {
-        return None;
-    }
-    let rest = &line[sep + 1..];
-    let at = sep + 1 + (rest.len() - rest.trim_start().len());
-    Some((&line[..at], &line[at..]))
-}
-
 fn extend<'a>(typed: &str, candidates: impl Iterator<Item = &'a str>) -> Completion {
-    let lower = typed.to_lowercase();
+    // ASCII case-folding keeps byte offsets equal between `typed` and each match.
+    let lower = typed.to_ascii_lowercase();
     let mut matches: Vec<&str> =
-        candidates.filter(|c| c.to_lowercase().starts_with(&lower)).collect();
+        candidates.filter(|c| c.to_ascii_lowercase().starts_with(&lower)).collect();
     matches.dedup();
     let count = matches.len();
     let line = match matches.first() {
