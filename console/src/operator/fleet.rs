@@ -45,8 +45,9 @@ impl SimFleet {
         Ok(Self { robots })
     }
 
-    /// True positions (the map of a simulated fleet and the script report use them).
-    pub fn positions(&self) -> Vec<[f64; 2]> {
+    /// True positions (the console shows measured ones, as it would a real fleet's).
+    #[cfg(test)]
+    fn positions(&self) -> Vec<[f64; 2]> {
         self.robots.iter().map(|r| r.truth().p).collect()
     }
 }

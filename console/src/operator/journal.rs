@@ -48,9 +48,7 @@ impl Journal {
     /// Record notes.
     pub fn notes(&mut self, session_s: f64, notes: &[Note]) {
         for n in notes {
-            let kind = serde_json::to_value(n.level).ok();
-            let kind = kind.as_ref().and_then(|v| v.as_str()).unwrap_or("info");
-            self.write(session_s, kind, &n.text);
+            self.write(session_s, n.level.name(), &n.text);
         }
     }
 

@@ -144,11 +144,7 @@ fn robots(session: &Session) -> Vec<RobotReport> {
         .robots
         .into_iter()
         .map(|r| {
-            let goal = r.task.as_ref().map(|t| t.1);
-            let distance = match (r.position, goal) {
-                (Some(p), Some(g)) => Some((p[0] - g[0]).hypot(p[1] - g[1])),
-                _ => None,
-            };
+            let (goal, distance) = (r.task.as_ref().map(|t| t.1), r.goal_distance());
             RobotReport {
                 robot: r.number,
                 name: r.name,

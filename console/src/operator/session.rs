@@ -6,7 +6,7 @@ use super::command::{self, Command, Targets};
 use super::control::{Assignment, Controller};
 use super::fleet::{Fleet, State};
 use super::journal::Journal;
-use super::understanding::{Interpreter, Understood};
+use super::understanding::Interpreter;
 use crate::evaluation::QPolicy;
 
 /// How important a note is (the TUI colours it; a script prints it with this tag).
@@ -30,6 +30,18 @@ pub struct Note {
     pub level: Level,
     /// Its text.
     pub text: String,
+}
+
+impl Level {
+    /// Its name, as JSON writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Info => "info",
+            Self::Warn => "warn",
+            Self::Error => "error",
+            Self::Ask => "ask",
+        }
+    }
 }
 
 impl Note {
@@ -69,8 +81,14 @@ pub struct RobotView {
     pub position: Option<[f64; 2]>,
     /// Its task (what was typed after the address) and where it was understood to point.
     pub task: Option<(String, [f64; 2])>,
-    /// Its last command, `[north, east]` m/s.
-    pub command: [f64; 2],
+}
+
+impl RobotView {
+    /// Metres from its position to its goal, when it has both.
+    pub fn goal_distance(&self) -> Option<f64> {
+        let (p, (_, g)) = (self.position?, self.task.as_ref()?);
+        Some((p[0] - g[0]).hypot(p[1] - g[1]))
+    }
 }
 
 /// Everything the screen shows about the fleet.
@@ -340,13 +358,10 @@ impl Session {
                 let at = r.position.map_or("no fresh state".into(), |p| {
                     format!("at ({:+.2}, {:+.2})", p[0], p[1])
                 });
-                let task = match (&r.task, r.position) {
-                    (Some((t, g)), Some(p)) => format!(
-                        "\"{t}\" -> ({:+.2}, {:+.2}), {:.2} m away",
-                        g[0],
-                        g[1],
-                        (p[0] - g[0]).hypot(p[1] - g[1])
-                    ),
+                let task = match (&r.task, r.goal_distance()) {
+                    (Some((t, g)), Some(d)) => {
+                        format!("\"{t}\" -> ({:+.2}, {:+.2}), {d:.2} m away", g[0], g[1])
+                    }
                     (Some((t, _)), None) => format!("\"{t}\""),
                     (None, _) => "idle".into(),
                 };
@@ -467,7 +482,6 @@ impl Session {
                 name: name.clone(),
                 position: self.states[i].map(|s| [s[0], s[1]]),
                 task: self.controller.task(i).map(|t| (t.instruction.clone(), t.understood.goal)),
-                command: self.commands[i],
             })
             .collect();
         FleetView {
@@ -485,11 +499,6 @@ impl Session {
     pub fn shutdown(&mut self) -> Vec<Note> {
         let notes = self.stop_all("shutdown");
         self.record(notes)
-    }
-
-    /// What a robot was understood as, for reports.
-    pub fn understood(&self, i: usize) -> Option<&Understood> {
-        self.controller.task(i).map(|t| &t.understood)
     }
 }
 

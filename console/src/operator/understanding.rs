@@ -100,11 +100,6 @@ impl Interpreter {
         }
     }
 
-    /// The flag threshold, metres.
-    pub fn flag_spread(&self) -> f64 {
-        self.flag_spread
-    }
-
     /// Understand `instruction` (what followed the address).
     pub fn understand(&mut self, instruction: &str) -> anyhow::Result<Understood> {
         let sentence = format!("{}{}", self.prefix, instruction.trim());

@@ -20,7 +20,6 @@ fn fleet(estop: bool) -> FleetView {
         name: format!("robomaster_{number}"),
         position: p,
         task: task.map(|(t, g)| (t.to_string(), g)),
-        command: [0.0; 2],
     };
     FleetView {
         fleet: "sim".into(),

@@ -89,13 +89,11 @@ fn arena_map(app: &App, area: Rect) -> Paragraph<'static> {
 }
 
 fn status_of(r: &RobotView, v: &FleetView) -> &'static str {
-    match (r.position, &r.task) {
-        (None, _) => "no state",
-        (Some(_), None) => "idle",
-        (Some(p), Some((_, g))) if (p[0] - g[0]).hypot(p[1] - g[1]) < v.arrive_distance => {
-            "arrived"
-        }
-        (Some(_), Some(_)) => "moving",
+    match (r.position, &r.task, r.goal_distance()) {
+        (None, _, _) => "no state",
+        (Some(_), None, _) => "idle",
+        (_, _, Some(d)) if d < v.arrive_distance => "arrived",
+        _ => "moving",
     }
 }
 
