@@ -26,6 +26,13 @@ pub enum Augment {
     /// One template's first word in front of another's remaining words:
     /// `Agent, navigate towards the west edge`.
     Recombine,
+    /// A location phrase with two neighbouring modifier words written closed or hyphenated,
+    /// in each template: `Agent, navigate to the southwest corner`, `... south-west corner`.
+    /// English writes a compound modifier open, hyphenated or closed, and the tokenizer
+    /// makes the three different tokens, so a stage shown one spelling cannot read the
+    /// others. Only the phrase's spelling changes, never its words: nothing names a
+    /// direction.
+    Spellings,
 }
 
 /// The training templates and locations an augmentation may use (indices into the
@@ -64,13 +71,22 @@ pub fn augment(cat: &Catalogue, vocab: &Vocabulary, kinds: &[Augment], fraction:
     for kind in kinds {
         variants.extend(template_variants(*kind, &templates));
     }
+    // Respelled phrases go into the templates as they are.
+    let respell = kinds.contains(&Augment::Spellings);
+    let plain: Vec<String> = templates.iter().map(|t| format!("{{prefix}}{t}")).collect();
     let mut seen = BTreeSet::new();
     let mut out = Vec::new();
     for &l in &vocab.locations {
         let loc = &cat.locations()[l];
         let goal = loc.direction.map(|d| d * cat.goal_offset());
-        for v in &variants {
-            let command = v.replace("{prefix}", cat.prefix()).replacen("{}", &loc.phrase, 1);
+        let mut sentences: Vec<(&str, &str)> =
+            variants.iter().map(|v| (v.as_str(), loc.phrase.as_str())).collect();
+        let spelled = if respell { respellings(&loc.phrase) } else { Vec::new() };
+        for phrase in &spelled {
+            sentences.extend(plain.iter().map(|t| (t.as_str(), phrase.as_str())));
+        }
+        for (pattern, phrase) in sentences {
+            let command = pattern.replace("{prefix}", cat.prefix()).replacen("{}", phrase, 1);
             if cat.goal_of(&command).is_none()
                 && keep(&command, fraction)
                 && seen.insert(command.clone())
@@ -82,11 +98,30 @@ pub fn augment(cat: &Catalogue, vocab: &Vocabulary, kinds: &[Augment], fraction:
     out
 }
 
+/// `phrase` with each pair of neighbouring modifier words (every word but the last, the
+/// head noun) written closed and hyphenated: `south west corner` gives `southwest corner`
+/// and `south-west corner`; a phrase with one modifier gives nothing.
+fn respellings(phrase: &str) -> Vec<String> {
+    let w: Vec<&str> = phrase.split_whitespace().collect();
+    let mut out = Vec::new();
+    for i in 0..w.len().saturating_sub(2) {
+        for sep in ["", "-"] {
+            let mut v: Vec<String> = w[..i].iter().map(|s| s.to_string()).collect();
+            v.push(format!("{}{sep}{}", w[i], w[i + 1]));
+            v.extend(w[i + 2..].iter().map(|s| s.to_string()));
+            out.push(v.join(" "));
+        }
+    }
+    out
+}
+
 /// Sentence patterns (`{prefix}` and `{}` for the location) of one kind.
 fn template_variants(kind: Augment, templates: &[&str]) -> Vec<String> {
     let words = |t: &str| t.split_whitespace().map(str::to_string).collect::<Vec<_>>();
     let join = |w: &[String]| format!("{{prefix}}{}", w.join(" "));
     match kind {
+        // Its sentences are the templates with respelled phrases (`augment`).
+        Augment::Spellings => Vec::new(),
         Augment::Location => vec!["{}".into()],
         Augment::PrefixedLocation => vec!["{prefix}{}".into()],
         Augment::DropWord => templates
@@ -171,6 +206,37 @@ mod tests {
         assert!(tasks.iter().all(|t| !t.command.contains("north east corner")));
         assert!(tasks.iter().all(|t| !t.command.contains("go ")));
         assert!(tasks.iter().all(|t| cat.goal_of(&t.command).is_none()));
+    }
+
+    #[test]
+    fn spellings_write_the_modifiers_closed_and_hyphenated_in_every_template() {
+        assert_eq!(respellings("south west corner"), vec!["southwest corner", "south-west corner"]);
+        assert_eq!(respellings("a b c d"), vec!["ab c d", "a-b c d", "a bc d", "a b-c d"]);
+        assert!(respellings("west edge").is_empty() && respellings("SW corner").is_empty());
+        let cat = Catalogue::builtin();
+        let tasks = augment(&cat, &Vocabulary::of_train(&cat), &[Augment::Spellings], 1.0);
+        let nw = cat.goal_of("Agent, navigate to the north west corner").unwrap();
+        for t in ["navigate to the northwest corner", "reach the north-west corner"] {
+            let t = format!("Agent, {t}");
+            assert!(tasks.iter().any(|x| x.command == t && x.goal == nw), "{t}");
+        }
+        // 22 training phrases with two modifiers, two spellings each, in 11 templates.
+        assert_eq!(tasks.len(), 22 * 2 * 11);
+        // The test location is not in the training vocabulary, so neither are its spellings.
+        assert!(tasks.iter().all(|t| !t.command.contains("northeast")));
+        assert!(tasks.iter().all(|t| !t.command.contains("north-east")));
+        // A fold without "north west corner" and "west north corner" cannot spell them.
+        let o = cat.train_origins();
+        let nw_locs: Vec<usize> = ["north west corner", "west north corner"]
+            .iter()
+            .map(|p| cat.locations().iter().position(|l| l.phrase == *p).unwrap())
+            .collect();
+        let rows: Vec<usize> =
+            (0..o.len()).filter(|&i| !nw_locs.contains(&o[i].location)).collect();
+        let fold = augment(&cat, &Vocabulary::of_rows(&cat, &rows), &[Augment::Spellings], 1.0);
+        assert!(fold.iter().all(|t| !t.command.contains("northwest")));
+        assert!(fold.iter().all(|t| !t.command.contains("north-west")));
+        assert_eq!(fold.len(), 20 * 2 * 11);
     }
 
     #[test]

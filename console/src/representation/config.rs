@@ -282,7 +282,8 @@ impl EncoderSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AugmentConfig {
-    /// Kinds: `location`, `prefixed_location`, `drop_word`, `swap_words`, `recombine`.
+    /// Kinds: `location`, `prefixed_location`, `drop_word`, `swap_words`, `recombine`,
+    /// `spellings`.
     #[serde(default)]
     pub kinds: Vec<Augment>,
     /// Keep this fraction of the generated sentences (by a hash of the text), 0..=1.
