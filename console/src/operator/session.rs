@@ -144,6 +144,7 @@ pub struct Session {
     pending: Option<Pending>,
     clock: f64,
     since_decision: f64,
+    decide_now: bool,
     budget: f64,
     journal: Option<Journal>,
 }
@@ -183,6 +184,7 @@ impl Session {
             pending: None,
             clock: 0.0,
             since_decision: 0.0,
+            decide_now: false,
             budget: 0.0,
             journal: None,
         }
@@ -309,7 +311,7 @@ impl Session {
             self.arrived[i] = false;
         }
         // Decide at the next tick rather than a period later.
-        self.since_decision = self.set.period;
+        self.decide_now = true;
         Note::new(
             Level::Info,
             format!("{targets} \"{}\" -> {}", a.instruction, a.understood.describe()),
@@ -416,8 +418,9 @@ impl Session {
         self.clock += dt;
         self.since_decision += dt;
         self.states = self.fleet.states();
-        if self.since_decision + 1e-9 >= self.set.period {
-            self.since_decision = 0.0;
+        let due = std::mem::take(&mut self.decide_now);
+        if let Some(since) = next_phase(self.since_decision, self.set.period, due) {
+            self.since_decision = since;
             notes.extend(self.decide());
         }
         if let Err(e) = self.fleet.send(&self.commands) {
@@ -502,7 +505,54 @@ impl Session {
     }
 }
 
+/// Whether the policy acts now, `since` seconds after its last decision (`due`: a new task
+/// wants one at once), and if so the time since that decision to carry on from. A regular
+/// decision keeps the phase (the period is subtracted, so a real fleet's tick jitter does
+/// not stretch the period); a forced one, or a stall of more than a period, starts it again.
+fn next_phase(since: f64, period: f64, due: bool) -> Option<f64> {
+    if !due && since + 1e-9 < period {
+        return None;
+    }
+    let rest = since - period;
+    Some(if due || rest + 1e-9 >= period { 0.0 } else { rest.max(0.0) })
+}
+
 /// The one-line help a `help` command prints (the TUI's `?` shows the full screen).
 pub const HELP_LINE: &str =
     "\"robot 2, go to the north west corner\" · \"robots 1 and 3, ...\" · \"all, ...\" · \
      \"stop [robot N]\" · \"estop\" / Esc · \"release\" · \"status\" · \"quit\"";
+
+#[cfg(test)]
+mod tests {
+    use super::next_phase;
+
+    #[test]
+    fn decisions_keep_their_phase_under_tick_jitter() {
+        // Ticks of 0.1 s that arrive 0-30 ms late: decisions stay one period apart on
+        // average instead of drifting by the lateness of the tick that crossed the period.
+        let (mut since, mut clock, mut decisions) = (0.0, 0.0, Vec::new());
+        for i in 0..1000 {
+            let dt = 0.1 + 0.03 * f64::from(i % 4) / 3.0;
+            clock += dt;
+            since += dt;
+            if let Some(rest) = next_phase(since, 1.0, false) {
+                since = rest;
+                decisions.push(clock);
+            }
+        }
+        let span = decisions.last().unwrap() - decisions[0];
+        let mean = span / (decisions.len() - 1) as f64;
+        assert!((mean - 1.0).abs() < 0.02, "mean period {mean}");
+        assert!(decisions.windows(2).all(|w| w[1] - w[0] < 1.2));
+    }
+
+    #[test]
+    fn a_new_task_decides_at_once_and_a_stall_does_not_burst() {
+        assert_eq!(next_phase(0.3, 1.0, false), None);
+        assert_eq!(next_phase(0.3, 1.0, true), Some(0.0));
+        let rest = next_phase(1.04, 1.0, false).unwrap();
+        assert!((rest - 0.04).abs() < 1e-12);
+        // A 3.5 s stall gives one decision, then a full period again.
+        assert_eq!(next_phase(3.5, 1.0, false), Some(0.0));
+    }
+}
