@@ -41,7 +41,7 @@ pub struct Args {
     /// Ask before moving when the stage's decoders disagree by more than this, metres. The
     /// default is the shipped stage's threshold, chosen on validation folds
     /// (docs/generalisation.md, "Confidence"); calibrate your own stage with `murmur probe`.
-    #[arg(long, default_value_t = 0.185)]
+    #[arg(long, default_value_t = 0.133)]
     pub flag_spread: f64,
     /// What to do with a sentence it is unsure of (default: ask in the TUI, refuse in a script).
     #[arg(long, value_enum)]
