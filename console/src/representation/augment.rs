@@ -106,10 +106,8 @@ fn respellings(phrase: &str) -> Vec<String> {
     let mut out = Vec::new();
     for i in 0..w.len().saturating_sub(2) {
         for sep in ["", "-"] {
-            let mut v: Vec<String> = w[..i].iter().map(|s| s.to_string()).collect();
-            v.push(format!("{}{sep}{}", w[i], w[i + 1]));
-            v.extend(w[i + 2..].iter().map(|s| s.to_string()));
-            out.push(v.join(" "));
+            let joined = format!("{}{sep}{}", w[i], w[i + 1]);
+            out.push([&w[..i], &[joined.as_str()], &w[i + 2..]].concat().join(" "));
         }
     }
     out
