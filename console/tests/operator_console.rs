@@ -200,7 +200,7 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
     let dir = tempfile::tempdir().unwrap();
     let data = collect(dir.path(), "5");
     let tiny = std::fs::read_to_string(tiny_config(dir.path(), 100)).unwrap();
-    let stage = "\n[tasks.representation]\noutput = \"goal\"\ndecoder = { lr = 3e-3, epochs = 20, seeds = 2 }\n";
+    let stage = "\n[tasks.representation]\noutput = \"goal\"\ndecoder = { lr = 3e-3, epochs = 20, seeds = 2 }\nflags = { folds = 2 }\n";
     let cfg = dir.path().join("goal.toml");
     std::fs::write(&cfg, format!("{}{stage}", set(&tiny, "task_dim", "3"))).unwrap();
     let run = dir.path().join("run");
@@ -228,6 +228,51 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
     let (success, r, err) = console(&run, script, &["--flag-spread", "50"]);
     assert!(success, "{err}");
     assert_eq!(notes(&r, 0).len(), 1, "{r}");
+    // By default the threshold is the one the stage chose on its folds when it was fitted,
+    // saved in the checkpoint: a sentence is asked about exactly when its spread exceeds it.
+    let saved = std::fs::read_to_string(stage_file(&run)).unwrap();
+    let saved: serde_json::Value = serde_json::from_str(&saved).unwrap();
+    let threshold = saved["flags"]["threshold_m"].as_f64().unwrap();
+    assert!(saved["flags"]["validation"]["good"].as_u64().unwrap() > 0, "{saved}");
+    let lines = "robot 1, travel to the south west corner\nrobot 2, go to the middle of the wall on the left\n\
+                 robot 3, proceed to the north east corner\nwait 1\n";
+    let (_, r, _) = console(&run, lines, &[]);
+    for line in 0..3 {
+        let said = notes(&r, line);
+        let refused = said[0].0 == "error";
+        let shown = said.iter().find(|n| n.1.contains("+- ")).map_or(&said[0].1, |n| &n.1);
+        let spread: f64 =
+            shown.split("+- ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        if (spread - threshold).abs() < 0.006 {
+            continue; // shown to 2 decimals: too close to call
+        }
+        assert_eq!(refused, spread > threshold, "threshold {threshold}: {said:?}");
+        if refused {
+            assert!(said[0].1.contains("the stage's calibrated threshold"), "{said:?}");
+        }
+    }
+    // `murmur eval` reports, per split, how the stage read the sentences and what it flagged.
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&["eval", "--checkpoint", s(&run), "--episodes", "2", "--json"]))
+            .unwrap();
+    let u = v["understanding"].as_array().unwrap();
+    assert_eq!(u.len(), 2, "{u:?}");
+    let counted =
+        |i: usize| u[i]["flags"]["bad"].as_u64().unwrap() + u[i]["flags"]["good"].as_u64().unwrap();
+    assert_eq!((counted(0), counted(1)), (396, 8), "{u:?}");
+    assert_eq!(u[0]["threshold_m"].as_f64(), Some(threshold));
+    assert!(u[0]["mean_error_m"].as_f64().unwrap() < 0.5, "the training sentences decode: {u:?}");
+}
+
+/// The stage file of a run's newest checkpoint.
+fn stage_file(run: &std::path::Path) -> std::path::PathBuf {
+    let mut ckpts: Vec<_> = std::fs::read_dir(run.join("checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("representation").join("representation.json").is_file())
+        .collect();
+    ckpts.sort();
+    ckpts.pop().unwrap().join("representation").join("representation.json")
 }
 
 /// Waits up to `secs` for `done`, polling.

@@ -38,11 +38,12 @@ pub struct Args {
     /// `--fleet zenoh`: seconds to wait for the robots' first states.
     #[arg(long, default_value_t = 10.0)]
     pub wait_robots: f64,
-    /// Ask before moving when the stage's decoders disagree by more than this, metres. The
-    /// default is the shipped stage's threshold, chosen on validation folds
-    /// (docs/generalisation.md, "Confidence"); calibrate your own stage with `murmur probe`.
-    #[arg(long, default_value_t = 0.133)]
-    pub flag_spread: f64,
+    /// Ask before moving when the stage's decoders disagree by more than this, metres.
+    /// Default: the threshold the checkpoint's stage chose on validation folds when it was
+    /// fitted (`[tasks.representation.flags]`, docs/generalisation.md, "Confidence"); a stage
+    /// fitted without one has every decoded sentence asked about.
+    #[arg(long, value_name = "METRES")]
+    pub flag_spread: Option<f64>,
     /// What to do with a sentence it is unsure of (default: ask in the TUI, refuse in a script).
     #[arg(long, value_enum)]
     pub unsure: Option<Unsure>,
@@ -97,6 +98,11 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
     if !(args.speed.is_finite() && args.speed > 0.0) {
         anyhow::bail!("--speed must be a positive number, got {}", args.speed);
     }
+    if let Some(t) = args.flag_spread {
+        if !(t.is_finite() && t >= 0.0) {
+            anyhow::bail!("--flag-spread must be a distance in metres (0 or more), got {t}");
+        }
+    }
     let loaded = launch::load(registry, &args.checkpoint, args.flag_spread)?;
     // Zenoh needs a multi-threaded runtime; two workers are plenty for a console.
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -104,6 +110,7 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
         .enable_all()
         .build()
         .context("starting the runtime")?;
+    let flag = loaded.interpreter.flag_threshold();
     runtime.block_on(async move {
         let fleet = open_fleet(args, &loaded).await?;
         let phrases = loaded.phrases.clone();
@@ -116,7 +123,7 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
             None => {
                 let color = std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
                 let mut app = App::new(session.view(), phrases, color);
-                app.push_notes(vec![ui::terminal::welcome(session.view().robots.len())]);
+                app.push_notes(ui::terminal::welcome(session.view().robots.len(), flag));
                 let set = LoopSettings { tick: Duration::from_secs_f64(TICK), speed: args.speed };
                 ui::run(&mut session, app, set).await
             }

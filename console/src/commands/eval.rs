@@ -7,10 +7,13 @@ use anyhow::Context;
 
 use crate::evaluation::{
     evaluate, plot_trajectories, GoalDraw, LearnedSim, RobotSim, SimKind, Simulator, SplitReport,
+    Understanding,
 };
+use crate::representation::Output;
+use crate::tasks::Task;
 use crate::training::{
     checkpoint_tasks, eval_settings, load_policy, load_transition, resolve_checkpoint,
-    robot_config_for, TrainState,
+    robot_config_for, TaskEncoder, TrainState,
 };
 
 /// Options of `murmur eval`.
@@ -73,7 +76,7 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
         SimKind::Robot => Box::new(RobotSim::new(robot.clone(), period, set.seed)?),
         SimKind::Learned => Box::new(LearnedSim::new(load_transition(&dir)?)),
     };
-    let splits = splits(args, registry, &cfg, &state)?;
+    let (splits, understood) = splits(args, registry, &cfg, &state)?;
     let mut reports: Vec<SplitReport> = Vec::new();
     let mut details = Vec::new();
     for (name, table, commands) in &splits {
@@ -88,29 +91,57 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
         details.push(episode_details(&episodes, commands));
         reports.push(report);
     }
-    print(args, &dir, eval.sim, &reports, &details)?;
+    print(args, &dir, eval.sim, &reports, &understood, &details)?;
     gate(args.min_success, &reports)
 }
 
 type Split = (String, crate::batch::TaskTable, Vec<String>);
 
+/// The splits to run, and (with a stage that decodes goals) how its decoders read each.
 fn splits(
     args: &Args,
     registry: &crate::plugins::Registry,
     cfg: &crate::training::TrainConfig,
     state: &TrainState,
-) -> anyhow::Result<Vec<Split>> {
+) -> anyhow::Result<(Vec<Split>, Vec<Understanding>)> {
     let dir = args.checkpoint_dir()?;
     let t = checkpoint_tasks(registry, cfg, state, &dir)?;
-    if let Some(file) = &args.tasks {
-        let tasks = crate::tasks::load_tsv(file)?;
-        let mut encoder = t.encoder;
-        let (mut table, commands) = encoder.table(&tasks)?;
-        t.transform.apply_table(&mut table);
-        let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
-        return Ok(vec![(name, table, commands)]);
+    let mut encoder = t.encoder;
+    let splits = match &args.tasks {
+        Some(file) => {
+            let tasks = crate::tasks::load_tsv(file)?;
+            let (mut table, commands) = encoder.table(&tasks)?;
+            t.transform.apply_table(&mut table);
+            let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
+            vec![(name, table, commands)]
+        }
+        None => vec![
+            ("train".into(), t.train, t.train_commands),
+            ("test".into(), t.test, t.test_commands),
+        ],
+    };
+    let understood = understand(&mut encoder, &splits)?;
+    Ok((splits, understood))
+}
+
+/// Each split's sentences through the stage again, unstandardised (a few ms: the sentences
+/// are cached), when the stage decodes goals; nothing otherwise.
+fn understand(encoder: &mut TaskEncoder, splits: &[Split]) -> anyhow::Result<Vec<Understanding>> {
+    let Some(stage) = encoder.stage().filter(|s| s.config().output == Output::Goal) else {
+        return Ok(Vec::new());
+    };
+    let threshold = stage.calibration().map(|c| c.threshold_m);
+    let mut out = Vec::new();
+    for (name, table, commands) in splits {
+        let tasks: Vec<Task> = commands
+            .iter()
+            .zip(&table.goals)
+            .map(|(c, g)| Task { command: c.clone(), goal: *g })
+            .collect();
+        let (raw, _) = encoder.table(&tasks)?;
+        out.extend(Understanding::of(name, &raw, threshold));
     }
-    Ok(vec![("train".into(), t.train, t.train_commands), ("test".into(), t.test, t.test_commands)])
+    Ok(out)
 }
 
 impl Args {
@@ -124,14 +155,17 @@ fn print(
     dir: &std::path::Path,
     sim: SimKind,
     reports: &[SplitReport],
+    understood: &[Understanding],
     details: &[serde_json::Value],
 ) -> anyhow::Result<()> {
     if args.json {
-        let v = serde_json::json!({"checkpoint": dir, "sim": sim, "splits": reports, "episodes": details});
+        let v = serde_json::json!({"checkpoint": dir, "sim": sim, "splits": reports,
+            "understanding": understood, "episodes": details});
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("checkpoint {} ({:?} simulator)", dir.display(), sim);
         reports.iter().for_each(|r| println!("  {}", r.line()));
+        understood.iter().for_each(|u| println!("  {}", u.line()));
     }
     Ok(())
 }

@@ -9,6 +9,7 @@ mod report;
 mod sim;
 mod solve;
 mod transition;
+mod understanding;
 
 pub use episode::{evaluate, run_episode, EpisodeResult, EvalSettings, GoalDraw};
 pub use plots::{plot_learning_curves, plot_trajectories};
@@ -16,3 +17,4 @@ pub use policy::{boltzmann, QPolicy};
 pub use report::SplitReport;
 pub use sim::{LearnedSim, RobotSim, SimKind, Simulator};
 pub use transition::LinearDynamics;
+pub use understanding::Understanding;

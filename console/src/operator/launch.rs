@@ -33,8 +33,13 @@ pub struct Loaded {
 }
 
 /// Load `checkpoint` (a checkpoint directory or a run directory) for the console; a spread
-/// above `flag_spread` metres makes the console ask first.
-pub fn load(registry: &Registry, checkpoint: &Path, flag_spread: f64) -> anyhow::Result<Loaded> {
+/// above `flag_spread` metres (default: the stage's calibrated threshold) makes the console
+/// ask first.
+pub fn load(
+    registry: &Registry,
+    checkpoint: &Path,
+    flag_spread: Option<f64>,
+) -> anyhow::Result<Loaded> {
     let dir = resolve_checkpoint(checkpoint)?;
     let state = TrainState::load(&dir)?;
     let cfg = state.config()?;

@@ -20,5 +20,5 @@ pub mod zenoh_fleet;
 
 pub use fleet::{Fleet, SimFleet};
 pub use session::{FleetView, Flow, Level, Note, Session, SessionSettings, Unsure};
-pub use understanding::{Interpreter, Understood};
+pub use understanding::{FlagThreshold, Interpreter, Understood};
 pub use zenoh_fleet::ZenohFleet;

@@ -14,6 +14,47 @@ use crate::training::TaskEncoder;
 /// A sentence this close (cosine of task vectors) to a training task is that task.
 const SAME_TASK_COSINE: f64 = 0.9999;
 
+/// Above which decoded spread the console asks before moving.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FlagThreshold {
+    /// Given on the command line (`--flag-spread`), metres.
+    Given(f64),
+    /// The stage's own, chosen on folds of the training catalogue when it was fitted, metres.
+    Calibrated(f64),
+    /// The stage was fitted without `[flags]` and none was given: every decoded sentence is
+    /// asked about, since nothing says which spreads mean "not understood".
+    Missing,
+}
+
+impl FlagThreshold {
+    /// `given` if set, else the stage's calibration, else [`FlagThreshold::Missing`].
+    pub fn resolve(given: Option<f64>, calibrated: Option<f64>) -> Self {
+        match (given, calibrated) {
+            (Some(t), _) => Self::Given(t),
+            (None, Some(t)) => Self::Calibrated(t),
+            (None, None) => Self::Missing,
+        }
+    }
+
+    /// Why a sentence decoded with `spread` should be asked about, if it should.
+    fn doubt(self, spread: f64) -> Option<String> {
+        let over = |t: f64, whose: &str| {
+            (spread > t).then(|| format!(
+                "the decoders disagree by {spread:.2} m (more than {t:.3} m, {whose}): the sentence may not be understood"
+            ))
+        };
+        match self {
+            Self::Given(t) => over(t, "--flag-spread"),
+            Self::Calibrated(t) => over(t, "the stage's calibrated threshold"),
+            Self::Missing => Some(format!(
+                "the decoders disagree by {spread:.2} m, and this stage was fitted without a flag \
+                 threshold ([tasks.representation.flags]), so every sentence is asked about: \
+                 pass --flag-spread M, or train with [tasks.representation.flags]"
+            )),
+        }
+    }
+}
+
 /// How the goal shown to the operator was found.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Basis {
@@ -61,7 +102,7 @@ pub struct Interpreter {
     train: TaskTable,
     train_commands: Vec<String>,
     decodes: bool,
-    flag_spread: f64,
+    flag: FlagThreshold,
     half: f64,
 }
 
@@ -78,8 +119,9 @@ pub struct InterpreterParts {
     pub train: TaskTable,
     /// Their sentences.
     pub train_commands: Vec<String>,
-    /// Ask first when the decoded spread exceeds this, metres.
-    pub flag_spread: f64,
+    /// Ask first when the decoded spread exceeds this, metres (`--flag-spread`; default:
+    /// the stage's calibrated threshold).
+    pub flag_spread: Option<f64>,
     /// Half the arena's side: a goal outside is refused.
     pub arena_half: f64,
 }
@@ -87,7 +129,10 @@ pub struct InterpreterParts {
 impl Interpreter {
     /// Assemble one.
     pub fn new(p: InterpreterParts) -> Self {
-        let decodes = p.encoder.stage().is_some_and(|s| s.config().output == Output::Goal);
+        let stage = p.encoder.stage();
+        let decodes = stage.is_some_and(|s| s.config().output == Output::Goal);
+        let calibrated = stage.and_then(|s| s.calibration()).map(|c| c.threshold_m);
+        let flag = FlagThreshold::resolve(p.flag_spread, calibrated);
         Self {
             encoder: p.encoder,
             transform: p.transform,
@@ -95,9 +140,14 @@ impl Interpreter {
             train: p.train,
             train_commands: p.train_commands,
             decodes,
-            flag_spread: p.flag_spread,
+            flag,
             half: p.arena_half,
         }
+    }
+
+    /// When a decoded sentence is asked about (`None`: this policy's stage does not decode).
+    pub fn flag_threshold(&self) -> Option<FlagThreshold> {
+        self.decodes.then_some(self.flag)
     }
 
     /// Understand `instruction` (what followed the address).
@@ -126,10 +176,7 @@ impl Interpreter {
             return Some(format!("the goal is outside the arena (+-{:.2} m)", self.half));
         }
         match basis {
-            Basis::Decoded { spread } if *spread > self.flag_spread => Some(format!(
-                "the decoders disagree by {spread:.2} m (more than {:.3} m): the sentence may not be understood",
-                self.flag_spread
-            )),
+            Basis::Decoded { spread } => self.flag.doubt(*spread),
             Basis::Nearest { task, cosine } if *cosine < SAME_TASK_COSINE => Some(format!(
                 "this policy has no stage that decodes goals and was not trained on this sentence: it would drive as \"{task}\""
             )),
@@ -177,6 +224,24 @@ mod tests {
         assert!(cosine(&[1.0, 0.0], &[0.0, 3.0]).abs() < 1e-12);
         assert!((cosine(&[1.0, 1.0], &[-1.0, -1.0]) + 1.0).abs() < 1e-12);
         assert_eq!(cosine(&[0.0, 0.0], &[1.0, 0.0]), 0.0);
+    }
+
+    #[test]
+    fn the_given_threshold_wins_then_the_calibrated_one_and_without_either_all_are_asked() {
+        assert_eq!(FlagThreshold::resolve(Some(0.2), Some(0.1)), FlagThreshold::Given(0.2));
+        assert_eq!(FlagThreshold::resolve(None, Some(0.1)), FlagThreshold::Calibrated(0.1));
+        assert_eq!(FlagThreshold::resolve(None, None), FlagThreshold::Missing);
+        let cal = FlagThreshold::Calibrated(0.133);
+        assert_eq!(cal.doubt(0.133), None, "at the threshold: not flagged");
+        let why = cal.doubt(0.2).unwrap();
+        assert!(why.contains("0.20 m (more than 0.133 m, the stage's calibrated"), "{why}");
+        assert!(FlagThreshold::Given(0.3).doubt(0.2).is_none());
+        assert!(FlagThreshold::Given(0.1).doubt(0.2).unwrap().contains("--flag-spread"));
+        let why = FlagThreshold::Missing.doubt(0.01).unwrap();
+        assert!(
+            why.contains("without a flag threshold") && why.contains("--flag-spread M"),
+            "{why}"
+        );
     }
 
     #[test]

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use murmur_policy_api::host::PluginLibrary;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::decoder::{distance, GoalData, GoalDecoder, Manifest};
 use super::scoring::SplitScore;
@@ -20,7 +20,7 @@ pub const CONFIDENCE_FILE: &str = "confidence.json";
 pub const BAD_ERROR_M: f64 = 0.5;
 
 /// A chosen threshold and what it did on the validation folds.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
     /// Flag a sentence when the ensemble spread exceeds this, metres.
     pub threshold_m: f64,
@@ -29,7 +29,7 @@ pub struct Calibration {
 }
 
 /// How a threshold sorts sentences.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct FlagCounts {
     /// Sentences decoding > [`BAD_ERROR_M`] off.
     pub bad: usize,

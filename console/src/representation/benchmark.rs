@@ -244,7 +244,7 @@ fn rows_embedder(
 /// A fold's data: its train rows plus augmentation from its own vocabulary, and its
 /// held-out rows, both through the pool (if any) and post-processing fitted on the fold's
 /// train rows only.
-fn fold_data(
+pub(super) fn fold_data(
     cat: &Catalogue,
     rep: &RepresentationConfig,
     embedder: &mut TaskEmbedder,

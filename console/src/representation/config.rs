@@ -11,7 +11,7 @@ use super::augment::Augment;
 use super::post::PostConfig;
 use super::RepresentationError;
 use crate::embedding::EmbedderOptions;
-use crate::probe::{DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
+use crate::probe::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 
 /// The encoder plugin settings that change the vectors (passed to the `bert` plugin).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -348,6 +348,16 @@ impl Default for DecoderConfig {
 }
 
 impl DecoderConfig {
+    /// The probe settings its ensemble members are trained with.
+    pub fn probe_settings(&self) -> ProbeSettings {
+        ProbeSettings {
+            lr: self.lr,
+            epochs: self.epochs,
+            extra: self.shape_toml(),
+            ..Default::default()
+        }
+    }
+
     /// The plugin probe-config lines for this shape (empty: the plugin's default).
     pub fn shape_toml(&self) -> String {
         let blocks = self.blocks.map(|b| format!("blocks = {b}\n")).unwrap_or_default();
@@ -385,6 +395,43 @@ pub struct RepresentationConfig {
     /// The goal decoder (used when `output = "goal"`).
     #[serde(default)]
     pub decoder: DecoderConfig,
+    /// Calibrate the confidence flag when the stage is fitted (`output = "goal"` only).
+    /// Unset, it is not serialised: stages fitted before it existed keep their keys.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flags: Option<FlagsConfig>,
+}
+
+/// How the stage chooses its own flag threshold: validation folds of the training catalogue
+/// (the templates merged into `folds` folds, and the location phrases), each decoded by an
+/// ensemble like the stage's (its decoder settings and seeds) fitted without the fold; the
+/// threshold is the spread that best separates decodes more than 0.5 m off from the rest
+/// (docs/generalisation.md, "Confidence").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlagsConfig {
+    /// Folds per family (templates, location phrases), at least 2.
+    #[serde(default = "three")]
+    pub folds: usize,
+}
+
+fn three() -> usize {
+    3
+}
+
+impl FlagsConfig {
+    fn check(&self, output: Output, seeds: usize) -> Result<(), RepresentationError> {
+        let bad = |m: &str| Err(RepresentationError::Config(format!("flags: {m}")));
+        if output != Output::Goal {
+            return bad("only a stage with output = \"goal\" has a spread to flag; drop [flags]");
+        }
+        if seeds < 2 {
+            return bad("the flag is the decoders' spread: set decoder.seeds to 2 or more");
+        }
+        if self.folds < 2 {
+            return bad("folds must be at least 2 (each fold trains on the others)");
+        }
+        Ok(())
+    }
 }
 
 impl RepresentationConfig {
@@ -419,6 +466,9 @@ impl RepresentationConfig {
             return Err(RepresentationError::Config(
                 "decoder: seeds and epochs must be at least 1 and lr positive".into(),
             ));
+        }
+        if let Some(f) = &self.flags {
+            f.check(self.output, self.decoder.seeds)?;
         }
         Ok(())
     }
@@ -477,6 +527,10 @@ mod tests {
             "[encoder.attention]\nplain_layers = [0]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [3]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",
+            "[flags]\nfolds = 3",
+            "output = \"goal\"\n[flags]\nfolds = 1",
+            "output = \"goal\"\n[flags]\nfold = 3",
+            "output = \"goal\"\n[decoder]\nseeds = 1\n[flags]\n",
         ] {
             let e = RepresentationConfig::parse(bad).unwrap_err().to_string();
             assert!(e.starts_with("representation:"), "{bad}: {e}");
@@ -530,6 +584,18 @@ mod tests {
         ] {
             assert!(RepresentationConfig::parse(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn flags_default_to_three_folds_and_are_keyed_only_when_set() {
+        let c = RepresentationConfig::parse("output = \"goal\"\n[flags]\n").unwrap();
+        assert_eq!(c.flags, Some(FlagsConfig { folds: 3 }));
+        let plain = RepresentationConfig::parse("output = \"goal\"\n").unwrap();
+        assert_ne!(c.key("k", "builtin"), plain.key("k", "builtin"));
+        let json = serde_json::to_string(&plain).unwrap();
+        assert!(!json.contains("flags"), "{json}");
+        let e = RepresentationConfig::parse("[flags]\n").unwrap_err().to_string();
+        assert!(e.contains("output = \"goal\""), "{e}");
     }
 
     #[test]

@@ -10,6 +10,7 @@ mod benchmark;
 mod config;
 mod error;
 mod fitted;
+mod flags;
 mod pool;
 mod post;
 mod stage;
@@ -18,8 +19,8 @@ mod tuned;
 pub use augment::{augment, Augment, Vocabulary};
 pub use benchmark::{run_variant, BenchmarkConfig, Split, Variant, VariantResult, VariantsFile};
 pub use config::{
-    AttentionSettings, AugmentConfig, DecoderConfig, EncoderSettings, Output, RepresentationConfig,
-    TuneSettings,
+    AttentionSettings, AugmentConfig, DecoderConfig, EncoderSettings, FlagsConfig, Output,
+    RepresentationConfig, TuneSettings,
 };
 pub use error::RepresentationError;
 pub use pool::{fit_pool, POOL_DIR};

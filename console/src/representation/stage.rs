@@ -10,11 +10,12 @@ use serde::{Deserialize, Serialize};
 
 use super::augment::{augment, Vocabulary};
 use super::config::{Output, RepresentationConfig};
+use super::flags::calibrate_stage;
 use super::pool::{copy_pool, pooled_embedder, saved_pool, POOL_DIR};
 use super::post::Affine;
 use super::RepresentationError;
 use crate::embedding::TaskEmbedder;
-use crate::probe::{GoalData, GoalDecoder, Manifest, ProbeSettings};
+use crate::probe::{Calibration, GoalData, GoalDecoder, Manifest};
 use crate::tasks::{Catalogue, Task};
 
 /// File holding the fitted parameters in a stage directory.
@@ -32,6 +33,9 @@ struct Saved {
     catalogue: String,
     config: RepresentationConfig,
     post: Affine,
+    /// The flag threshold chosen when fitting (`[flags]`); absent in stages fitted without.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    flags: Option<Calibration>,
 }
 
 /// A fitted stage.
@@ -75,6 +79,11 @@ impl Representation {
                     .into(),
             ));
         }
+        // Before the pool is fitted: each calibration fold fits its own from the plain encoder.
+        let flags = match &config.flags {
+            None => None,
+            Some(f) => Some(calibrate_stage(config, f, cat, embedder, lib)?),
+        };
         let mut tasks: Vec<Task> = cat.train().to_vec();
         let vocab = Vocabulary::of_train(cat);
         tasks.extend(augment(cat, &vocab, &config.augment.kinds, config.augment.fraction));
@@ -97,10 +106,12 @@ impl Representation {
         };
         let mut rep = Self::fit_vectors(config, input, lib)?;
         rep.pool = pool;
+        rep.saved.flags = flags;
         Ok(rep)
     }
 
-    /// Fit on rows already embedded (e.g. a validation fold's own training rows).
+    /// Fit on rows already embedded (e.g. a validation fold's own training rows). The flag
+    /// calibration needs the catalogue, so only [`Representation::fit`] makes one.
     pub fn fit_vectors(
         config: &RepresentationConfig,
         input: FitInput<'_>,
@@ -116,17 +127,13 @@ impl Representation {
             catalogue: input.catalogue.to_string(),
             config: config.clone(),
             post,
+            flags: None,
         };
         let decoder = match config.output {
             Output::Vector => None,
             Output::Goal => {
                 let mapped = saved.post.apply(d.x)?;
-                let settings = ProbeSettings {
-                    lr: config.decoder.lr,
-                    epochs: config.decoder.epochs,
-                    extra: config.decoder.shape_toml(),
-                    ..Default::default()
-                };
+                let settings = config.decoder.probe_settings();
                 let seeds: Vec<u64> = (0..config.decoder.seeds as u64).collect();
                 let manifest = Manifest {
                     format: 1,
@@ -167,6 +174,12 @@ impl Representation {
     /// The encoder key the stage expects its input from.
     pub fn embedding_key(&self) -> &str {
         &self.saved.embedding_key
+    }
+
+    /// The flag threshold chosen when it was fitted, and what it did on the folds (`None`:
+    /// fitted without `[flags]`).
+    pub fn calibration(&self) -> Option<&Calibration> {
+        self.saved.flags.as_ref()
     }
 
     /// The settings it was fitted with.
@@ -225,6 +238,14 @@ impl Representation {
             return Err(bad(format!("format {} is not 1", saved.format)));
         }
         saved.post.check().map_err(bad)?;
+        if let Some(c) = &saved.flags {
+            if !(c.threshold_m.is_finite() && c.threshold_m >= 0.0) {
+                return Err(bad(format!(
+                    "its flag threshold {} m is not a distance: fit the stage again",
+                    c.threshold_m
+                )));
+            }
+        }
         saved.config.check()?;
         let decoder = match saved.config.output {
             Output::Vector => None,

@@ -17,6 +17,7 @@ use crate::dataset::Dataset;
 use crate::embedding::{TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
 use crate::evaluation::EvalSettings;
 use crate::plugins::Registry;
+use crate::probe::Calibration;
 use crate::representation::{Representation, STAGE_FILE};
 use crate::tasks::{Catalogue, Task};
 
@@ -94,18 +95,23 @@ impl TaskEncoder {
                 )?;
                 // Minutes at most, but silent work that long looks like a hang.
                 eprintln!(
-                    "murmur: fitting the task representation on {} training tasks (output {:?}, {} decoder members{}) ...",
+                    "murmur: fitting the task representation on {} training tasks (output {:?}, {} decoder members{}{}) ...",
                     cat.train().len(),
                     rep.output,
                     rep.decoder.seeds,
-                    if rep.encoder.attention.is_some() { ", attention pool" } else { "" }
+                    if rep.encoder.attention.is_some() { ", attention pool" } else { "" },
+                    rep.flags.as_ref().map_or(String::new(), |f| format!(
+                        ", flag threshold on {} + {} folds",
+                        f.folds, f.folds
+                    ))
                 );
                 let t0 = std::time::Instant::now();
                 let stage = Representation::fit(rep, cat, &mut embedder, &lib)
                     .context("fitting the task representation on the training tasks")?;
                 eprintln!(
-                    "murmur: task representation fitted in {:.0} s",
-                    t0.elapsed().as_secs_f64()
+                    "murmur: task representation fitted in {:.0} s{}",
+                    t0.elapsed().as_secs_f64(),
+                    stage.calibration().map_or(String::new(), describe_calibration)
                 );
                 (embedder, stage)
             }
@@ -271,4 +277,13 @@ pub fn eval_settings(
         seed,
         goals: eval.goals,
     }
+}
+
+/// "; flag threshold 0.133 m (folds: 96 / 96 bad and 2 / 696 good decodes flagged)".
+fn describe_calibration(c: &Calibration) -> String {
+    let v = &c.validation;
+    format!(
+        "; flag threshold {:.3} m (folds: {} / {} bad and {} / {} good decodes flagged)",
+        c.threshold_m, v.bad_flagged, v.bad, v.good_flagged, v.good
+    )
 }

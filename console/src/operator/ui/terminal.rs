@@ -19,6 +19,7 @@ use tokio_util::sync::CancellationToken;
 use super::app::{App, Request};
 use super::{keys, view};
 use crate::operator::session::{Flow, Level, Note, Session};
+use crate::operator::FlagThreshold;
 
 /// How the loop runs.
 #[derive(Debug, Clone, Copy)]
@@ -142,12 +143,22 @@ pub fn handle(session: &mut Session, app: &mut App, request: Request) -> Flow {
     flow
 }
 
-/// The first log line.
-pub fn welcome(robots: usize) -> Note {
-    Note {
+/// The first log lines: the fleet, and a warning when a decoding stage has no flag threshold
+/// (every sentence will be asked about; better said once up front than at every line).
+pub fn welcome(robots: usize, flag: Option<FlagThreshold>) -> Vec<Note> {
+    let mut notes = vec![Note {
         level: Level::Info,
         text: format!(
             "{robots} robots ready. Try \"robot 1, go to the north west corner\"; ? for help"
         ),
+    }];
+    if flag == Some(FlagThreshold::Missing) {
+        notes.push(Note {
+            level: Level::Warn,
+            text: "this policy's stage has no flag threshold: every sentence is asked about \
+                   first (--flag-spread M sets one)"
+                .into(),
+        });
     }
+    notes
 }

@@ -1,0 +1,88 @@
+//! How a decoding stage read a split's sentences before any robot moved: the decoded goals'
+//! error and how often its flag would have made the console ask (docs/generalisation.md,
+//! "Confidence"). `murmur eval` prints it beside each split's success, so a paraphrase
+//! file's flags are measured on the very checkpoint an operator loads.
+
+use serde::Serialize;
+
+use crate::batch::TaskTable;
+use crate::probe::{distance, FlagCounts};
+
+/// One split, as the stage's decoders read it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Understanding {
+    /// `train`, `test` or the task file's name.
+    pub split: String,
+    /// Mean distance of the decoded goal from the sentence's goal, metres.
+    pub mean_error_m: f64,
+    /// The stage's flag threshold (`None`: fitted without `[flags]`, nothing counted flagged).
+    pub threshold_m: Option<f64>,
+    /// Sentences decoding more / less than 0.5 m off, and how many of each were flagged.
+    pub flags: FlagCounts,
+}
+
+impl Understanding {
+    /// From the stage's raw output rows `[north, east, spread]` (before standardisation) and
+    /// their goals; `None` when the rows are not a decoder's (another width) or empty.
+    pub fn of(split: &str, raw: &TaskTable, threshold_m: Option<f64>) -> Option<Self> {
+        if raw.dim != 3 || raw.goals.is_empty() {
+            return None;
+        }
+        let points: Vec<(f64, f64)> = raw
+            .vectors
+            .chunks_exact(3)
+            .zip(&raw.goals)
+            .map(|(v, g)| {
+                let decoded = [f64::from(v[0]), f64::from(v[1])];
+                (f64::from(v[2]), distance(decoded, *g))
+            })
+            .collect();
+        let mean_error_m = points.iter().map(|p| p.1).sum::<f64>() / points.len() as f64;
+        let flags = FlagCounts::of(&points, threshold_m.unwrap_or(f64::INFINITY));
+        Some(Self { split: split.to_string(), mean_error_m, threshold_m, flags })
+    }
+
+    /// "test   decoded 0.019 m off on average; flagged 0 / 0 decoding > 0.5 m off, 0 / 8 within (threshold 0.133 m)".
+    pub fn line(&self) -> String {
+        let f = &self.flags;
+        let threshold =
+            self.threshold_m.map_or("no flag threshold in this stage".to_string(), |t| {
+                format!("threshold {t:.3} m")
+            });
+        format!(
+            "{:<6} decoded {:.3} m off on average; flagged {} / {} decoding > 0.5 m off, {} / {} within ({threshold})",
+            self.split, self.mean_error_m, f.bad_flagged, f.bad, f.good_flagged, f.good
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_errors_and_flags_from_the_decoded_rows() {
+        // Decoded 0.1 m off with spread 0.05; 1.0 m off with spread 0.3; 0.6 m off, spread 0.1.
+        let raw = TaskTable::new(
+            &[vec![1.0, 0.0, 0.05], vec![0.0, 0.0, 0.3], vec![0.0, 0.6, 0.1]],
+            vec![[1.1, 0.0], [1.0, 0.0], [0.0, 0.0]],
+        )
+        .unwrap();
+        let u = Understanding::of("para", &raw, Some(0.2)).unwrap();
+        assert!((u.mean_error_m - (0.1 + 1.0 + 0.6) / 3.0).abs() < 1e-6, "{u:?}");
+        assert_eq!(u.flags, FlagCounts { bad: 2, bad_flagged: 1, good: 1, good_flagged: 0 });
+        assert!(
+            u.line()
+                .contains("flagged 1 / 2 decoding > 0.5 m off, 0 / 1 within (threshold 0.200 m)"),
+            "{}",
+            u.line()
+        );
+        // Without a threshold nothing is counted flagged, and the line says why.
+        let none = Understanding::of("para", &raw, None).unwrap();
+        assert_eq!((none.flags.bad_flagged, none.flags.good_flagged), (0, 0));
+        assert!(none.line().contains("no flag threshold"), "{}", none.line());
+        // Plain sentence vectors are not decodes.
+        let plain = TaskTable::new(&[vec![0.0; 4]], vec![[0.0, 0.0]]).unwrap();
+        assert!(Understanding::of("x", &plain, None).is_none());
+    }
+}
