@@ -162,3 +162,17 @@ pub fn welcome(robots: usize, flag: Option<FlagThreshold>) -> Vec<Note> {
     }
     notes
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_welcome_warns_once_when_a_decoding_stage_has_no_flag_threshold() {
+        let levels = |f| welcome(3, f).iter().map(|n| n.level).collect::<Vec<_>>();
+        assert_eq!(levels(None), vec![Level::Info]);
+        assert_eq!(levels(Some(FlagThreshold::Calibrated(0.14))), vec![Level::Info]);
+        assert_eq!(levels(Some(FlagThreshold::Missing)), vec![Level::Info, Level::Warn]);
+        assert!(welcome(3, Some(FlagThreshold::Missing))[1].text.contains("--flag-spread M"));
+    }
+}
