@@ -262,6 +262,18 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
     assert_eq!((counted(0), counted(1)), (396, 8), "{u:?}");
     assert_eq!(u[0]["threshold_m"].as_f64(), Some(threshold));
     assert!(u[0]["mean_error_m"].as_f64().unwrap() < 0.5, "the training sentences decode: {u:?}");
+    // Per sentence: what was flagged is what the counts say, at the saved threshold.
+    let test = u[1]["sentences"].as_array().unwrap();
+    assert_eq!(test.len(), 8);
+    let flagged = test.iter().filter(|r| r["flagged"] == true).count() as u64;
+    assert_eq!(
+        flagged,
+        u[1]["flags"]["bad_flagged"].as_u64().unwrap()
+            + u[1]["flags"]["good_flagged"].as_u64().unwrap()
+    );
+    for r in test {
+        assert_eq!(r["flagged"] == true, r["spread_m"].as_f64().unwrap() > threshold, "{r}");
+    }
 }
 
 /// The stage file of a run's newest checkpoint.

@@ -139,7 +139,7 @@ fn understand(encoder: &mut TaskEncoder, splits: &[Split]) -> anyhow::Result<Vec
             .map(|(c, g)| Task { command: c.clone(), goal: *g })
             .collect();
         let (raw, _) = encoder.table(&tasks)?;
-        out.extend(Understanding::of(name, &raw, threshold));
+        out.extend(Understanding::of(name, commands, &raw, threshold));
     }
     Ok(out)
 }

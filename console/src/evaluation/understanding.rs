@@ -19,27 +19,63 @@ pub struct Understanding {
     pub threshold_m: Option<f64>,
     /// Sentences decoding more / less than 0.5 m off, and how many of each were flagged.
     pub flags: FlagCounts,
+    /// Every sentence, as read.
+    pub sentences: Vec<SentenceRead>,
+}
+
+/// One sentence, as the stage read it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SentenceRead {
+    /// The sentence (with the catalogue's prefix).
+    pub command: String,
+    /// Its goal, `[north, east]` metres.
+    pub goal: [f64; 2],
+    /// The ensemble's goal.
+    pub decoded: [f64; 2],
+    /// The members' spread, metres.
+    pub spread_m: f64,
+    /// Distance from `decoded` to `goal`, metres.
+    pub error_m: f64,
+    /// Whether the console would ask before moving (spread above the threshold).
+    pub flagged: bool,
 }
 
 impl Understanding {
-    /// From the stage's raw output rows `[north, east, spread]` (before standardisation) and
-    /// their goals; `None` when the rows are not a decoder's (another width) or empty.
-    pub fn of(split: &str, raw: &TaskTable, threshold_m: Option<f64>) -> Option<Self> {
-        if raw.dim != 3 || raw.goals.is_empty() {
+    /// From the stage's raw output rows `[north, east, spread]` (before standardisation),
+    /// their goals and sentences; `None` when the rows are not a decoder's (another width)
+    /// or empty.
+    pub fn of(
+        split: &str,
+        commands: &[String],
+        raw: &TaskTable,
+        threshold_m: Option<f64>,
+    ) -> Option<Self> {
+        if raw.dim != 3 || raw.goals.is_empty() || commands.len() != raw.goals.len() {
             return None;
         }
-        let points: Vec<(f64, f64)> = raw
+        let threshold = threshold_m.unwrap_or(f64::INFINITY);
+        let sentences: Vec<SentenceRead> = raw
             .vectors
             .chunks_exact(3)
             .zip(&raw.goals)
-            .map(|(v, g)| {
+            .zip(commands)
+            .map(|((v, g), c)| {
                 let decoded = [f64::from(v[0]), f64::from(v[1])];
-                (f64::from(v[2]), distance(decoded, *g))
+                let spread_m = f64::from(v[2]);
+                SentenceRead {
+                    command: c.clone(),
+                    goal: *g,
+                    decoded,
+                    spread_m,
+                    error_m: distance(decoded, *g),
+                    flagged: spread_m > threshold,
+                }
             })
             .collect();
+        let points: Vec<(f64, f64)> = sentences.iter().map(|r| (r.spread_m, r.error_m)).collect();
         let mean_error_m = points.iter().map(|p| p.1).sum::<f64>() / points.len() as f64;
-        let flags = FlagCounts::of(&points, threshold_m.unwrap_or(f64::INFINITY));
-        Some(Self { split: split.to_string(), mean_error_m, threshold_m, flags })
+        let flags = FlagCounts::of(&points, threshold);
+        Some(Self { split: split.to_string(), mean_error_m, threshold_m, flags, sentences })
     }
 
     /// "test   decoded 0.019 m off on average; flagged 0 / 0 decoding > 0.5 m off, 0 / 8 within (threshold 0.133 m)".
@@ -68,9 +104,14 @@ mod tests {
             vec![[1.1, 0.0], [1.0, 0.0], [0.0, 0.0]],
         )
         .unwrap();
-        let u = Understanding::of("para", &raw, Some(0.2)).unwrap();
+        let said: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+        let u = Understanding::of("para", &said, &raw, Some(0.2)).unwrap();
         assert!((u.mean_error_m - (0.1 + 1.0 + 0.6) / 3.0).abs() < 1e-6, "{u:?}");
         assert_eq!(u.flags, FlagCounts { bad: 2, bad_flagged: 1, good: 1, good_flagged: 0 });
+        let flagged: Vec<&str> =
+            u.sentences.iter().filter(|r| r.flagged).map(|r| r.command.as_str()).collect();
+        assert_eq!(flagged, ["b"]);
+        assert!((u.sentences[2].error_m - 0.6).abs() < 1e-6 && u.sentences[2].spread_m > 0.09);
         assert!(
             u.line()
                 .contains("flagged 1 / 2 decoding > 0.5 m off, 0 / 1 within (threshold 0.200 m)"),
@@ -78,11 +119,15 @@ mod tests {
             u.line()
         );
         // Without a threshold nothing is counted flagged, and the line says why.
-        let none = Understanding::of("para", &raw, None).unwrap();
+        let none = Understanding::of("para", &said, &raw, None).unwrap();
         assert_eq!((none.flags.bad_flagged, none.flags.good_flagged), (0, 0));
         assert!(none.line().contains("no flag threshold"), "{}", none.line());
         // Plain sentence vectors are not decodes.
         let plain = TaskTable::new(&[vec![0.0; 4]], vec![[0.0, 0.0]]).unwrap();
-        assert!(Understanding::of("x", &plain, None).is_none());
+        assert!(Understanding::of("x", &said[..1], &plain, None).is_none());
+        assert!(
+            Understanding::of("x", &said[..2], &raw, None).is_none(),
+            "sentences and rows differ"
+        );
     }
 }
