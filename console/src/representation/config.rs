@@ -27,6 +27,10 @@ pub struct EncoderSettings {
     /// `mean` or `concat` for several layers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layer_mix: Option<String>,
+    /// `false`: layer 0 without the position embeddings, so a word's token state is the same
+    /// wherever it stands (only with `layers = [0]`; default: BERT's own, with positions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub positions: Option<bool>,
     /// Learn an attention pooling over these layers' token states (jointly with a goal
     /// decoder, on the training catalogue and its augmentation) instead of `pooling`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -262,6 +266,8 @@ struct PluginSettings<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     layer_mix: Option<&'a String>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    positions: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     attention_pool: Option<String>,
 }
 
@@ -272,6 +278,7 @@ impl EncoderSettings {
             pooling: self.pooling.as_ref(),
             layers: self.layers.as_ref(),
             layer_mix: self.layer_mix.as_ref(),
+            positions: self.positions,
             attention_pool: pool.map(|p| p.display().to_string()),
         };
         toml::to_string(&s).unwrap_or_default()
@@ -446,6 +453,12 @@ impl RepresentationConfig {
     /// Check ranges.
     pub fn check(&self) -> Result<(), RepresentationError> {
         self.post.check()?;
+        if self.encoder.positions == Some(false) && self.encoder.layers.as_deref() != Some(&[0]) {
+            return Err(RepresentationError::Config(
+                "encoder.positions = false needs encoder.layers = [0] (the encoder layers need positions)"
+                    .into(),
+            ));
+        }
         if let Some(a) = &self.encoder.attention {
             a.check(self.encoder.layers.as_deref())?;
         }
@@ -529,6 +542,8 @@ mod tests {
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",
             "[flags]\nfolds = 3",
             "output = \"goal\"\n[flags]\nfolds = 1",
+            "[encoder]\npositions = false",
+            "[encoder]\nlayers = [0, 6]\npositions = false",
             "output = \"goal\"\n[flags]\nfold = 3",
             "output = \"goal\"\n[decoder]\nseeds = 1\n[flags]\n",
         ] {

@@ -36,6 +36,8 @@ struct Backbone {
     layers: Vec<usize>,
     /// How several pooled layers combine.
     mix: LayerMix,
+    /// Whether layer 0 adds the position embeddings.
+    positions: bool,
 }
 
 /// A loaded model directory.
@@ -81,6 +83,7 @@ impl BertSentenceEncoder {
             layers: cfg.layers.clone().unwrap_or_default(),
             layer_mix: cfg.layer_mix.unwrap_or_default(),
             normalize,
+            positions: model.positions,
         };
         let mut representation = serde_json::json!({ "pooling": pooling, "normalize": normalize, "max_seq_length": max_seq_length });
         let mut dim = files.bert.hidden_size;
@@ -91,6 +94,10 @@ impl BertSentenceEncoder {
             if model.mix == LayerMix::Concat {
                 dim *= model.layers.len();
             }
+        }
+        if !model.positions {
+            // Only when off: the default key stays the one every cache was built with.
+            representation["positions"] = serde_json::json!(false);
         }
         let attention = match &cfg.attention_pool {
             None => None,
@@ -160,9 +167,9 @@ impl BertSentenceEncoder {
 
     /// The pooled layers' token states `[n, len, hidden]`, in the configured order.
     fn layer_states(&self, input: &Tensor, mask: &Tensor) -> Result<Vec<Tensor>, EncoderError> {
-        let Backbone { model, layers, .. } = &self.model;
+        let Backbone { model, layers, positions, .. } = &self.model;
         let upto = layers.iter().copied().max().unwrap_or(0);
-        let states = model.states(input, mask, upto)?;
+        let states = model.states(input, mask, upto, *positions)?;
         Ok(layers.iter().map(|&l| states[l].clone()).collect())
     }
 
@@ -416,7 +423,12 @@ fn load_weights(
         )));
     }
     let model = LayeredBert::load(vb, &files.bert).map_err(wrong)?;
-    Ok(Backbone { model, layers, mix: cfg.layer_mix.unwrap_or_default() })
+    Ok(Backbone {
+        model,
+        layers,
+        mix: cfg.layer_mix.unwrap_or_default(),
+        positions: cfg.positions.unwrap_or(true),
+    })
 }
 
 impl Encoder for BertSentenceEncoder {

@@ -29,6 +29,11 @@ pub struct EncoderConfig {
     /// How several `layers` combine: `mean` (default) averages the pooled layer vectors,
     /// `concat` joins them (width = hidden x layers).
     pub layer_mix: Option<LayerMix>,
+    /// `false`: layer 0 without the position embeddings (word and token-type embeddings,
+    /// then the embedding LayerNorm), so a word's state is the same wherever it stands in
+    /// the sentence. Only with `layers = [0]`: the encoder layers need positions. Default
+    /// true (BERT's own embedding output).
+    pub positions: Option<bool>,
     /// A learned attention pooling (a directory `fit_pool` wrote) used instead of
     /// `pooling`, over the same layers. Its token features must match these settings.
     pub attention_pool: Option<String>,
@@ -66,6 +71,12 @@ impl EncoderConfig {
         } else if cfg.layer_mix.is_some() {
             return Err(EncoderError::Config("layer_mix needs `layers` (two or more)".into()));
         }
+        if cfg.positions == Some(false) && cfg.layers.as_deref() != Some(&[0]) {
+            return Err(EncoderError::Config(
+                "positions = false needs layers = [0]: the encoder layers need the position embeddings"
+                    .into(),
+            ));
+        }
         Ok(cfg)
     }
 }
@@ -75,4 +86,13 @@ impl EncoderConfig {
 /// flag existed stays the same.
 pub(crate) fn is_false(x: &bool) -> bool {
     !*x
+}
+
+/// For `skip_serializing_if` on a flag whose default is true (see [`is_false`]).
+pub(crate) fn is_true(x: &bool) -> bool {
+    *x
+}
+
+pub(crate) fn yes() -> bool {
+    true
 }

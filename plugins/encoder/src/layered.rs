@@ -161,20 +161,27 @@ impl LayeredBert {
 
     /// States `[batch, seq, hidden]` for ids `[batch, seq]` (token type 0) under `mask`
     /// (1 = token): element 0 is the embedding output (after its LayerNorm), element i the
-    /// output of layer i, up to layer `upto` (no work is done past it).
+    /// output of layer i, up to layer `upto` (no work is done past it). Without `positions`
+    /// element 0 leaves out the position embeddings (only for `upto = 0`: the layers need
+    /// them).
     pub fn states(
         &self,
         ids: &Tensor,
         mask: &Tensor,
         upto: usize,
+        positions: bool,
     ) -> candle_core::Result<Vec<Tensor>> {
+        if !positions && upto > 0 {
+            return Err(candle_core::Error::Msg(
+                "states without positions exist for layer 0 only".into(),
+            ));
+        }
         let (_, len) = ids.dims2()?;
-        let pos = Tensor::arange(0u32, len as u32, ids.device())?;
-        let x = self
-            .words
-            .forward(ids)?
-            .add(&self.token_types.forward(&ids.zeros_like()?)?)?
-            .broadcast_add(&self.positions.forward(&pos)?)?;
+        let mut x = self.words.forward(ids)?.add(&self.token_types.forward(&ids.zeros_like()?)?)?;
+        if positions {
+            let pos = Tensor::arange(0u32, len as u32, ids.device())?;
+            x = x.broadcast_add(&self.positions.forward(&pos)?)?;
+        }
         let first = self.emb_norm.forward(&x)?;
         let rest = self.run_blocks(&first, mask, 0, upto)?;
         Ok(std::iter::once(first).chain(rest).collect())

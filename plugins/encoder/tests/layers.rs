@@ -38,7 +38,7 @@ fn the_layered_pass_equals_candles_bert_model() {
     .unwrap();
     let mask = Tensor::new(&[[1u32, 1, 1, 1, 1, 1, 1, 1], [1, 1, 1, 1, 0, 0, 0, 0]], &dev).unwrap();
     let want = reference.unwrap().forward(&ids, &ids.zeros_like().unwrap(), Some(&mask)).unwrap();
-    let got = layered.states(&ids, &mask, layered.depth()).unwrap().pop().unwrap();
+    let got = layered.states(&ids, &mask, layered.depth(), true).unwrap().pop().unwrap();
     // Padding positions are never pooled; compare the tokens.
     let keep = mask.to_dtype(DType::F32).unwrap().unsqueeze(2).unwrap();
     let diff = (got - want).unwrap().broadcast_mul(&keep).unwrap().abs().unwrap();
@@ -100,8 +100,29 @@ fn bad_layer_settings_are_refused() {
         ("layers = [1, 1]", "distinct"),
         ("layer_mix = \"concat\"", "needs `layers`"),
         ("layer_mix = \"sum\"\nlayers = [1]", "unknown variant"),
+        ("positions = false", "needs layers = [0]"),
+        ("positions = false\nlayers = [0, 6]", "needs layers = [0]"),
     ] {
         let err = encoder_on(&dir, cfg).err().unwrap();
         assert!(err.contains(needle), "{cfg}: {err}");
     }
+}
+
+/// Layer 0 without positions is a bag of words: reordering a sentence's words leaves its
+/// mean-pooled vector unchanged (with positions it changes), and it has its own key.
+#[test]
+fn layer_zero_without_positions_does_not_depend_on_word_order() {
+    let dir = model_dir();
+    let mut with = encoder_on(&dir, "layers = [0]").unwrap();
+    let mut without = encoder_on(&dir, "layers = [0]\npositions = false").unwrap();
+    let texts = ["go to the north edge", "edge north the to go"];
+    let (a, b) = (without.encode(&texts[..1]).unwrap(), without.encode(&texts[1..]).unwrap());
+    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+    assert!(worst < 1e-5, "reordered words moved the vector by {worst}");
+    let (c, d) = (with.encode(&texts[..1]).unwrap(), with.encode(&texts[1..]).unwrap());
+    let moved = c.iter().zip(&d).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+    assert!(moved > 1e-3, "with positions the order shows: {moved}");
+    let off = a.iter().zip(&c).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+    assert!(off > 1e-3, "leaving positions out changes the vectors: {off}");
+    assert_ne!(key(&with)["embedding_key"], key(&without)["embedding_key"]);
 }

@@ -32,6 +32,10 @@ pub struct PoolFeatures {
     pub layer_mix: LayerMix,
     /// Whether vectors are L2-normalised.
     pub normalize: bool,
+    /// Whether layer 0 carries the position embeddings (not written when true, so pools
+    /// fitted before the setting existed keep their hashes).
+    #[serde(default = "crate::config::yes", skip_serializing_if = "crate::config::is_true")]
+    pub positions: bool,
 }
 
 #[derive(Debug, Serialize, Deserialize)]

@@ -74,7 +74,7 @@ fn frozen_states(
         let rows = FROZEN_BATCH.min(n - start);
         let ids = input.ids.narrow(0, start, rows)?;
         let mask = input.mask.narrow(0, start, rows)?;
-        let states = model.states(&ids, &mask, first)?;
+        let states = model.states(&ids, &mask, first, true)?;
         for &l in &keep {
             parts.entry(l).or_default().push(states[l].clone());
         }
