@@ -124,8 +124,8 @@ fn splits(
     Ok((splits, understood))
 }
 
-/// Each split's sentences through the stage again, unstandardised (a few ms: the sentences
-/// are cached), when the stage decodes goals; nothing otherwise.
+/// Each split's sentences through the encoder and stage once more, unstandardised, when the
+/// stage decodes goals; nothing otherwise.
 fn understand(encoder: &mut TaskEncoder, splits: &[Split]) -> anyhow::Result<Vec<Understanding>> {
     let Some(stage) = encoder.stage().filter(|s| s.config().output == Output::Goal) else {
         return Ok(Vec::new());
