@@ -274,6 +274,22 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
     for r in test {
         assert_eq!(r["flagged"] == true, r["spread_m"].as_f64().unwrap() > threshold, "{r}");
     }
+    // A task file is read the same way, under its own name.
+    let tsv = dir.path().join("mine.tsv");
+    std::fs::write(
+        &tsv,
+        "Agent, go to the north west corner\t1.1\t-1.1\nAgent, drive to the south edge\t-1.1\t0\n",
+    )
+    .unwrap();
+    let args = ["eval", "--checkpoint", s(&run), "--episodes", "2", "--json", "--tasks", s(&tsv)];
+    let v: serde_json::Value = serde_json::from_str(&ok(&args)).unwrap();
+    let u = &v["understanding"][0];
+    assert_eq!(
+        (u["split"].as_str(), u["sentences"].as_array().map(Vec::len)),
+        (Some("mine"), Some(2)),
+        "{u}"
+    );
+    assert_eq!(u["threshold_m"].as_f64(), Some(threshold));
 }
 
 /// The stage file of a run's newest checkpoint.

@@ -107,41 +107,55 @@ fn splits(
     let dir = args.checkpoint_dir()?;
     let t = checkpoint_tasks(registry, cfg, state, &dir)?;
     let mut encoder = t.encoder;
+    let mut understood = Vec::new();
     let splits = match &args.tasks {
         Some(file) => {
             let tasks = crate::tasks::load_tsv(file)?;
             let (mut table, commands) = encoder.table(&tasks)?;
-            t.transform.apply_table(&mut table);
             let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
+            // Read before standardising: the file goes through the encoder once.
+            understood.extend(understand(&encoder, &name, &commands, &table));
+            t.transform.apply_table(&mut table);
             vec![(name, table, commands)]
         }
-        None => vec![
-            ("train".into(), t.train, t.train_commands),
-            ("test".into(), t.test, t.test_commands),
-        ],
+        None => {
+            let splits: Vec<Split> = vec![
+                ("train".into(), t.train, t.train_commands),
+                ("test".into(), t.test, t.test_commands),
+            ];
+            if decodes(&encoder) {
+                // `checkpoint_tasks` standardised these tables in place: encode them again.
+                for (name, table, commands) in &splits {
+                    let tasks: Vec<Task> = commands
+                        .iter()
+                        .zip(&table.goals)
+                        .map(|(c, g)| Task { command: c.clone(), goal: *g })
+                        .collect();
+                    let (raw, _) = encoder.table(&tasks)?;
+                    understood.extend(understand(&encoder, name, commands, &raw));
+                }
+            }
+            splits
+        }
     };
-    let understood = understand(&mut encoder, &splits)?;
     Ok((splits, understood))
 }
 
-/// Each split's sentences through the encoder and stage once more, unstandardised, when the
-/// stage decodes goals; nothing otherwise.
-fn understand(encoder: &mut TaskEncoder, splits: &[Split]) -> anyhow::Result<Vec<Understanding>> {
-    let Some(stage) = encoder.stage().filter(|s| s.config().output == Output::Goal) else {
-        return Ok(Vec::new());
-    };
+fn decodes(encoder: &TaskEncoder) -> bool {
+    encoder.stage().is_some_and(|s| s.config().output == Output::Goal)
+}
+
+/// How the stage's decoders read `raw` (its unstandardised output); `None` without a stage
+/// that decodes goals.
+fn understand(
+    encoder: &TaskEncoder,
+    name: &str,
+    commands: &[String],
+    raw: &crate::batch::TaskTable,
+) -> Option<Understanding> {
+    let stage = encoder.stage().filter(|_| decodes(encoder))?;
     let threshold = stage.calibration().map(|c| c.threshold_m);
-    let mut out = Vec::new();
-    for (name, table, commands) in splits {
-        let tasks: Vec<Task> = commands
-            .iter()
-            .zip(&table.goals)
-            .map(|(c, g)| Task { command: c.clone(), goal: *g })
-            .collect();
-        let (raw, _) = encoder.table(&tasks)?;
-        out.extend(Understanding::of(name, commands, &raw, threshold));
-    }
-    Ok(out)
+    Understanding::of(name, commands, raw, threshold)
 }
 
 impl Args {
