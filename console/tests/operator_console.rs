@@ -278,7 +278,7 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
     let tsv = dir.path().join("mine.tsv");
     std::fs::write(
         &tsv,
-        "Agent, go to the north west corner\t1.1\t-1.1\nAgent, drive to the south edge\t-1.1\t0\n",
+        "Agent, go to the north west corner\t1.1\t-1.1\nAgent, drive to the south edge\t-1.1\t0\nAgent, head to the east edge\t0\t1.1\n",
     )
     .unwrap();
     let args = ["eval", "--checkpoint", s(&run), "--episodes", "2", "--json", "--tasks", s(&tsv)];
@@ -286,7 +286,7 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
     let u = &v["understanding"][0];
     assert_eq!(
         (u["split"].as_str(), u["sentences"].as_array().map(Vec::len)),
-        (Some("mine"), Some(2)),
+        (Some("mine"), Some(3)),
         "{u}"
     );
     assert_eq!(u["threshold_m"].as_f64(), Some(threshold));
