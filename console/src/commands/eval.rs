@@ -9,7 +9,7 @@ use crate::evaluation::{
     evaluate, plot_trajectories, GoalDraw, LearnedSim, RobotSim, SimKind, Simulator, SplitReport,
     Understanding,
 };
-use crate::representation::Output;
+use crate::representation::Representation;
 use crate::tasks::Task;
 use crate::training::{
     checkpoint_tasks, eval_settings, load_policy, load_transition, resolve_checkpoint,
@@ -142,7 +142,7 @@ fn splits(
 }
 
 fn decodes(encoder: &TaskEncoder) -> bool {
-    encoder.stage().is_some_and(|s| s.config().output == Output::Goal)
+    encoder.stage().is_some_and(Representation::decodes)
 }
 
 /// How the stage's decoders read `raw` (its unstandardised output); `None` without a stage
@@ -153,7 +153,7 @@ fn understand(
     commands: &[String],
     raw: &crate::batch::TaskTable,
 ) -> Option<Understanding> {
-    let stage = encoder.stage().filter(|_| decodes(encoder))?;
+    let stage = encoder.stage().filter(|s| s.decodes())?;
     let threshold = stage.calibration().map(|c| c.threshold_m);
     Understanding::of(name, commands, raw, threshold)
 }

@@ -7,7 +7,7 @@
 //! about first.
 
 use crate::batch::{TaskTable, TaskTransform};
-use crate::representation::Output;
+use crate::representation::Representation;
 use crate::tasks::Task;
 use crate::training::TaskEncoder;
 
@@ -130,7 +130,7 @@ impl Interpreter {
     /// Assemble one.
     pub fn new(p: InterpreterParts) -> Self {
         let stage = p.encoder.stage();
-        let decodes = stage.is_some_and(|s| s.config().output == Output::Goal);
+        let decodes = stage.is_some_and(Representation::decodes);
         let calibrated = stage.and_then(|s| s.calibration()).map(|c| c.threshold_m);
         let flag = FlagThreshold::resolve(p.flag_spread, calibrated);
         Self {

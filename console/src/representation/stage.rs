@@ -176,6 +176,11 @@ impl Representation {
         &self.saved.embedding_key
     }
 
+    /// Whether it hands the policy a decoded goal (`output = "goal"`) rather than a vector.
+    pub fn decodes(&self) -> bool {
+        self.saved.config.output == Output::Goal
+    }
+
     /// The flag threshold chosen when it was fitted, and what it did on the folds (`None`:
     /// fitted without `[flags]`).
     pub fn calibration(&self) -> Option<&Calibration> {
