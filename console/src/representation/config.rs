@@ -146,10 +146,32 @@ pub struct AttentionSettings {
     /// seen together still add up.
     #[serde(default, skip_serializing_if = "is_false")]
     pub gate: bool,
+    /// Tokens in none of the sentences the pool is fitted on: `"scored"` like the others
+    /// (the default), or `"silent"`, left out of the sentence vector, so a new sentence is
+    /// read by the words the catalogue taught.
+    #[serde(default, skip_serializing_if = "UnseenTokens::is_scored")]
+    pub unseen_tokens: UnseenTokens,
     /// Blocks of the decoder trained jointly with the pool (default: the probe's 3;
     /// 0 = a linear readout).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blocks: Option<usize>,
+}
+
+/// How the pool weighs a token its training sentences never contained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UnseenTokens {
+    /// Scored like every other token.
+    #[default]
+    Scored,
+    /// Left out of the sentence vector.
+    Silent,
+}
+
+impl UnseenTokens {
+    fn is_scored(&self) -> bool {
+        *self == Self::Scored
+    }
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -172,6 +194,8 @@ struct PluginPool {
     token_dropout: f64,
     #[serde(skip_serializing_if = "is_false")]
     gate: bool,
+    #[serde(skip_serializing_if = "UnseenTokens::is_scored")]
+    unseen_tokens: UnseenTokens,
     train: PluginPoolTrain,
 }
 
@@ -203,6 +227,7 @@ impl AttentionSettings {
             plain_layers: self.plain_layers.clone(),
             token_dropout: self.token_dropout,
             gate: self.gate,
+            unseen_tokens: self.unseen_tokens,
             train: PluginPoolTrain {
                 lr: self.lr,
                 epochs: self.epochs,
@@ -537,6 +562,7 @@ mod tests {
             "[encoder.attention]\nmean_share = 1.5",
             "[encoder.attention]\ntoken_dropout = 0.95",
             "[encoder.attention]\ngate = true\nmean_share = 0.5",
+            "[encoder.attention]\nunseen_tokens = \"dropped\"",
             "[encoder.attention]\nplain_layers = [0]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [3]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",
@@ -578,6 +604,12 @@ mod tests {
         .unwrap();
         let toml = split.encoder.attention.unwrap().to_plugin_toml();
         assert!(toml.contains("plain_layers = [0]\ntoken_dropout = 0.2\n"), "{toml}");
+        assert!(!toml.contains("unseen_tokens"), "the default is not sent: {toml}");
+        let silent =
+            RepresentationConfig::parse("[encoder.attention]\nunseen_tokens = \"silent\"\n")
+                .unwrap();
+        let toml = silent.encoder.attention.unwrap().to_plugin_toml();
+        assert!(toml.contains("unseen_tokens = \"silent\"\n"), "{toml}");
     }
 
     #[test]

@@ -10,7 +10,7 @@ use candle_nn::VarBuilder;
 use murmur_policy_api::{Encoder, PluginError};
 use tokenizers::{Tokenizer, TruncationParams};
 
-use crate::attention::{self, AttentionPool, PoolConfig, PoolFeatures, TokenStates};
+use crate::attention::{self, AttentionPool, PoolConfig, PoolFeatures, TokenStates, UnseenTokens};
 use crate::config::{EncoderConfig, LayerMix};
 use crate::error::EncoderError;
 use crate::files::{self, ModelFiles};
@@ -183,6 +183,11 @@ impl BertSentenceEncoder {
         let len = ids.iter().map(|v| v.len()).max().unwrap_or(0).max(1);
         let (input, mask) = self.padded(ids, len)?;
         let states = self.layer_states(&input, &mask)?;
+        // The layers attend over every token; only the pooling leaves unseen ones out.
+        let mask = match &self.attention {
+            Some(pool) => pool.keep_seen(ids, &mask)?,
+            None => mask,
+        };
         match &self.attention {
             Some(pool) if ids.len() <= PLAIN_POOL_ROWS => self.sentence_plain(&states, &mask, pool),
             pool => self.sentence(&states, &mask, pool.as_ref()),
@@ -280,8 +285,7 @@ impl BertSentenceEncoder {
     }
 
     /// Token states of `texts` (all padded to the longest), for training a pool.
-    fn token_states(&self, texts: &[&str]) -> Result<TokenStates, EncoderError> {
-        let ids = self.tokenize(texts)?;
+    fn token_states(&self, ids: &[Vec<u32>]) -> Result<TokenStates, EncoderError> {
         let len = ids.iter().map(Vec::len).max().unwrap_or(0).max(1);
         let refs: Vec<&Vec<u32>> = ids.iter().collect();
         let mut per_layer: Vec<Vec<Tensor>> = Vec::new();
@@ -311,11 +315,16 @@ impl BertSentenceEncoder {
         check_plain_layers(&cfg.plain_layers, self.pooled_layers())?;
         let width = targets.len() / texts.len().max(1);
         let y = Tensor::from_slice(targets, (texts.len(), width), &self.device)?;
-        let states = self.token_states(texts)?;
+        let ids = self.tokenize(texts)?;
+        let states = self.token_states(&ids)?;
         let sentence = |s: &[Tensor], m: &Tensor, p: &AttentionPool| self.sentence(s, m, Some(p));
         let (pool, report) = crate::threads::limited(cfg.train.threads, || {
             attention::fit(&cfg, &states, &y, &sentence, &self.device)
         })?;
+        let pool = match cfg.unseen_tokens {
+            UnseenTokens::Silent => pool.with_vocabulary(&ids),
+            UnseenTokens::Scored => pool,
+        };
         let json =
             serde_json::to_value(&report).map_err(|e| EncoderError::Config(e.to_string()))?;
         attention::save(&pool, &cfg, &self.features, json.clone(), dir)?;

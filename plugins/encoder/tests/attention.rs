@@ -165,3 +165,62 @@ fn a_gated_pool_sums_unnormalised_votes_read_by_a_linear_decoder() {
         .to_string();
     assert!(e.contains("gate") && e.contains("mean_share"), "{e}");
 }
+
+/// `unseen_tokens = "silent"`: the fit is the same, the pool keeps the ids it was fitted on,
+/// and a word in none of its sentences adds nothing to a sentence's vector (on both the
+/// plain and the batched path), where a scored pool lets it move the vector.
+#[test]
+fn a_silent_pool_leaves_words_it_never_saw_out_of_the_vector() {
+    let dir = model_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let (texts, goals) = data();
+    let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
+    // Without positions a token's state does not depend on where it stands, so leaving a
+    // word out must give exactly the sentence without it.
+    let layer0 = "layers = [0]\npositions = false\n";
+    let mut base = encoder_on(&dir, layer0).unwrap();
+    let fit = |base: &mut murmur_policy_api::host::EncoderInstance, extra: &str, name: &str| {
+        let cfg = format!(
+            "hidden = 16\ngate = true\n{extra}\n[train]\nblocks = 0\nepochs = 20\nlr = 3e-3\nbatch_size = 8\n"
+        );
+        let p = tmp.path().join(name);
+        base.fit_pool(&cfg, &refs, &goals, p.to_str().unwrap()).unwrap();
+        p
+    };
+    let (silent, scored) =
+        (fit(&mut base, "unseen_tokens = \"silent\"", "silent"), fit(&mut base, "", "scored"));
+    let bytes = |d: &std::path::Path| std::fs::read(d.join("pool.safetensors")).unwrap();
+    assert_eq!(bytes(&silent), bytes(&scored), "the fit itself is the same");
+    let meta = std::fs::read_to_string(silent.join("pool.json")).unwrap();
+    assert!(meta.contains("\"vocabulary\"") && meta.contains("silent"), "{meta}");
+    assert!(!std::fs::read_to_string(scored.join("pool.json")).unwrap().contains("vocabulary"));
+    let open = |p: &std::path::Path| {
+        encoder_on(&dir, &format!("{layer0}attention_pool = {:?}", p.to_str().unwrap())).unwrap()
+    };
+    let (mut s, mut v) = (open(&silent), open(&scored));
+    assert_ne!(key(&s), key(&v), "its own embedding key");
+    let worst =
+        |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+    let (seen, with_new) = ("Agent, go to the north edge", "Agent, go to the zebra north edge");
+    let (a, b) = (s.encode(&[seen]).unwrap(), s.encode(&[with_new]).unwrap());
+    assert!(worst(&a, &b) < 1e-5, "an unseen word moved a silent pool's vector: {}", worst(&a, &b));
+    let (c, d) = (v.encode(&[seen]).unwrap(), v.encode(&[with_new]).unwrap());
+    assert!(worst(&c, &d) > 1e-3, "a scored pool reads it: {}", worst(&c, &d));
+    assert!(worst(&a, &c) < 1e-5, "a sentence of seen words is read the same by both");
+    let mut batch: Vec<&str> = refs.clone();
+    batch.push(with_new);
+    assert!(batch.len() > 8, "the batch takes candle's path");
+    let all = s.encode(&batch).unwrap();
+    assert!(worst(&all[(batch.len() - 1) * 384..], &a) < 1e-5, "and so does the batched path");
+
+    let broken = tmp.path().join("broken");
+    std::fs::create_dir(&broken).unwrap();
+    std::fs::copy(silent.join("pool.safetensors"), broken.join("pool.safetensors")).unwrap();
+    // The description without its vocabulary: the pool would read every word again.
+    let mut v: serde_json::Value = serde_json::from_str(&meta).unwrap();
+    v.as_object_mut().unwrap().remove("vocabulary");
+    std::fs::write(broken.join("pool.json"), v.to_string()).unwrap();
+    let e = encoder_on(&dir, &format!("{layer0}attention_pool = {:?}", broken.to_str().unwrap()))
+        .unwrap_err();
+    assert!(e.contains("pool.json") && e.contains("has no vocabulary"), "{e}");
+}

@@ -37,6 +37,11 @@ pub struct PoolConfig {
     /// shows carry no direction get gates near 0. Left out of the file when false.
     #[serde(skip_serializing_if = "is_false")]
     pub gate: bool,
+    /// What the pool does with a token id that is in none of the sentences it was fitted
+    /// on: its gate and vote would be extrapolations, since nothing taught the pool what
+    /// the word means. Left out of the file when `scored` (the default).
+    #[serde(skip_serializing_if = "UnseenTokens::is_scored")]
+    pub unseen_tokens: UnseenTokens,
     /// The decoder trained jointly with the pool, and the schedule (lr, epochs, batch_size,
     /// seed, weight_decay) both are trained with: the probe's keys.
     pub train: ProbeConfig,
@@ -50,8 +55,26 @@ impl Default for PoolConfig {
             plain_layers: Vec::new(),
             token_dropout: 0.0,
             gate: false,
+            unseen_tokens: UnseenTokens::Scored,
             train: ProbeConfig { epochs: 60, lr: 1e-3, ..Default::default() },
         }
+    }
+}
+
+/// How a fitted pool weighs tokens its training sentences never contained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UnseenTokens {
+    /// Scored like every other token (the network extrapolates from the token's state).
+    #[default]
+    Scored,
+    /// Left out of the sentence vector: the sentence is read by the words it was taught.
+    Silent,
+}
+
+impl UnseenTokens {
+    fn is_scored(&self) -> bool {
+        *self == Self::Scored
     }
 }
 
@@ -102,10 +125,13 @@ mod tests {
         assert_eq!((c.plain_layers, c.token_dropout), (vec![0], 0.2));
         let c = PoolConfig::parse("gate = true\n[train]\nblocks = 0").unwrap();
         assert_eq!((c.gate, c.train.blocks), (true, 0));
+        let c = PoolConfig::parse("unseen_tokens = \"silent\"").unwrap();
+        assert_eq!(c.unseen_tokens, UnseenTokens::Silent);
+        assert!(toml::to_string(&c).unwrap().contains("unseen_tokens = \"silent\""));
         // Defaults are not written, so older pools' descriptions stay the same.
         let default = toml::to_string(&PoolConfig::default()).unwrap();
         // (The `[train]` table too: it is hashed with the pool into the embedding key.)
-        for key in ["mean_share", "plain_layers", "token_dropout", "gate", "bounded"] {
+        for key in ["mean_share", "plain_layers", "token_dropout", "gate", "bounded", "unseen"] {
             assert!(!default.contains(key), "{default}");
         }
         let bad = [
@@ -116,6 +142,7 @@ mod tests {
             "token_dropout = 0.95",
             "token_dropout = -0.1",
             "gate = true\nmean_share = 0.5",
+            "unseen_tokens = \"dropped\"",
         ];
         for bad in bad {
             assert!(PoolConfig::parse(bad).is_err(), "{bad}");

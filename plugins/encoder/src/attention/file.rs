@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::{AttentionPool, PoolConfig};
+use super::{AttentionPool, PoolConfig, UnseenTokens};
 use crate::config::LayerMix;
 use crate::error::EncoderError;
 use crate::model_id::hex;
@@ -46,6 +46,9 @@ struct Meta {
     features: PoolFeatures,
     config: PoolConfig,
     report: serde_json::Value,
+    /// The token ids it reads (`unseen_tokens = "silent"`; absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    vocabulary: Option<Vec<u32>>,
 }
 
 /// Save `pool` into `dir`; `report` is the training report kept beside it.
@@ -62,6 +65,7 @@ pub fn save(
         features: features.clone(),
         config: cfg.clone(),
         report,
+        vocabulary: pool.vocabulary().map(<[u32]>::to_vec),
     };
     let json = serde_json::to_string_pretty(&meta)
         .map_err(|e| io_err(&dir.join(META), "cannot encode", e))?;
@@ -112,11 +116,39 @@ pub fn load(
     let mut pool = AttentionPool::init(meta.in_dim, meta.config.hidden, &mut rng, dev)?
         .configured(&meta.config);
     pool.set_from(&tensors).map_err(|e| io_err(&w, "does not match pool.json", e))?;
+    let pool = with_vocabulary(pool, &meta, &m)?;
     // Weights and what they mean, not the report (its wall time differs between refits).
     let what = serde_json::to_string(&(meta.in_dim, &meta.features, &meta.config))
         .map_err(|e| io_err(&m, "cannot encode", e))?;
     let mut h = Sha256::new();
     h.update(&bytes);
     h.update(what.as_bytes());
+    // Only when there is one, so pools without keep their hashes.
+    for id in pool.vocabulary().unwrap_or_default() {
+        h.update(id.to_le_bytes());
+    }
     Ok((pool, hex(&h.finalize())))
+}
+
+/// `pool` with the saved vocabulary, which must be there exactly when its config leaves
+/// unseen tokens out.
+fn with_vocabulary(
+    pool: AttentionPool,
+    meta: &Meta,
+    path: &Path,
+) -> Result<AttentionPool, EncoderError> {
+    match (meta.config.unseen_tokens, &meta.vocabulary) {
+        (UnseenTokens::Silent, Some(ids)) => Ok(pool.with_vocabulary([ids])),
+        (UnseenTokens::Scored, None) => Ok(pool),
+        (UnseenTokens::Silent, None) => Err(io_err(
+            path,
+            "has no vocabulary",
+            "its config leaves unseen tokens out, so it must list the ids it was fitted on: fit it again",
+        )),
+        (UnseenTokens::Scored, Some(_)) => Err(io_err(
+            path,
+            "lists a vocabulary",
+            "but its config scores every token: fit it again",
+        )),
+    }
 }

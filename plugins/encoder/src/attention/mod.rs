@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::error::EncoderError;
 use crate::probe::net::Linear;
 
-pub use config::PoolConfig;
+pub use config::{PoolConfig, UnseenTokens};
 pub use file::{load, save, PoolFeatures, META, WEIGHTS};
 pub use fit::{fit, PoolReport, SentenceFn, TokenStates};
 
@@ -36,6 +36,9 @@ pub struct AttentionPool {
     plain_layers: Vec<usize>,
     /// Each token gated by its own sigmoid (no softmax), the weighted sum not normalised.
     gate: bool,
+    /// With `unseen_tokens = "silent"`: the token ids of the sentences it was fitted on
+    /// (sorted, each once); every other token is left out of the sentence vector.
+    seen: Option<Vec<u32>>,
 }
 
 impl AttentionPool {
@@ -53,6 +56,7 @@ impl AttentionPool {
             mean_share: 0.0,
             plain_layers: Vec::new(),
             gate: false,
+            seen: None,
         })
     }
 
@@ -74,6 +78,29 @@ impl AttentionPool {
     /// Width of the token features it scores.
     pub fn in_dim(&self) -> usize {
         self.in_dim
+    }
+
+    /// The same pool reading only the token ids in `sentences` (the ones it was fitted on).
+    pub fn with_vocabulary<'a>(self, sentences: impl IntoIterator<Item = &'a Vec<u32>>) -> Self {
+        let mut seen: Vec<u32> = sentences.into_iter().flatten().copied().collect();
+        seen.sort_unstable();
+        seen.dedup();
+        Self { seen: Some(seen), ..self }
+    }
+
+    /// The token ids it reads, when it leaves the others out.
+    pub fn vocabulary(&self) -> Option<&[u32]> {
+        self.seen.as_deref()
+    }
+
+    /// `mask` `[b, s]` of the sequences `ids` with every token this pool never saw at 0
+    /// (unchanged without a vocabulary). [CLS] and [SEP] are in every fitted sentence, so
+    /// no sentence is left empty.
+    pub fn keep_seen(&self, ids: &[&Vec<u32>], mask: &Tensor) -> Result<Tensor, EncoderError> {
+        let Some(seen) = &self.seen else { return Ok(mask.clone()) };
+        let (b, s) = mask.dims2()?;
+        let kept = plain::seen_mask(ids, s, seen);
+        Ok(Tensor::from_vec(kept, (b, s), mask.device())?)
     }
 
     /// Whether tokens are gated one by one and summed (so sentence vectors stay unnormalised).

@@ -79,6 +79,16 @@ pub(crate) fn mean_rows(layers: &[Vec<f32>]) -> Vec<f32> {
     out
 }
 
+/// Mask `[b * len]` of the sequences `ids` padded to `len`: 1 where a token's id is in
+/// `seen` (sorted), 0 for an unseen token and for padding.
+pub(crate) fn seen_mask(ids: &[&Vec<u32>], len: usize, seen: &[u32]) -> Vec<u32> {
+    ids.iter()
+        .flat_map(|seq| {
+            (0..len).map(|i| seq.get(i).map_or(0, |id| u32::from(seen.binary_search(id).is_ok())))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use candle_core::{Device, Tensor};
@@ -158,5 +168,12 @@ mod tests {
         let mut zero = vec![0f32; 3];
         normalize_rows(&mut zero, 3);
         assert_eq!(zero, [0.0; 3]);
+    }
+
+    #[test]
+    fn the_seen_mask_keeps_seen_ids_and_drops_unseen_ones_and_padding() {
+        let (a, b) = (vec![101u32, 7, 9, 102], vec![101u32, 8, 102]);
+        let seen = [7u32, 9, 101, 102];
+        assert_eq!(seen_mask(&[&a, &b], 4, &seen), [1, 1, 1, 1, 1, 0, 1, 0]);
     }
 }
