@@ -14,8 +14,8 @@ use crate::plugins::Registry;
 use crate::probe::{
     calibrate, default_probe_dir, family, fold_families, plain_fold_data, score, validate_families,
     Calibration, FamilyKind, FlagCounts, FoldFamily, GoalData, GoalDecoder, Manifest,
-    ProbeSettings, SplitScore, Validation, BAD_ERROR_M, CONFIDENCE_FILE, DEFAULT_EPOCHS,
-    DEFAULT_LR, DEFAULT_SEEDS, MIN_CROSS_FOLDS,
+    ProbeSettings, SplitScore, Validation, CONFIDENCE_FILE, DEFAULT_EPOCHS, DEFAULT_LR,
+    DEFAULT_SEEDS, MIN_CROSS_FOLDS,
 };
 use crate::tasks::{load_tsv, Catalogue, Task};
 
@@ -328,11 +328,7 @@ fn print_text(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
         }
         rows.extend(r.flags.iter().cloned());
         for (name, c) in rows {
-            writeln!(
-                out,
-                "  {name}: of {} decoding > {BAD_ERROR_M} m off, {} flagged; of {} decoding well, {} flagged",
-                c.bad, c.bad_flagged, c.good, c.good_flagged
-            )?;
+            writeln!(out, "  {name}: {c}")?;
         }
     }
     if let Some(dir) = &r.saved {

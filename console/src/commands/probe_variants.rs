@@ -117,11 +117,7 @@ fn print_table(out: &mut impl Write, r: &Report<'_>) -> std::io::Result<()> {
         let rows = std::iter::once(("validation folds".to_string(), c.validation))
             .chain(v.flags.iter().cloned());
         for (name, f) in rows {
-            writeln!(
-                out,
-                "  {name}: {}/{} decoding > 0.5 m off flagged; {}/{} decoding well flagged",
-                f.bad_flagged, f.bad, f.good_flagged, f.good
-            )?;
+            writeln!(out, "  {name}: {f}")?;
         }
     }
     Ok(())

@@ -86,8 +86,8 @@ impl Understanding {
                 format!("threshold {t:.3} m")
             });
         format!(
-            "{:<6} decoded {:.3} m off on average; flagged {} / {} decoding > 0.5 m off, {} / {} within ({threshold})",
-            self.split, self.mean_error_m, f.bad_flagged, f.bad, f.good_flagged, f.good
+            "{:<6} decoded {:.3} m off on average; {f} ({threshold})",
+            self.split, self.mean_error_m
         )
     }
 }

@@ -41,6 +41,17 @@ pub struct FlagCounts {
     pub good_flagged: usize,
 }
 
+/// "flagged 7 / 8 decoding > 0.5 m off, 19 / 40 within": every report's wording.
+impl std::fmt::Display for FlagCounts {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "flagged {} / {} decoding > {BAD_ERROR_M} m off, {} / {} within",
+            self.bad_flagged, self.bad, self.good_flagged, self.good
+        )
+    }
+}
+
 impl FlagCounts {
     /// Count `(spread, error)` points against `threshold`.
     pub fn of(points: &[(f64, f64)], threshold: f64) -> Self {
@@ -125,6 +136,7 @@ mod tests {
         assert!((0.12..0.3).contains(&t), "threshold {t}");
         let c = FlagCounts::of(&pts, t);
         assert_eq!(c, FlagCounts { bad: 2, bad_flagged: 2, good: 4, good_flagged: 1 });
+        assert_eq!(c.to_string(), "flagged 2 / 2 decoding > 0.5 m off, 1 / 4 within");
         // Nothing bad: flag nothing.
         let t = choose_threshold(&[(0.1, 0.1), (0.2, 0.1)]);
         assert_eq!(FlagCounts::of(&[(0.1, 0.1), (0.2, 0.1)], t).good_flagged, 0);

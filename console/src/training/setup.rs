@@ -279,11 +279,7 @@ pub fn eval_settings(
     }
 }
 
-/// "; flag threshold 0.133 m (folds: 96 / 96 bad and 2 / 696 good decodes flagged)".
+/// "; flag threshold 0.144 m (folds: flagged 100 / 100 decoding > 0.5 m off, 3 / 692 within)".
 fn describe_calibration(c: &Calibration) -> String {
-    let v = &c.validation;
-    format!(
-        "; flag threshold {:.3} m (folds: {} / {} bad and {} / {} good decodes flagged)",
-        c.threshold_m, v.bad_flagged, v.bad, v.good_flagged, v.good
-    )
+    format!("; flag threshold {:.3} m (folds: {})", c.threshold_m, c.validation)
 }
