@@ -146,36 +146,24 @@ pub struct AttentionSettings {
     /// seen together still add up.
     #[serde(default, skip_serializing_if = "is_false")]
     pub gate: bool,
-    /// Tokens in none of the sentences the pool is fitted on: `"scored"` like the others
-    /// (the default), or `"silent"`, left out of the sentence vector, so a new sentence is
-    /// read by the words the catalogue taught.
-    #[serde(default, skip_serializing_if = "UnseenTokens::is_scored")]
-    pub unseen_tokens: UnseenTokens,
+    /// Weight, 0..=1, of a token in none of the sentences the pool is fitted on: 1 reads
+    /// it like the others (the default), 0 leaves it out of the sentence vector, so a new
+    /// sentence is read by the words the catalogue taught; between 0 and 1 (with `gate`)
+    /// its gate is scaled.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub unseen_weight: f64,
     /// Blocks of the decoder trained jointly with the pool (default: the probe's 3;
     /// 0 = a linear readout).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blocks: Option<usize>,
 }
 
-/// How the pool weighs a token its training sentences never contained.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum UnseenTokens {
-    /// Scored like every other token.
-    #[default]
-    Scored,
-    /// Left out of the sentence vector.
-    Silent,
-}
-
-impl UnseenTokens {
-    fn is_scored(&self) -> bool {
-        *self == Self::Scored
-    }
-}
-
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
 }
 
 fn is_false(x: &bool) -> bool {
@@ -194,8 +182,8 @@ struct PluginPool {
     token_dropout: f64,
     #[serde(skip_serializing_if = "is_false")]
     gate: bool,
-    #[serde(skip_serializing_if = "UnseenTokens::is_scored")]
-    unseen_tokens: UnseenTokens,
+    #[serde(skip_serializing_if = "is_one")]
+    unseen_weight: f64,
     train: PluginPoolTrain,
 }
 
@@ -227,7 +215,7 @@ impl AttentionSettings {
             plain_layers: self.plain_layers.clone(),
             token_dropout: self.token_dropout,
             gate: self.gate,
-            unseen_tokens: self.unseen_tokens,
+            unseen_weight: self.unseen_weight,
             train: PluginPoolTrain {
                 lr: self.lr,
                 epochs: self.epochs,
@@ -276,6 +264,13 @@ impl AttentionSettings {
                  set one of them"
                     .into(),
             ));
+        }
+        let w = self.unseen_weight;
+        if !(0.0..=1.0).contains(&w) || (!self.gate && w > 0.0 && w < 1.0) {
+            return Err(RepresentationError::Config(format!(
+                "encoder.attention.unseen_weight = {w} must be within 0..=1, and strictly \
+                 between only with gate = true (it scales a gate); 0 leaves unseen words out"
+            )));
         }
         Ok(())
     }
@@ -562,7 +557,8 @@ mod tests {
             "[encoder.attention]\nmean_share = 1.5",
             "[encoder.attention]\ntoken_dropout = 0.95",
             "[encoder.attention]\ngate = true\nmean_share = 0.5",
-            "[encoder.attention]\nunseen_tokens = \"dropped\"",
+            "[encoder.attention]\nunseen_weight = 1.5",
+            "[encoder.attention]\nunseen_weight = 0.5",
             "[encoder.attention]\nplain_layers = [0]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [3]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",
@@ -604,12 +600,12 @@ mod tests {
         .unwrap();
         let toml = split.encoder.attention.unwrap().to_plugin_toml();
         assert!(toml.contains("plain_layers = [0]\ntoken_dropout = 0.2\n"), "{toml}");
-        assert!(!toml.contains("unseen_tokens"), "the default is not sent: {toml}");
-        let silent =
-            RepresentationConfig::parse("[encoder.attention]\nunseen_tokens = \"silent\"\n")
+        assert!(!toml.contains("unseen_weight"), "the default is not sent: {toml}");
+        let half =
+            RepresentationConfig::parse("[encoder.attention]\ngate = true\nunseen_weight = 0.5\n")
                 .unwrap();
-        let toml = silent.encoder.attention.unwrap().to_plugin_toml();
-        assert!(toml.contains("unseen_tokens = \"silent\"\n"), "{toml}");
+        let toml = half.encoder.attention.unwrap().to_plugin_toml();
+        assert!(toml.contains("unseen_weight = 0.5\n"), "{toml}");
     }
 
     #[test]

@@ -10,7 +10,7 @@ use candle_nn::VarBuilder;
 use murmur_policy_api::{Encoder, PluginError};
 use tokenizers::{Tokenizer, TruncationParams};
 
-use crate::attention::{self, AttentionPool, PoolConfig, PoolFeatures, TokenStates, UnseenTokens};
+use crate::attention::{self, AttentionPool, PoolConfig, PoolFeatures, TokenStates};
 use crate::config::{EncoderConfig, LayerMix};
 use crate::error::EncoderError;
 use crate::files::{self, ModelFiles};
@@ -183,14 +183,14 @@ impl BertSentenceEncoder {
         let len = ids.iter().map(|v| v.len()).max().unwrap_or(0).max(1);
         let (input, mask) = self.padded(ids, len)?;
         let states = self.layer_states(&input, &mask)?;
-        // The layers attend over every token; only the pooling leaves unseen ones out.
-        let mask = match &self.attention {
-            Some(pool) => pool.keep_seen(ids, &mask)?,
-            None => mask,
-        };
-        match &self.attention {
-            Some(pool) if ids.len() <= PLAIN_POOL_ROWS => self.sentence_plain(&states, &mask, pool),
-            pool => self.sentence(&states, &mask, pool.as_ref()),
+        // The layers attend over every token; only the pooling weighs unseen ones apart.
+        let Some(pool) = &self.attention else { return self.sentence(&states, &mask, None, None) };
+        let mask = pool.keep_seen(ids, &mask)?;
+        let scale = pool.unseen_scale(ids, len);
+        if ids.len() <= PLAIN_POOL_ROWS {
+            self.sentence_plain(&states, &mask, pool, scale.as_deref())
+        } else {
+            self.sentence(&states, &mask, Some(pool), scale.as_deref())
         }
     }
 
@@ -208,12 +208,16 @@ impl BertSentenceEncoder {
         states: &[Tensor],
         mask: &Tensor,
         pool: &AttentionPool,
+        scale: Option<&[f32]>,
     ) -> Result<Tensor, EncoderError> {
         use attention::plain;
         let (b, s) = mask.dims2()?;
         let scores: Vec<f32> = pool.scores(&Tensor::cat(states, 2)?)?.flatten_all()?.to_vec1()?;
         let keep: Vec<u32> = mask.flatten_all()?.to_vec1()?;
-        let weights = pool.plain_weights(&scores, &keep, s);
+        let mut weights = pool.plain_weights(&scores, &keep, s);
+        for (w, f) in weights.iter_mut().zip(scale.unwrap_or_default()) {
+            *w *= f;
+        }
         let normalize = self.normalizes(Some(pool));
         let layers = states
             .iter()
@@ -244,16 +248,22 @@ impl BertSentenceEncoder {
     }
 
     /// Sentence vectors from the pooled layers' states: each layer pooled (by `attention`
-    /// when given, its token weights scored on all layers' states together, else by the
-    /// model's pooling), then combined and normalised. Shared by encoding and by the
-    /// pool's training, so a trained pool sees exactly what it was trained on.
+    /// when given, its token weights scored on all layers' states together and multiplied
+    /// by `scale` `[b * s]` when given, else by the model's pooling), then combined and
+    /// normalised. Shared by encoding and by the pool's training, so a trained pool sees
+    /// exactly what it was trained on.
     fn sentence(
         &self,
         states: &[Tensor],
         mask: &Tensor,
         attention: Option<&AttentionPool>,
+        scale: Option<&[f32]>,
     ) -> Result<Tensor, EncoderError> {
         let weights = attention.map(|p| p.weights(&Tensor::cat(states, 2)?, mask)).transpose()?;
+        let weights = match (weights, scale) {
+            (Some(w), Some(f)) => Some(w.mul(&Tensor::from_slice(f, w.dims2()?, w.device())?)?),
+            (w, _) => w,
+        };
         let normalize = self.normalizes(attention);
         let pooled = states
             .iter()
@@ -317,14 +327,12 @@ impl BertSentenceEncoder {
         let y = Tensor::from_slice(targets, (texts.len(), width), &self.device)?;
         let ids = self.tokenize(texts)?;
         let states = self.token_states(&ids)?;
-        let sentence = |s: &[Tensor], m: &Tensor, p: &AttentionPool| self.sentence(s, m, Some(p));
+        let sentence =
+            |s: &[Tensor], m: &Tensor, p: &AttentionPool| self.sentence(s, m, Some(p), None);
         let (pool, report) = crate::threads::limited(cfg.train.threads, || {
             attention::fit(&cfg, &states, &y, &sentence, &self.device)
         })?;
-        let pool = match cfg.unseen_tokens {
-            UnseenTokens::Silent => pool.with_vocabulary(&ids),
-            UnseenTokens::Scored => pool,
-        };
+        let pool = if cfg.unseen_weight < 1.0 { pool.with_vocabulary(&ids) } else { pool };
         let json =
             serde_json::to_value(&report).map_err(|e| EncoderError::Config(e.to_string()))?;
         attention::save(&pool, &cfg, &self.features, json.clone(), dir)?;
@@ -366,7 +374,7 @@ impl BertSentenceEncoder {
             mask,
             layers: self.pooled_layers().to_vec(),
         };
-        let sentence = |s: &[Tensor], m: &Tensor| self.sentence(s, m, None);
+        let sentence = |s: &[Tensor], m: &Tensor| self.sentence(s, m, None, None);
         let (tuned, report) = crate::threads::limited(cfg.train.threads, || {
             tune::fit(&cfg, &input, &y, &sentence, &self.device)
         })?;

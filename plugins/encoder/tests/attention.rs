@@ -166,20 +166,20 @@ fn a_gated_pool_sums_unnormalised_votes_read_by_a_linear_decoder() {
     assert!(e.contains("gate") && e.contains("mean_share"), "{e}");
 }
 
-/// `unseen_tokens = "silent"`: the fit is the same, the pool keeps the ids it was fitted on,
-/// and a word in none of its sentences adds nothing to a sentence's vector (on both the
-/// plain and the batched path), where a scored pool lets it move the vector.
+/// `unseen_weight`: the fit is the same, the pool keeps the ids it was fitted on, and a
+/// word in none of its sentences adds nothing to a sentence's vector at 0 (on both the plain
+/// and the batched path), half its gated state at 0.5, and all of it at 1 (the default).
 #[test]
-fn a_silent_pool_leaves_words_it_never_saw_out_of_the_vector() {
+fn unseen_weight_scales_what_words_the_pool_never_saw_add_to_the_vector() {
     let dir = model_dir();
     let tmp = tempfile::tempdir().unwrap();
     let (texts, goals) = data();
     let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
-    // Without positions a token's state does not depend on where it stands, so leaving a
-    // word out must give exactly the sentence without it.
+    // Without positions a token's state does not depend on where it stands, so a gated sum
+    // with a word left out is exactly the sum without it.
     let layer0 = "layers = [0]\npositions = false\n";
     let mut base = encoder_on(&dir, layer0).unwrap();
-    let fit = |base: &mut murmur_policy_api::host::EncoderInstance, extra: &str, name: &str| {
+    let mut fit = |extra: &str, name: &str| {
         let cfg = format!(
             "hidden = 16\ngate = true\n{extra}\n[train]\nblocks = 0\nepochs = 20\nlr = 3e-3\nbatch_size = 8\n"
         );
@@ -187,31 +187,53 @@ fn a_silent_pool_leaves_words_it_never_saw_out_of_the_vector() {
         base.fit_pool(&cfg, &refs, &goals, p.to_str().unwrap()).unwrap();
         p
     };
-    let (silent, scored) =
-        (fit(&mut base, "unseen_tokens = \"silent\"", "silent"), fit(&mut base, "", "scored"));
+    let silent = fit("unseen_weight = 0", "silent");
+    let half = fit("unseen_weight = 0.5", "half");
+    let scored = fit("", "scored");
     let bytes = |d: &std::path::Path| std::fs::read(d.join("pool.safetensors")).unwrap();
     assert_eq!(bytes(&silent), bytes(&scored), "the fit itself is the same");
     let meta = std::fs::read_to_string(silent.join("pool.json")).unwrap();
-    assert!(meta.contains("\"vocabulary\"") && meta.contains("silent"), "{meta}");
+    assert!(meta.contains("\"vocabulary\"") && meta.contains("unseen_weight"), "{meta}");
     assert!(!std::fs::read_to_string(scored.join("pool.json")).unwrap().contains("vocabulary"));
     let open = |p: &std::path::Path| {
         encoder_on(&dir, &format!("{layer0}attention_pool = {:?}", p.to_str().unwrap())).unwrap()
     };
-    let (mut s, mut v) = (open(&silent), open(&scored));
+    let (mut s, mut h, mut v) = (open(&silent), open(&half), open(&scored));
     assert_ne!(key(&s), key(&v), "its own embedding key");
-    let worst =
-        |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+    assert_ne!(key(&s), key(&h));
     let (seen, with_new) = ("Agent, go to the north edge", "Agent, go to the zebra north edge");
-    let (a, b) = (s.encode(&[seen]).unwrap(), s.encode(&[with_new]).unwrap());
-    assert!(worst(&a, &b) < 1e-5, "an unseen word moved a silent pool's vector: {}", worst(&a, &b));
-    let (c, d) = (v.encode(&[seen]).unwrap(), v.encode(&[with_new]).unwrap());
-    assert!(worst(&c, &d) > 1e-3, "a scored pool reads it: {}", worst(&c, &d));
-    assert!(worst(&a, &c) < 1e-5, "a sentence of seen words is read the same by both");
+    // What the unseen word adds to each pool's vector.
+    let added = |enc: &mut murmur_policy_api::host::EncoderInstance| -> (Vec<f32>, Vec<f32>) {
+        let (a, b) = (enc.encode(&[seen]).unwrap(), enc.encode(&[with_new]).unwrap());
+        (a.clone(), b.iter().zip(&a).map(|(x, y)| x - y).collect())
+    };
+    let largest = |d: &[f32]| d.iter().fold(0f32, |m, x| m.max(x.abs()));
+    let ((base_s, add_s), (base_h, add_h), (base_v, add_v)) =
+        (added(&mut s), added(&mut h), added(&mut v));
+    assert!(
+        largest(&add_s) < 1e-5,
+        "an unseen word moved a silent pool's vector: {}",
+        largest(&add_s)
+    );
+    assert!(largest(&add_v) > 1e-3, "a scored pool reads it: {}", largest(&add_v));
+    let off_half: Vec<f32> = add_h.iter().zip(&add_v).map(|(x, y)| x - 0.5 * y).collect();
+    assert!(largest(&off_half) < 1e-5, "half the gated state at 0.5: {}", largest(&off_half));
+    for other in [&base_h, &base_v] {
+        let d: Vec<f32> = base_s.iter().zip(other).map(|(x, y)| x - y).collect();
+        assert!(largest(&d) < 1e-5, "a sentence of seen words is read the same by all");
+    }
     let mut batch: Vec<&str> = refs.clone();
     batch.push(with_new);
     assert!(batch.len() > 8, "the batch takes candle's path");
-    let all = s.encode(&batch).unwrap();
-    assert!(worst(&all[(batch.len() - 1) * 384..], &a) < 1e-5, "and so does the batched path");
+    for (enc, alone) in [
+        (&mut s, base_s.clone()),
+        (&mut h, base_h.iter().zip(&add_h).map(|(x, y)| x + y).collect()),
+    ] {
+        let all = enc.encode(&batch).unwrap();
+        let d: Vec<f32> =
+            all[(batch.len() - 1) * 384..].iter().zip(&alone).map(|(x, y)| x - y).collect();
+        assert!(largest(&d) < 1e-5, "and so does the batched path: {}", largest(&d));
+    }
 
     let broken = tmp.path().join("broken");
     std::fs::create_dir(&broken).unwrap();
@@ -223,4 +245,9 @@ fn a_silent_pool_leaves_words_it_never_saw_out_of_the_vector() {
     let e = encoder_on(&dir, &format!("{layer0}attention_pool = {:?}", broken.to_str().unwrap()))
         .unwrap_err();
     assert!(e.contains("pool.json") && e.contains("has no vocabulary"), "{e}");
+    let e = base
+        .fit_pool("unseen_weight = 0.5", &refs, &goals, broken.to_str().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("unseen_weight") && e.contains("gate"), "{e}");
 }

@@ -37,11 +37,13 @@ pub struct PoolConfig {
     /// shows carry no direction get gates near 0. Left out of the file when false.
     #[serde(skip_serializing_if = "is_false")]
     pub gate: bool,
-    /// What the pool does with a token id that is in none of the sentences it was fitted
-    /// on: its gate and vote would be extrapolations, since nothing taught the pool what
-    /// the word means. Left out of the file when `scored` (the default).
-    #[serde(skip_serializing_if = "UnseenTokens::is_scored")]
-    pub unseen_tokens: UnseenTokens,
+    /// The weight, 0..=1, of a token id that is in none of the sentences the pool was
+    /// fitted on: its gate and vote are extrapolations, since nothing taught the pool what
+    /// the word means. 1 reads it like any other token (the default, left out of the
+    /// file); 0 leaves it out of the sentence vector (any pool); between, its gate is
+    /// scaled (a gated pool only, whose sum is linear in the weights).
+    #[serde(skip_serializing_if = "is_one")]
+    pub unseen_weight: f64,
     /// The decoder trained jointly with the pool, and the schedule (lr, epochs, batch_size,
     /// seed, weight_decay) both are trained with: the probe's keys.
     pub train: ProbeConfig,
@@ -55,26 +57,9 @@ impl Default for PoolConfig {
             plain_layers: Vec::new(),
             token_dropout: 0.0,
             gate: false,
-            unseen_tokens: UnseenTokens::Scored,
+            unseen_weight: 1.0,
             train: ProbeConfig { epochs: 60, lr: 1e-3, ..Default::default() },
         }
-    }
-}
-
-/// How a fitted pool weighs tokens its training sentences never contained.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum UnseenTokens {
-    /// Scored like every other token (the network extrapolates from the token's state).
-    #[default]
-    Scored,
-    /// Left out of the sentence vector: the sentence is read by the words it was taught.
-    Silent,
-}
-
-impl UnseenTokens {
-    fn is_scored(&self) -> bool {
-        *self == Self::Scored
     }
 }
 
@@ -86,9 +71,11 @@ impl PoolConfig {
         if cfg.hidden == 0 {
             return Err(EncoderError::Config("attention pool: hidden must be positive".into()));
         }
-        for (key, value, top) in
-            [("mean_share", cfg.mean_share, 1.0), ("token_dropout", cfg.token_dropout, 0.9)]
-        {
+        for (key, value, top) in [
+            ("mean_share", cfg.mean_share, 1.0),
+            ("token_dropout", cfg.token_dropout, 0.9),
+            ("unseen_weight", cfg.unseen_weight, 1.0),
+        ] {
             if !(0.0..=top).contains(&value) {
                 return Err(EncoderError::Config(format!(
                     "attention pool: {key} must be within 0..={top}, got {value}"
@@ -102,6 +89,13 @@ impl PoolConfig {
                     .into(),
             ));
         }
+        if !cfg.gate && cfg.unseen_weight > 0.0 && cfg.unseen_weight < 1.0 {
+            return Err(EncoderError::Config(format!(
+                "attention pool: unseen_weight = {} scales a gate, and this pool has none; \
+                 set gate = true, or use 0 (leave unseen tokens out) or 1",
+                cfg.unseen_weight
+            )));
+        }
         cfg.train.check_joint("attention pool")?;
         Ok(cfg)
     }
@@ -109,6 +103,10 @@ impl PoolConfig {
 
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
 }
 
 #[cfg(test)]
@@ -125,9 +123,13 @@ mod tests {
         assert_eq!((c.plain_layers, c.token_dropout), (vec![0], 0.2));
         let c = PoolConfig::parse("gate = true\n[train]\nblocks = 0").unwrap();
         assert_eq!((c.gate, c.train.blocks), (true, 0));
-        let c = PoolConfig::parse("unseen_tokens = \"silent\"").unwrap();
-        assert_eq!(c.unseen_tokens, UnseenTokens::Silent);
-        assert!(toml::to_string(&c).unwrap().contains("unseen_tokens = \"silent\""));
+        let c = PoolConfig::parse("unseen_weight = 0").unwrap();
+        assert_eq!(c.unseen_weight, 0.0);
+        assert!(toml::to_string(&c).unwrap().contains("unseen_weight = 0.0"));
+        assert_eq!(
+            PoolConfig::parse("gate = true\nunseen_weight = 0.5").unwrap().unseen_weight,
+            0.5
+        );
         // Defaults are not written, so older pools' descriptions stay the same.
         let default = toml::to_string(&PoolConfig::default()).unwrap();
         // (The `[train]` table too: it is hashed with the pool into the embedding key.)
@@ -142,7 +144,9 @@ mod tests {
             "token_dropout = 0.95",
             "token_dropout = -0.1",
             "gate = true\nmean_share = 0.5",
-            "unseen_tokens = \"dropped\"",
+            "unseen_weight = 1.5",
+            "unseen_weight = -0.1",
+            "unseen_weight = 0.5",
         ];
         for bad in bad {
             assert!(PoolConfig::parse(bad).is_err(), "{bad}");

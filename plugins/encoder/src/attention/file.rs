@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::{AttentionPool, PoolConfig, UnseenTokens};
+use super::{AttentionPool, PoolConfig};
 use crate::config::LayerMix;
 use crate::error::EncoderError;
 use crate::model_id::hex;
@@ -46,7 +46,7 @@ struct Meta {
     features: PoolFeatures,
     config: PoolConfig,
     report: serde_json::Value,
-    /// The token ids it reads (`unseen_tokens = "silent"`; absent otherwise).
+    /// The token ids of its fitted sentences (with `unseen_weight` below 1; absent otherwise).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     vocabulary: Option<Vec<u32>>,
 }
@@ -130,25 +130,26 @@ pub fn load(
     Ok((pool, hex(&h.finalize())))
 }
 
-/// `pool` with the saved vocabulary, which must be there exactly when its config leaves
-/// unseen tokens out.
+/// `pool` with the saved vocabulary, which must be there exactly when its config weighs
+/// unseen tokens differently.
 fn with_vocabulary(
     pool: AttentionPool,
     meta: &Meta,
     path: &Path,
 ) -> Result<AttentionPool, EncoderError> {
-    match (meta.config.unseen_tokens, &meta.vocabulary) {
-        (UnseenTokens::Silent, Some(ids)) => Ok(pool.with_vocabulary([ids])),
-        (UnseenTokens::Scored, None) => Ok(pool),
-        (UnseenTokens::Silent, None) => Err(io_err(
+    match (meta.config.unseen_weight < 1.0, &meta.vocabulary) {
+        (true, Some(ids)) => Ok(pool.with_vocabulary([ids])),
+        (false, None) => Ok(pool),
+        (true, None) => Err(io_err(
             path,
             "has no vocabulary",
-            "its config leaves unseen tokens out, so it must list the ids it was fitted on: fit it again",
+            "its config weighs unseen tokens differently (unseen_weight below 1), so it must \
+             list the ids it was fitted on: fit it again",
         )),
-        (UnseenTokens::Scored, Some(_)) => Err(io_err(
+        (false, Some(_)) => Err(io_err(
             path,
             "lists a vocabulary",
-            "but its config scores every token: fit it again",
+            "but its config reads every token alike: fit it again",
         )),
     }
 }

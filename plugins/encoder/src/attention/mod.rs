@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::error::EncoderError;
 use crate::probe::net::Linear;
 
-pub use config::{PoolConfig, UnseenTokens};
+pub use config::PoolConfig;
 pub use file::{load, save, PoolFeatures, META, WEIGHTS};
 pub use fit::{fit, PoolReport, SentenceFn, TokenStates};
 
@@ -36,9 +36,11 @@ pub struct AttentionPool {
     plain_layers: Vec<usize>,
     /// Each token gated by its own sigmoid (no softmax), the weighted sum not normalised.
     gate: bool,
-    /// With `unseen_tokens = "silent"`: the token ids of the sentences it was fitted on
-    /// (sorted, each once); every other token is left out of the sentence vector.
+    /// With `unseen_weight` below 1: the token ids of the sentences it was fitted on
+    /// (sorted, each once); every other token's weight is scaled by `unseen_weight`.
     seen: Option<Vec<u32>>,
+    /// Weight of a token outside `seen` (0 leaves it out).
+    unseen_weight: f32,
 }
 
 impl AttentionPool {
@@ -57,6 +59,7 @@ impl AttentionPool {
             plain_layers: Vec::new(),
             gate: false,
             seen: None,
+            unseen_weight: 1.0,
         })
     }
 
@@ -66,6 +69,7 @@ impl AttentionPool {
             mean_share: cfg.mean_share,
             plain_layers: cfg.plain_layers.clone(),
             gate: cfg.gate,
+            unseen_weight: cfg.unseen_weight as f32,
             ..self
         }
     }
@@ -93,14 +97,32 @@ impl AttentionPool {
         self.seen.as_deref()
     }
 
-    /// `mask` `[b, s]` of the sequences `ids` with every token this pool never saw at 0
-    /// (unchanged without a vocabulary). [CLS] and [SEP] are in every fitted sentence, so
-    /// no sentence is left empty.
+    /// `mask` `[b, s]` of the sequences `ids`, with every token this pool never saw at 0
+    /// when it leaves them out (`unseen_weight = 0`; else unchanged). [CLS] and [SEP] are
+    /// in every fitted sentence, so no sentence is left empty.
     pub fn keep_seen(&self, ids: &[&Vec<u32>], mask: &Tensor) -> Result<Tensor, EncoderError> {
-        let Some(seen) = &self.seen else { return Ok(mask.clone()) };
-        let (b, s) = mask.dims2()?;
-        let kept = plain::seen_mask(ids, s, seen);
-        Ok(Tensor::from_vec(kept, (b, s), mask.device())?)
+        match &self.seen {
+            Some(seen) if self.unseen_weight == 0.0 => {
+                let (b, s) = mask.dims2()?;
+                let kept = plain::seen_mask(ids, s, seen);
+                Ok(Tensor::from_vec(kept, (b, s), mask.device())?)
+            }
+            _ => Ok(mask.clone()),
+        }
+    }
+
+    /// Per-token factors `[b * len]` for a gated pool's weights: `unseen_weight` for a token
+    /// this pool never saw, 1 for the others; `None` unless the weight is strictly between
+    /// 0 and 1 (0 is [`Self::keep_seen`]'s).
+    pub fn unseen_scale(&self, ids: &[&Vec<u32>], len: usize) -> Option<Vec<f32>> {
+        let seen = self.seen.as_ref().filter(|_| self.unseen_weight > 0.0)?;
+        let w = self.unseen_weight;
+        Some(
+            plain::seen_mask(ids, len, seen)
+                .iter()
+                .map(|&k| if k == 1 { 1.0 } else { w })
+                .collect(),
+        )
     }
 
     /// Whether tokens are gated one by one and summed (so sentence vectors stay unnormalised).
