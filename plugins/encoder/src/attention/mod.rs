@@ -84,7 +84,8 @@ impl AttentionPool {
         self.in_dim
     }
 
-    /// The same pool reading only the token ids in `sentences` (the ones it was fitted on).
+    /// The same pool knowing the token ids in `sentences` (the ones it was fitted on), so
+    /// it can weigh every other token by `unseen_weight`.
     pub fn with_vocabulary<'a>(self, sentences: impl IntoIterator<Item = &'a Vec<u32>>) -> Self {
         let mut seen: Vec<u32> = sentences.into_iter().flatten().copied().collect();
         seen.sort_unstable();
@@ -92,7 +93,7 @@ impl AttentionPool {
         Self { seen: Some(seen), ..self }
     }
 
-    /// The token ids it reads, when it leaves the others out.
+    /// The token ids it was fitted on, when it weighs the others apart.
     pub fn vocabulary(&self) -> Option<&[u32]> {
         self.seen.as_deref()
     }

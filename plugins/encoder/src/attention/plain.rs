@@ -80,7 +80,8 @@ pub(crate) fn mean_rows(layers: &[Vec<f32>]) -> Vec<f32> {
 }
 
 /// Mask `[b * len]` of the sequences `ids` padded to `len`: 1 where a token's id is in
-/// `seen` (sorted), 0 for an unseen token and for padding.
+/// `seen` (sorted), 0 for an unseen token and for padding. (Both paths use it, not only
+/// the few-sentence one.)
 pub(crate) fn seen_mask(ids: &[&Vec<u32>], len: usize, seen: &[u32]) -> Vec<u32> {
     ids.iter()
         .flat_map(|seq| {
