@@ -24,6 +24,24 @@ fn key(enc: &murmur_policy_api::host::EncoderInstance) -> String {
     v["embedding_key"].as_str().unwrap().to_string()
 }
 
+/// Fit a small pool on [`data`] into `dir/name`: `settings` are pool keys, `train` keys of
+/// its `[train]` table beside a short schedule.
+fn fit_small(
+    base: &mut murmur_policy_api::host::EncoderInstance,
+    dir: &std::path::Path,
+    settings: &str,
+    train: &str,
+    name: &str,
+) -> Result<std::path::PathBuf, murmur_policy_api::host::InstanceError> {
+    let (texts, goals) = data();
+    let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
+    let cfg = format!(
+        "hidden = 16\n{settings}\n[train]\n{train}epochs = 20\nlr = 3e-3\nbatch_size = 8\n"
+    );
+    let p = dir.join(name);
+    base.fit_pool(&cfg, &refs, &goals, p.to_str().unwrap()).map(|_| p)
+}
+
 #[test]
 fn fit_pool_learns_saves_and_loads_deterministically() {
     let dir = model_dir();
@@ -79,15 +97,12 @@ fn a_pool_is_refused_on_other_token_states_and_bad_input_is_named() {
 fn plain_layers_keep_mean_pooling_and_token_dropout_changes_the_fit() {
     let dir = model_dir();
     let tmp = tempfile::tempdir().unwrap();
-    let (texts, goals) = data();
+    let (texts, _) = data();
     let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
     let concat = "layers = [0, 6]\nlayer_mix = \"concat\"\n";
     let mut base = encoder_on(&dir, concat).unwrap();
     let fit = |base: &mut murmur_policy_api::host::EncoderInstance, extra: &str, name: &str| {
-        let cfg =
-            format!("hidden = 16\n{extra}\n[train]\nepochs = 20\nlr = 3e-3\nbatch_size = 8\n");
-        let p = tmp.path().join(name);
-        base.fit_pool(&cfg, &refs, &goals, p.to_str().unwrap()).map(|_| p)
+        fit_small(base, tmp.path(), extra, "", name)
     };
     let open = |p: &std::path::Path| {
         encoder_on(&dir, &format!("{concat}attention_pool = {:?}", p.to_str().unwrap())).unwrap()
@@ -180,12 +195,8 @@ fn unseen_weight_scales_what_words_the_pool_never_saw_add_to_the_vector() {
     let layer0 = "layers = [0]\npositions = false\n";
     let mut base = encoder_on(&dir, layer0).unwrap();
     let mut fit = |extra: &str, name: &str| {
-        let cfg = format!(
-            "hidden = 16\ngate = true\n{extra}\n[train]\nblocks = 0\nepochs = 20\nlr = 3e-3\nbatch_size = 8\n"
-        );
-        let p = tmp.path().join(name);
-        base.fit_pool(&cfg, &refs, &goals, p.to_str().unwrap()).unwrap();
-        p
+        fit_small(&mut base, tmp.path(), &format!("gate = true\n{extra}"), "blocks = 0\n", name)
+            .unwrap()
     };
     let silent = fit("unseen_weight = 0", "silent");
     let half = fit("unseen_weight = 0.5", "half");
