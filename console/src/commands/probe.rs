@@ -12,9 +12,9 @@ use serde::Serialize;
 use crate::embedding::{EmbedderOptions, TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
 use crate::plugins::Registry;
 use crate::probe::{
-    calibrate, default_probe_dir, family, fold_families, plain_fold_data, score, validate_families,
-    Calibration, FamilyKind, FlagCounts, FoldFamily, GoalData, GoalDecoder, Manifest,
-    ProbeSettings, SplitScore, Validation, CONFIDENCE_FILE, DEFAULT_EPOCHS, DEFAULT_LR,
+    calibrate, default_probe_dir, describe_repeats, family, fold_families, plain_fold_data, score,
+    validate_families, Calibration, FamilyKind, FlagCounts, FoldFamily, GoalData, GoalDecoder,
+    Manifest, ProbeSettings, SplitScore, Validation, CONFIDENCE_FILE, DEFAULT_EPOCHS, DEFAULT_LR,
     DEFAULT_SEEDS, MIN_CROSS_FOLDS,
 };
 use crate::tasks::{load_tsv, Catalogue, Task};
@@ -279,6 +279,9 @@ fn print_text(out: &mut impl Write, r: &Report) -> std::io::Result<()> {
             v.best_val_m,
             fams.join(", ")
         )?;
+        if let Some(line) = describe_repeats(&v.repeated) {
+            writeln!(out, "  {line}")?;
+        }
     }
     writeln!(out, "decoder: {} seeds, lr {:e}, {} epochs", r.seeds.len(), r.lr, r.epochs)?;
     writeln!(

@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use crate::embedding::{TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
 use crate::plugins::Registry;
+use crate::probe::describe_repeats;
 use crate::representation::{run_variant, Split, VariantResult, VariantsFile};
 use crate::tasks::{load_tsv, Catalogue};
 
@@ -106,6 +107,10 @@ fn print_table(out: &mut impl Write, r: &Report<'_>) -> std::io::Result<()> {
             split("test"),
             split("paraphrases")
         )?;
+    }
+    // Every variant runs the same folds.
+    if let Some(line) = r.results.first().and_then(|v| describe_repeats(&v.validation.repeated)) {
+        writeln!(out, "\nValidation {line}.")?;
     }
     for v in &r.results {
         let Some(c) = &v.calibration else { continue };

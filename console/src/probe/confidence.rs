@@ -111,6 +111,7 @@ pub fn calibrate(
         return Err(ProbeError::Invalid("a spread needs at least 2 seeds".into()));
     }
     super::validation::check_trainable(families)?;
+    let (families, _) = super::repeats::distinct_folds(families);
     let mut points = Vec::new();
     for fold in families.iter().flat_map(|f| &f.folds) {
         let d = data(fold)?;

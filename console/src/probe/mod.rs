@@ -8,6 +8,7 @@ mod confidence;
 mod decoder;
 mod error;
 mod locator;
+mod repeats;
 mod scoring;
 mod settings;
 mod validation;
@@ -18,6 +19,7 @@ pub use confidence::{
 pub use decoder::{combine, distance, GoalData, GoalDecoder, GoalEstimate, Manifest, MANIFEST};
 pub use error::ProbeError;
 pub use locator::{default_probe_dir, SentenceLocator};
+pub use repeats::{describe_repeats, distinct_folds, RepeatedFold};
 pub use scoring::{mean, score, SplitScore, TaskScore};
 pub use settings::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 pub use validation::{

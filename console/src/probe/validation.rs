@@ -10,7 +10,8 @@
 //! north east corner" (unseen template, unseen location) is scored.
 //! A fourth, leave-one-word-out ([`leave_one_word_out`]), hides one word of the location
 //! phrases from training, as an operator's own words are hidden from the catalogue.
-//! The validation score is the mean over the families of each family's mean fold error.
+//! The validation score is the mean over the families of each family's mean fold error,
+//! each distinct experiment counted once ([`distinct_folds`]).
 
 use std::sync::Arc;
 
@@ -18,6 +19,7 @@ use murmur_policy_api::host::PluginLibrary;
 use serde::{Deserialize, Serialize};
 
 use super::decoder::{GoalData, GoalDecoder, Manifest};
+use super::repeats::{distinct_folds, RepeatedFold};
 use super::scoring::mean;
 use super::{ProbeError, ProbeSettings};
 use crate::tasks::{Catalogue, Origin};
@@ -287,6 +289,8 @@ pub struct Validation {
     /// Each fold's error at the best point, `(fold, metres)`, in `folds` order: which
     /// template, phrase or word a representation fails on.
     pub best_per_fold: Vec<(String, f64)>,
+    /// Folds left out because an earlier fold is the same experiment ([`distinct_folds`]).
+    pub repeated: Vec<RepeatedFold>,
 }
 
 #[derive(Deserialize)]
@@ -356,6 +360,7 @@ pub fn validate_families(
         ));
     }
     check_trainable(families)?;
+    let (families, repeated) = distinct_folds(families);
     // reports[family][lr][fold]
     let mut reports: Vec<Vec<Vec<Report>>> = Vec::new();
     for fam in families.iter().filter(|f| !f.folds.is_empty()) {
@@ -414,6 +419,7 @@ pub fn validate_families(
             .map(|f| (f.family.clone(), f.val_mean_m[k]))
             .collect(),
         best_per_fold,
+        repeated,
         curves,
     })
 }
