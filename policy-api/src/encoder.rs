@@ -55,6 +55,17 @@ pub trait Encoder: Sized + Send + 'static {
         let _ = (config, texts, targets, dir);
         Err(PluginError("this encoder cannot be fine-tuned".into()))
     }
+
+    /// For each of `texts`, into `out` (one value per text): the share of its pooling weight
+    /// that falls on tokens outside the sentences its learned pooling was fitted on, each
+    /// token weighed as if every token counted fully. 0 = every word was taught; near 1 =
+    /// the vector would be made of words the pool never saw. How far a sentence is from the
+    /// training support, which an ensemble of decoders cannot see once such words are left
+    /// out. Encoders without a pooling that keeps its vocabulary keep this default.
+    fn unseen_share(&mut self, texts: &[&str], out: &mut [f32]) -> Result<(), PluginError> {
+        let _ = (texts, out);
+        Err(PluginError("this encoder reports no unseen share".into()))
+    }
 }
 
 /// Training data for [`Probe::fit`]: `rows` inputs of width `in_dim` with targets of width
@@ -246,14 +257,7 @@ pub struct EncoderVTable {
     /// JSON description into `out`.
     pub describe: unsafe extern "C" fn(handle: *mut c_void, out: StrSink) -> i32,
     /// Encode `count` strings into `out` (`out_len` = `count * dim`).
-    pub encode: unsafe extern "C" fn(
-        handle: *mut c_void,
-        texts: *const StrRef,
-        count: usize,
-        out: *mut f32,
-        out_len: usize,
-        err: StrSink,
-    ) -> i32,
+    pub encode: TextsEntry,
     // ---- appended: the probe (hosts that need only encoding check the size up to here) ----
     /// Train a probe; its handle into `out`, the JSON training report into `report`.
     pub probe_fit: unsafe extern "C" fn(
@@ -289,7 +293,20 @@ pub struct EncoderVTable {
     // ---- appended: fine-tuning (hosts check the size before calling it) ----
     /// [`Encoder::fit_model`], with `pool_fit`'s arguments.
     pub model_fit: FitEntry,
+    // ---- appended: the unseen share (hosts check the size before calling it) ----
+    /// [`Encoder::unseen_share`]: `count` strings, `out_len` = `count` values.
+    pub unseen_share: TextsEntry,
 }
+
+/// An entry from `count` strings to `out_len` floats (`encode`'s signature).
+pub type TextsEntry = unsafe extern "C" fn(
+    handle: *mut c_void,
+    texts: *const StrRef,
+    count: usize,
+    out: *mut f32,
+    out_len: usize,
+    err: StrSink,
+) -> i32;
 
 /// A fitting entry: `count` texts, `targets_len` target values, an output directory, the
 /// JSON report into `report`.
@@ -323,6 +340,7 @@ pub const fn vtable<T: Encoder, P: Probe>() -> EncoderVTable {
         probe_save: probe_save::<P>,
         pool_fit: pool_fit::<T>,
         model_fit: model_fit::<T>,
+        unseen_share: unseen_share::<T>,
     }
 }
 
@@ -385,6 +403,29 @@ unsafe extern "C" fn encode<T: Encoder>(
             // SAFETY: forwarded contract.
             let strs = texts_of(texts, count)?;
             e.encode(&strs, slice_mut(out, out_len, "encode output")?)
+        })
+    }
+}
+
+unsafe extern "C" fn unseen_share<T: Encoder>(
+    handle: *mut c_void,
+    texts: *const StrRef,
+    count: usize,
+    out: *mut f32,
+    out_len: usize,
+    err: StrSink,
+) -> i32 {
+    // SAFETY: the host passes a live handle, `count` valid strings and `out_len` floats.
+    unsafe {
+        guard(err, || {
+            let e = handle_ref::<T>(handle)?;
+            if out_len != count {
+                return Err(PluginError(format!(
+                    "unseen_share: output has {out_len} floats for {count} texts; give one per text"
+                )));
+            }
+            let strs = texts_of(texts, count)?;
+            e.unseen_share(&strs, slice_mut(out, out_len, "unseen_share output")?)
         })
     }
 }

@@ -194,6 +194,39 @@ impl BertSentenceEncoder {
         }
     }
 
+    /// [`Encoder::unseen_share`] of `texts` into `out`, from the pool's weights with every
+    /// token counted fully (the vectors themselves weigh unseen tokens by `unseen_weight`).
+    pub fn unseen_share_into(&self, texts: &[&str], out: &mut [f32]) -> Result<(), EncoderError> {
+        let no = |why: &str| EncoderError::Config(format!("no unseen share: {why}"));
+        let pool = self.attention.as_ref().ok_or_else(|| {
+            no("this encoder has no learned pool (set attention_pool to a fitted pool's directory)")
+        })?;
+        let seen = pool.vocabulary().ok_or_else(|| {
+            no("its pool keeps no vocabulary, as with unseen_weight = 1; fit one with \
+                unseen_weight below 1")
+        })?;
+        if out.len() != texts.len() {
+            return Err(no(&format!("{} outputs for {} texts", out.len(), texts.len())));
+        }
+        let ids = self.tokenize(texts)?;
+        for (chunk, o) in ids.chunks(self.batch_size).zip(out.chunks_mut(self.batch_size)) {
+            let batch: Vec<&Vec<u32>> = chunk.iter().collect();
+            let len = batch.iter().map(|v| v.len()).max().unwrap_or(0).max(1);
+            let (input, mask) = self.padded(&batch, len)?;
+            let shares = self.one_thread.run(|| -> Result<Vec<f32>, EncoderError> {
+                let states = self.layer_states(&input, &mask)?;
+                let scores: Vec<f32> =
+                    pool.scores(&Tensor::cat(&states, 2)?)?.flatten_all()?.to_vec1()?;
+                let keep: Vec<u32> = mask.flatten_all()?.to_vec1()?;
+                let weights = pool.plain_weights(&scores, &keep, len);
+                let seen = attention::plain::seen_mask(&batch, len, seen);
+                Ok(attention::plain::unseen_shares(&weights, &seen, len))
+            })?;
+            o.copy_from_slice(&shares);
+        }
+        Ok(())
+    }
+
     /// Whether sentence vectors are L2-normalised: as the model says, except through a gated
     /// pool, whose sum is the vote itself (normalising it would undo the adding up).
     fn normalizes(&self, pool: Option<&AttentionPool>) -> bool {
@@ -483,6 +516,10 @@ impl Encoder for BertSentenceEncoder {
         dir: &str,
     ) -> Result<String, PluginError> {
         Ok(self.fit_tuned(config, texts, targets, Path::new(dir))?)
+    }
+
+    fn unseen_share(&mut self, texts: &[&str], out: &mut [f32]) -> Result<(), PluginError> {
+        Ok(self.unseen_share_into(texts, out)?)
     }
 }
 

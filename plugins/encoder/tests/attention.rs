@@ -262,3 +262,43 @@ fn unseen_weight_scales_what_words_the_pool_never_saw_add_to_the_vector() {
         .to_string();
     assert!(e.contains("unseen_weight") && e.contains("gate"), "{e}");
 }
+
+#[test]
+fn the_unseen_share_is_the_gate_mass_of_the_words_the_pool_never_saw() {
+    let dir = model_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    // Without positions a token's gate does not depend on where it stands (see above).
+    let layer0 = "layers = [0]\npositions = false\n";
+    let mut base = encoder_on(&dir, layer0).unwrap();
+    let mut fit = |extra: &str, name: &str| {
+        fit_small(&mut base, tmp.path(), &format!("gate = true\n{extra}"), "blocks = 0\n", name)
+            .unwrap()
+    };
+    let (silent, half, scored) =
+        (fit("unseen_weight = 0", "silent"), fit("unseen_weight = 0.5", "half"), fit("", "sc"));
+    let open = |p: &std::path::Path| {
+        encoder_on(&dir, &format!("{layer0}attention_pool = {:?}", p.to_str().unwrap())).unwrap()
+    };
+    let (mut s, mut h) = (open(&silent), open(&half));
+    let texts = [
+        "Agent, go to the north edge",
+        "Agent, go to the zebra north edge",
+        "Agent, go to the zebra zebra north edge",
+    ];
+    let shares = s.unseen_share(&texts).unwrap();
+    assert_eq!(shares[0], 0.0, "every word taught: {shares:?}");
+    assert!(shares[1] > 0.0 && shares[1] < 1.0, "{shares:?}");
+    // One "zebra" carries g of the seen words' S; two carry 2g: the share goes from
+    // g / (S + g) to 2g / (S + 2g).
+    let r = f64::from(shares[1]) / (1.0 - f64::from(shares[1]));
+    let two = 2.0 * r / (1.0 + 2.0 * r);
+    assert!((f64::from(shares[2]) - two).abs() < 1e-4, "{shares:?}, expected {two}");
+    assert_eq!(h.unseen_share(&texts).unwrap(), shares, "counted fully at every weight");
+    let many: Vec<&str> = texts.iter().cycle().take(40).copied().collect();
+    let all = s.unseen_share(&many).unwrap();
+    assert!(all.iter().zip(shares.iter().cycle()).all(|(a, b)| (a - b).abs() < 1e-6));
+    let e = open(&scored).unseen_share(&texts).unwrap_err().to_string();
+    assert!(e.contains("keeps no vocabulary") && e.contains("unseen_weight"), "{e}");
+    let e = base.unseen_share(&texts).unwrap_err().to_string();
+    assert!(e.contains("no learned pool"), "{e}");
+}

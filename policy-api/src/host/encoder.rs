@@ -14,6 +14,8 @@ const ENCODE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, probe_fit);
 const PROBE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, pool_fit);
 /// The size with learned pooling, before fine-tuning was appended.
 const POOL_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, model_fit);
+/// The size with fine-tuning, before the unseen share was appended.
+const MODEL_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, unseen_share);
 
 /// An encoder loaded from a model directory; destroyed (on its side) when dropped.
 #[derive(Debug)]
@@ -107,10 +109,32 @@ impl EncoderInstance {
         targets: &[f32],
         dir: &str,
     ) -> Result<String, InstanceError> {
-        self.lib.table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?;
-        // SAFETY: the table was checked for its full size just now.
+        self.lib.table(PluginKind::Encoder, MODEL_TABLE_SIZE)?;
+        // SAFETY: the table was checked to hold `model_fit` just now.
         let entry = unsafe { (*self.vtable).model_fit };
         self.fit_call(entry, config, texts, targets, dir)
+    }
+
+    /// For each of `texts`, the share of its pooling weight on tokens the encoder's learned
+    /// pooling never saw ([`crate::Encoder::unseen_share`]). A plugin built before this entry
+    /// existed is refused by name, without calling it.
+    pub fn unseen_share(&mut self, texts: &[&str]) -> Result<Vec<f32>, InstanceError> {
+        self.lib.table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?;
+        let refs: Vec<StrRef> = texts.iter().map(|t| StrRef::new(t)).collect();
+        let mut out = vec![0.0; texts.len()];
+        // SAFETY: the table was checked for its full size just now; live handle; `refs`
+        // borrow `texts` for the call; `out` has the stated length.
+        call(&self.lib.info().name, |err| unsafe {
+            ((*self.vtable).unseen_share)(
+                self.handle,
+                refs.as_ptr(),
+                refs.len(),
+                out.as_mut_ptr(),
+                out.len(),
+                err,
+            )
+        })?;
+        Ok(out)
     }
 
     /// Call a fitting entry the table was checked to hold.

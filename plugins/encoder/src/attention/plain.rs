@@ -90,6 +90,24 @@ pub(crate) fn seen_mask(ids: &[&Vec<u32>], len: usize, seen: &[u32]) -> Vec<u32>
         .collect()
 }
 
+/// Per sentence, the share of `weights` `[b * len]` that falls where `seen` `[b * len]` (a
+/// [`seen_mask`]) is 0: the pooling weight unseen tokens carry (padding has no weight).
+pub(crate) fn unseen_shares(weights: &[f32], seen: &[u32], len: usize) -> Vec<f32> {
+    weights
+        .chunks(len.max(1))
+        .zip(seen.chunks(len.max(1)))
+        .map(|(w, k)| {
+            let total: f32 = w.iter().sum();
+            let unseen: f32 = w.iter().zip(k).filter(|(_, &k)| k == 0).map(|(w, _)| w).sum();
+            if total > 0.0 {
+                unseen / total
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use candle_core::{Device, Tensor};
@@ -169,6 +187,16 @@ mod tests {
         let mut zero = vec![0f32; 3];
         normalize_rows(&mut zero, 3);
         assert_eq!(zero, [0.0; 3]);
+    }
+
+    #[test]
+    fn the_unseen_share_is_the_weight_on_unseen_tokens_over_all_weight() {
+        // Two sentences of 3 slots: the second's last slot is padding.
+        let w = [0.5, 0.25, 0.25, 0.6, 0.2, 0.0];
+        let seen = [1, 0, 1, 0, 1, 0];
+        let shares = unseen_shares(&w, &seen, 3);
+        assert!((shares[0] - 0.25).abs() < 1e-6 && (shares[1] - 0.75).abs() < 1e-6, "{shares:?}");
+        assert_eq!(unseen_shares(&[0.0, 0.0], &[0, 0], 2), [0.0]);
     }
 
     #[test]
