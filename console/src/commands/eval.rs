@@ -114,7 +114,7 @@ fn splits(
             let (mut table, commands) = encoder.table(&tasks)?;
             let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
             // Read before standardising: the file goes through the encoder once.
-            understood.extend(understand(&encoder, &name, &commands, &table));
+            understood.extend(understand(&mut encoder, &name, &commands, &table)?);
             t.transform.apply_table(&mut table);
             vec![(name, table, commands)]
         }
@@ -132,7 +132,7 @@ fn splits(
                         .map(|(c, g)| Task { command: c.clone(), goal: *g })
                         .collect();
                     let (raw, _) = encoder.table(&tasks)?;
-                    understood.extend(understand(&encoder, name, commands, &raw));
+                    understood.extend(understand(&mut encoder, name, commands, &raw)?);
                 }
             }
             splits
@@ -148,14 +148,18 @@ fn decodes(encoder: &TaskEncoder) -> bool {
 /// How the stage's decoders read `raw` (its unstandardised output); `None` without a stage
 /// that decodes goals.
 fn understand(
-    encoder: &TaskEncoder,
+    encoder: &mut TaskEncoder,
     name: &str,
     commands: &[String],
     raw: &crate::batch::TaskTable,
-) -> Option<Understanding> {
-    let stage = encoder.stage().filter(|s| s.decodes())?;
-    let threshold = stage.calibration().map(|c| c.threshold_m);
-    Understanding::of(name, commands, raw, threshold)
+) -> anyhow::Result<Option<Understanding>> {
+    if !decodes(encoder) {
+        return Ok(None);
+    }
+    let texts: Vec<&str> = commands.iter().map(String::as_str).collect();
+    let shares = encoder.unseen_shares(&texts)?;
+    let calibration = encoder.stage().and_then(Representation::calibration);
+    Ok(Understanding::of(name, commands, raw, calibration, shares.as_deref()))
 }
 
 impl Args {

@@ -114,11 +114,7 @@ fn print_table(out: &mut impl Write, r: &Report<'_>) -> std::io::Result<()> {
     }
     for v in &r.results {
         let Some(c) = &v.calibration else { continue };
-        writeln!(
-            out,
-            "\n{}: flag when the ensemble spread > {:.3} m (chosen on the folds)",
-            v.name, c.threshold_m
-        )?;
+        writeln!(out, "\n{}: {} (chosen on the folds)", v.name, c.rule())?;
         let rows = std::iter::once(("validation folds".to_string(), c.validation))
             .chain(v.flags.iter().cloned());
         for (name, f) in rows {

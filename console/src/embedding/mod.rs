@@ -135,6 +135,15 @@ impl TaskEmbedder {
             .map_err(|e| EmbedError::Encode(e.to_string()))
     }
 
+    /// Per text, the share of the pool's weight on tokens the pool never saw (see
+    /// [`EncoderInstance::unseen_share`]); never cached (it is cheap beside a forward pass
+    /// and needed only for flags).
+    pub fn unseen_share(&mut self, texts: &[&str]) -> Result<Vec<f64>, EmbedError> {
+        let shares =
+            self.encoder.unseen_share(texts).map_err(|e| EmbedError::Encode(e.to_string()))?;
+        Ok(shares.into_iter().map(f64::from).collect())
+    }
+
     /// Where fine-tuned model directories are kept: `tuned/` beside the embedding cache.
     pub fn tuned_cache(&self) -> PathBuf {
         self.fitted_cache(TUNED_DIR)

@@ -6,7 +6,7 @@
 use serde::Serialize;
 
 use crate::batch::TaskTable;
-use crate::probe::{distance, FlagCounts};
+use crate::probe::{distance, Calibration, FlagCounts};
 
 /// One split, as the stage's decoders read it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -17,6 +17,9 @@ pub struct Understanding {
     pub mean_error_m: f64,
     /// The stage's flag threshold (`None`: fitted without `[flags]`, nothing counted flagged).
     pub threshold_m: Option<f64>,
+    /// The stage's unseen-share limit, when its calibration chose one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unseen_share_limit: Option<f64>,
     /// Sentences decoding more / less than 0.5 m off, and how many of each were flagged.
     pub flags: FlagCounts,
     /// Every sentence, as read.
@@ -34,56 +37,72 @@ pub struct SentenceRead {
     pub decoded: [f64; 2],
     /// The members' spread, metres.
     pub spread_m: f64,
+    /// The share of the pool's weight on words it never saw (when the stage flags on it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unseen_share: Option<f64>,
     /// Distance from `decoded` to `goal`, metres.
     pub error_m: f64,
-    /// Whether the console would ask before moving (spread above the threshold).
+    /// Whether the console would ask before moving (spread or unseen share above the limits).
     pub flagged: bool,
 }
 
 impl Understanding {
     /// From the stage's raw output rows `[north, east, spread]` (before standardisation),
-    /// their goals and sentences; `None` when the rows are not a decoder's (another width)
-    /// or empty.
+    /// their goals and sentences, the stage's calibration and each sentence's unseen share
+    /// (when it flags on one); `None` when the rows are not a decoder's (another width) or
+    /// empty.
     pub fn of(
         split: &str,
         commands: &[String],
         raw: &TaskTable,
-        threshold_m: Option<f64>,
+        calibration: Option<&Calibration>,
+        shares: Option<&[f64]>,
     ) -> Option<Self> {
         if raw.dim != 3 || raw.goals.is_empty() || commands.len() != raw.goals.len() {
             return None;
         }
-        let threshold = threshold_m.unwrap_or(f64::INFINITY);
         let sentences: Vec<SentenceRead> = raw
             .vectors
             .chunks_exact(3)
             .zip(&raw.goals)
             .zip(commands)
-            .map(|((v, g), c)| {
+            .enumerate()
+            .map(|(i, ((v, g), c))| {
                 let decoded = [f64::from(v[0]), f64::from(v[1])];
                 let spread_m = f64::from(v[2]);
+                let unseen_share = shares.and_then(|u| u.get(i).copied());
                 SentenceRead {
                     command: c.clone(),
                     goal: *g,
                     decoded,
                     spread_m,
+                    unseen_share,
                     error_m: distance(decoded, *g),
-                    flagged: spread_m > threshold,
+                    flagged: calibration.is_some_and(|c| c.flags(spread_m, unseen_share)),
                 }
             })
             .collect();
-        let points: Vec<(f64, f64)> = sentences.iter().map(|r| (r.spread_m, r.error_m)).collect();
-        let mean_error_m = points.iter().map(|p| p.1).sum::<f64>() / points.len() as f64;
-        let flags = FlagCounts::of(&points, threshold);
-        Some(Self { split: split.to_string(), mean_error_m, threshold_m, flags, sentences })
+        let mean_error_m =
+            sentences.iter().map(|r| r.error_m).sum::<f64>() / sentences.len() as f64;
+        let flags = FlagCounts::tally(sentences.iter().map(|r| (r.flagged, r.error_m)));
+        Some(Self {
+            split: split.to_string(),
+            mean_error_m,
+            threshold_m: calibration.map(|c| c.threshold_m),
+            unseen_share_limit: calibration.and_then(|c| c.unseen_share),
+            flags,
+            sentences,
+        })
     }
 
     /// "test   decoded 0.019 m off on average; flagged 0 / 0 decoding > 0.5 m off, 0 / 8 within (threshold 0.133 m)".
     pub fn line(&self) -> String {
         let f = &self.flags;
+        let share =
+            self.unseen_share_limit.map_or(String::new(), |u| format!(" or unseen share {u:.2}"));
         let threshold =
             self.threshold_m.map_or("no flag threshold in this stage".to_string(), |t| {
-                format!("threshold {t:.3} m")
+                format!("threshold {t:.3} m{share}")
             });
         format!(
             "{:<6} decoded {:.3} m off on average; {f} ({threshold})",
@@ -105,7 +124,12 @@ mod tests {
         )
         .unwrap();
         let said: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
-        let u = Understanding::of("para", &said, &raw, Some(0.2)).unwrap();
+        let spread_only = |t: f64| Calibration {
+            threshold_m: t,
+            unseen_share: None,
+            validation: FlagCounts::default(),
+        };
+        let u = Understanding::of("para", &said, &raw, Some(&spread_only(0.2)), None).unwrap();
         assert!((u.mean_error_m - (0.1 + 1.0 + 0.6) / 3.0).abs() < 1e-6, "{u:?}");
         assert_eq!(u.flags, FlagCounts { bad: 2, bad_flagged: 1, good: 1, good_flagged: 0 });
         let flagged: Vec<&str> =
@@ -119,14 +143,25 @@ mod tests {
             u.line()
         );
         // Without a threshold nothing is counted flagged, and the line says why.
-        let none = Understanding::of("para", &said, &raw, None).unwrap();
+        // A share limit flags what the spread does not ("c"), and the line says so.
+        let both = Calibration { unseen_share: Some(0.5), ..spread_only(0.2) };
+        let shared =
+            Understanding::of("para", &said, &raw, Some(&both), Some(&[0.0, 0.1, 0.7])).unwrap();
+        assert_eq!(shared.flags, FlagCounts { bad: 2, bad_flagged: 2, good: 1, good_flagged: 0 });
+        assert_eq!(shared.sentences[2].unseen_share, Some(0.7));
+        assert!(
+            shared.line().contains("(threshold 0.200 m or unseen share 0.50)"),
+            "{}",
+            shared.line()
+        );
+        let none = Understanding::of("para", &said, &raw, None, None).unwrap();
         assert_eq!((none.flags.bad_flagged, none.flags.good_flagged), (0, 0));
         assert!(none.line().contains("no flag threshold"), "{}", none.line());
         // Plain sentence vectors are not decodes.
         let plain = TaskTable::new(&[vec![0.0; 4]], vec![[0.0, 0.0]]).unwrap();
-        assert!(Understanding::of("x", &said[..1], &plain, None).is_none());
+        assert!(Understanding::of("x", &said[..1], &plain, None, None).is_none());
         assert!(
-            Understanding::of("x", &said[..2], &raw, None).is_none(),
+            Understanding::of("x", &said[..2], &raw, None, None).is_none(),
             "sentences and rows differ"
         );
     }

@@ -55,11 +55,34 @@ impl FlagThreshold {
     }
 }
 
+/// Why a decoded sentence whose words the stage never saw carry `unseen` of its weight is
+/// asked about: the spread's reason first, else the share above the stage's `limit`.
+fn unseen_doubt(
+    flag: FlagThreshold,
+    limit: Option<f64>,
+    spread: f64,
+    unseen: f64,
+) -> Option<String> {
+    flag.doubt(spread).or_else(|| {
+        let limit = limit.filter(|&l| unseen > l)?;
+        Some(format!(
+            "words this stage never saw carry {:.0} % of the sentence's weight (more than {:.0} %, \
+             the stage's calibrated limit): the sentence may not be understood; say it with \
+             the catalogue's words",
+            unseen * 100.0,
+            limit * 100.0
+        ))
+    })
+}
+
 /// How the goal shown to the operator was found.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Basis {
     /// Decoded by the stage's ensemble; `spread` is its members' disagreement, metres.
     Decoded { spread: f64 },
+    /// Decoded, by a stage that also flags on the share of its pool's weight on words the
+    /// pool never saw (`unseen`, 0..1; see [`crate::probe::Calibration`]).
+    DecodedWithUnseen { spread: f64, unseen: f64 },
     /// The most similar training task (cosine of the policy's task vectors), which the robots
     /// then drive.
     Nearest { task: String, cosine: f64 },
@@ -86,6 +109,9 @@ impl Understood {
         let g = format!("({:+.2} N, {:+.2} E)", self.goal[0], self.goal[1]);
         match &self.basis {
             Basis::Decoded { spread } => format!("{g} +- {spread:.2} m"),
+            Basis::DecodedWithUnseen { spread, unseen } => {
+                format!("{g} +- {spread:.2} m, {:.0} % unseen words", unseen * 100.0)
+            }
             Basis::Nearest { task, cosine } => {
                 format!("{g}, as the training task \"{task}\" (cosine {cosine:.2})")
             }
@@ -103,6 +129,8 @@ pub struct Interpreter {
     train_commands: Vec<String>,
     decodes: bool,
     flag: FlagThreshold,
+    /// The stage's unseen-share limit, when its calibration chose one.
+    unseen_limit: Option<f64>,
     half: f64,
 }
 
@@ -131,7 +159,9 @@ impl Interpreter {
     pub fn new(p: InterpreterParts) -> Self {
         let stage = p.encoder.stage();
         let decodes = stage.is_some_and(Representation::decodes);
-        let calibrated = stage.and_then(|s| s.calibration()).map(|c| c.threshold_m);
+        let calibration = stage.and_then(|s| s.calibration());
+        let calibrated = calibration.map(|c| c.threshold_m);
+        let unseen_limit = calibration.and_then(|c| c.unseen_share);
         let flag = FlagThreshold::resolve(p.flag_spread, calibrated);
         Self {
             encoder: p.encoder,
@@ -141,6 +171,7 @@ impl Interpreter {
             train_commands: p.train_commands,
             decodes,
             flag,
+            unseen_limit,
             half: p.arena_half,
         }
     }
@@ -159,7 +190,13 @@ impl Interpreter {
         let mut vector = raw.clone();
         self.transform.apply(&mut vector);
         let (goal, basis) = if self.decodes && raw.len() >= 3 {
-            ([f64::from(raw[0]), f64::from(raw[1])], Basis::Decoded { spread: f64::from(raw[2]) })
+            let spread = f64::from(raw[2]);
+            let shares = self.encoder.unseen_shares(&[sentence.as_str()])?;
+            let basis = match shares.as_deref() {
+                Some([unseen]) => Basis::DecodedWithUnseen { spread, unseen: *unseen },
+                _ => Basis::Decoded { spread },
+            };
+            ([f64::from(raw[0]), f64::from(raw[1])], basis)
         } else {
             // Drive the nearest training task itself, so the robots do what the operator was
             // shown; a sentence that is not one of them is asked about (see `doubt`).
@@ -177,6 +214,9 @@ impl Interpreter {
         }
         match basis {
             Basis::Decoded { spread } => self.flag.doubt(*spread),
+            Basis::DecodedWithUnseen { spread, unseen } => {
+                unseen_doubt(self.flag, self.unseen_limit, *spread, *unseen)
+            }
             Basis::Nearest { task, cosine } if *cosine < SAME_TASK_COSINE => Some(format!(
                 "this policy has no stage that decodes goals and was not trained on this sentence: it would drive as \"{task}\""
             )),
@@ -245,6 +285,16 @@ mod tests {
     }
 
     #[test]
+    fn an_unseen_share_above_the_stages_limit_is_asked_about_when_the_spread_is_not() {
+        let cal = FlagThreshold::Calibrated(0.1);
+        assert_eq!(unseen_doubt(cal, Some(0.3), 0.05, 0.3), None, "at the limit: not flagged");
+        let why = unseen_doubt(cal, Some(0.3), 0.05, 0.62).unwrap();
+        assert!(why.contains("carry 62 % of the sentence's weight (more than 30 %"), "{why}");
+        assert!(unseen_doubt(cal, Some(0.3), 0.2, 0.9).unwrap().contains("disagree by 0.20 m"));
+        assert_eq!(unseen_doubt(cal, None, 0.05, 0.9), None, "no limit: the spread alone");
+    }
+
+    #[test]
     fn descriptions_say_how_the_goal_was_found() {
         let mut u = Understood {
             sentence: "Agent, go north".into(),
@@ -254,6 +304,8 @@ mod tests {
             unsure: None,
         };
         assert_eq!(u.describe(), "(+1.10 N, -1.10 E) +- 0.04 m");
+        u.basis = Basis::DecodedWithUnseen { spread: 0.04, unseen: 0.25 };
+        assert_eq!(u.describe(), "(+1.10 N, -1.10 E) +- 0.04 m, 25 % unseen words");
         u.basis = Basis::Nearest { task: "reach the north edge".into(), cosine: 0.91 };
         assert!(
             u.describe().contains("\"reach the north edge\" (cosine 0.91)"),

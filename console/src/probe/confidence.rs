@@ -1,7 +1,10 @@
-//! Knowing when the decoder does not understand: the ensemble's spread as a flag. The
-//! threshold is chosen on validation folds of the training tasks (held-out sentences decoded
-//! by an ensemble trained without them), never on the test tasks or paraphrases; then
-//! [`FlagCounts`] reports how often it flags sentences that decode badly and well.
+//! Knowing when the decoder does not understand: the ensemble's spread as a flag and, for a
+//! pool that keeps its vocabulary, the share of the pool's weight on words it never saw (how
+//! far the sentence is from the training support: leaving such words out also leaves out
+//! the ensemble's disagreement about them). The thresholds are chosen on validation folds of
+//! the training tasks (held-out sentences decoded by an ensemble trained without them), never
+//! on the test tasks or paraphrases; then [`FlagCounts`] reports how often they flag
+//! sentences that decode badly and well.
 
 use std::sync::Arc;
 
@@ -24,8 +27,41 @@ pub const BAD_ERROR_M: f64 = 0.5;
 pub struct Calibration {
     /// Flag a sentence when the ensemble spread exceeds this, metres.
     pub threshold_m: f64,
+    /// Also flag it when the share of the pool's weight on words the pool never saw exceeds
+    /// this (0..1); `None`: the spread alone (no share on the folds, or it did not help).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unseen_share: Option<f64>,
     /// On the validation folds' held-out sentences.
     pub validation: FlagCounts,
+}
+
+impl Calibration {
+    /// Whether a sentence decoded with `spread_m` and `unseen` share is flagged.
+    pub fn flags(&self, spread_m: f64, unseen: Option<f64>) -> bool {
+        spread_m > self.threshold_m || over(self.unseen_share, unseen)
+    }
+
+    /// "flag threshold 0.144 m" or "flag threshold 0.011 m or unseen share 0.30".
+    pub fn rule(&self) -> String {
+        let share = self.unseen_share.map_or(String::new(), |u| format!(" or unseen share {u:.2}"));
+        format!("flag threshold {:.3} m{share}", self.threshold_m)
+    }
+}
+
+/// Whether a share is above a limit (false when either is absent).
+fn over(limit: Option<f64>, share: Option<f64>) -> bool {
+    matches!((limit, share), (Some(l), Some(s)) if s > l)
+}
+
+/// One held-out sentence as a fold's ensemble read it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FoldRead {
+    /// The members' spread, metres.
+    pub spread_m: f64,
+    /// The share of the pool's weight on words its fold never saw, if the pool reports one.
+    pub unseen: Option<f64>,
+    /// Distance of the ensemble's goal from the sentence's goal, metres.
+    pub error_m: f64,
 }
 
 /// How a threshold sorts sentences.
@@ -55,9 +91,13 @@ impl std::fmt::Display for FlagCounts {
 impl FlagCounts {
     /// Count `(spread, error)` points against `threshold`.
     pub fn of(points: &[(f64, f64)], threshold: f64) -> Self {
+        Self::tally(points.iter().map(|&(spread, err)| (spread > threshold, err)))
+    }
+
+    /// Count `(flagged, error)` pairs.
+    pub fn tally(items: impl IntoIterator<Item = (bool, f64)>) -> Self {
         let mut c = Self::default();
-        for &(spread, err) in points {
-            let flagged = spread > threshold;
+        for (flagged, err) in items {
             if err > BAD_ERROR_M {
                 c.bad += 1;
                 c.bad_flagged += usize::from(flagged);
@@ -71,9 +111,18 @@ impl FlagCounts {
 
     /// The ensemble estimates of a scored split: spread against the ensemble's error.
     pub fn of_split(s: &SplitScore, threshold: f64) -> Self {
-        let points: Vec<(f64, f64)> =
-            s.per_task.iter().map(|t| (t.estimate.spread_m, t.ensemble_error_m)).collect();
-        Self::of(&points, threshold)
+        Self::tally(
+            s.per_task.iter().map(|t| (t.estimate.spread_m > threshold, t.ensemble_error_m)),
+        )
+    }
+
+    /// [`Self::of_split`] against `c`, with each sentence's unseen share when the pool
+    /// reports one.
+    pub fn of_split_by(s: &SplitScore, c: &Calibration, shares: Option<&[f64]>) -> Self {
+        Self::tally(s.per_task.iter().enumerate().map(|(i, t)| {
+            let unseen = shares.and_then(|u| u.get(i).copied());
+            (c.flags(t.estimate.spread_m, unseen), t.ensemble_error_m)
+        }))
     }
 
     fn youden(&self) -> f64 {
@@ -85,21 +134,57 @@ impl FlagCounts {
 /// The threshold that best separates bad from good points (largest true-positive rate
 /// minus false-positive rate; ties: the larger threshold, fewer questions to the operator).
 pub fn choose_threshold(points: &[(f64, f64)]) -> f64 {
-    let mut candidates: Vec<f64> = points.iter().map(|p| p.0).collect();
-    candidates.push(0.0);
-    candidates.sort_by(f64::total_cmp);
-    candidates
+    let reads: Vec<FoldRead> = points
         .iter()
-        .map(|&t| (t, FlagCounts::of(points, t).youden()))
-        .fold(
+        .map(|&(spread_m, error_m)| FoldRead { spread_m, unseen: None, error_m })
+        .collect();
+    choose_rule(&reads).0
+}
+
+/// Most unseen-share limits tried (quantiles of the folds' shares), so the joint choice
+/// stays quick on a thousand sentences.
+const SHARE_CANDIDATES: usize = 100;
+
+/// The spread threshold and unseen-share limit that best separate bad from good reads
+/// (flagged when either is exceeded; the largest true-positive minus false-positive rate).
+/// The share is used only when every read has one and it separates strictly better than the
+/// spread alone; ties keep the larger limit (fewer questions to the operator).
+pub fn choose_rule(reads: &[FoldRead]) -> (f64, Option<f64>) {
+    let youden = |t: f64, u: Option<f64>| {
+        FlagCounts::tally(reads.iter().map(|r| (r.spread_m > t || over(u, r.unseen), r.error_m)))
+            .youden()
+    };
+    let mut spreads: Vec<f64> = reads.iter().map(|r| r.spread_m).collect();
+    spreads.push(0.0);
+    spreads.sort_by(f64::total_cmp);
+    spreads.dedup();
+    // The best spread threshold with limit `u` (ties: the larger threshold).
+    let best_spread = |u: Option<f64>| {
+        spreads.iter().map(|&t| (t, youden(t, u))).fold(
             (f64::INFINITY, f64::NEG_INFINITY),
             |best, (t, j)| if j >= best.1 { (t, j) } else { best },
         )
-        .0
+    };
+    let (plain, plain_j) = best_spread(None);
+    let Some(mut shares) = reads.iter().map(|r| r.unseen).collect::<Option<Vec<f64>>>() else {
+        return (plain, None);
+    };
+    shares.sort_by(f64::total_cmp);
+    shares.dedup();
+    let step = shares.len().div_ceil(SHARE_CANDIDATES).max(1);
+    let mut best = (plain, None, plain_j);
+    for &u in shares.iter().rev().step_by(step) {
+        let (t, j) = best_spread(Some(u));
+        if j > best.2 + 1e-12 {
+            best = (t, Some(u), j);
+        }
+    }
+    (best.0, best.1)
 }
 
 /// Train an ensemble of `seeds` on each fold (data from `data`) and collect each held-out
-/// sentence's `(spread, error)`; choose the threshold on them.
+/// sentence's spread, unseen share (when the fold data has it) and error; choose the rule on
+/// them ([`choose_rule`]).
 pub fn calibrate(
     lib: &Arc<PluginLibrary>,
     settings: &ProbeSettings,
@@ -112,18 +197,24 @@ pub fn calibrate(
     }
     super::validation::check_trainable(families)?;
     let (families, _) = super::repeats::distinct_folds(families);
-    let mut points = Vec::new();
+    let mut reads = Vec::new();
     for fold in families.iter().flat_map(|f| &f.folds) {
         let d = data(fold)?;
         let manifest = Manifest::unsaved(d.dim, "calibration fold");
         let train = GoalData { dim: d.dim, x: &d.train_x, goals: &d.train_goals };
         let (mut dec, _) = GoalDecoder::fit(lib, settings, seeds, train, None, manifest)?;
         let est = dec.estimate(&d.val_x)?;
-        points
-            .extend(est.iter().zip(&d.val_goals).map(|(e, g)| (e.spread_m, distance(e.goal, *g))));
+        reads.extend(est.iter().zip(&d.val_goals).enumerate().map(|(i, (e, g))| FoldRead {
+            spread_m: e.spread_m,
+            unseen: d.val_unseen.as_ref().and_then(|u| u.get(i).copied()),
+            error_m: distance(e.goal, *g),
+        }));
     }
-    let threshold_m = choose_threshold(&points);
-    Ok(Calibration { threshold_m, validation: FlagCounts::of(&points, threshold_m) })
+    let (threshold_m, unseen_share) = choose_rule(&reads);
+    let c = Calibration { threshold_m, unseen_share, validation: FlagCounts::default() };
+    let validation =
+        FlagCounts::tally(reads.iter().map(|r| (c.flags(r.spread_m, r.unseen), r.error_m)));
+    Ok(Calibration { validation, ..c })
 }
 
 #[cfg(test)]
@@ -141,5 +232,51 @@ mod tests {
         // Nothing bad: flag nothing.
         let t = choose_threshold(&[(0.1, 0.1), (0.2, 0.1)]);
         assert_eq!(FlagCounts::of(&[(0.1, 0.1), (0.2, 0.1)], t).good_flagged, 0);
+    }
+
+    fn read(spread_m: f64, unseen: f64, error_m: f64) -> FoldRead {
+        FoldRead { spread_m, unseen: Some(unseen), error_m }
+    }
+
+    #[test]
+    fn the_unseen_share_is_used_only_where_it_separates_what_the_spread_cannot() {
+        // Two bad reads the members agree on (spread 0.01) but whose words were unseen, one
+        // bad read with a large spread, and good reads with some unseen words and small spreads.
+        let reads = [
+            read(0.01, 0.6, 1.2),
+            read(0.012, 0.5, 0.9),
+            read(0.3, 0.0, 0.8),
+            read(0.01, 0.2, 0.1),
+            read(0.02, 0.3, 0.05),
+            read(0.011, 0.0, 0.02),
+            read(0.015, 0.1, 0.2),
+        ];
+        let (t, u) = choose_rule(&reads);
+        let c = Calibration { threshold_m: t, unseen_share: u, validation: FlagCounts::default() };
+        let counts =
+            FlagCounts::tally(reads.iter().map(|r| (c.flags(r.spread_m, r.unseen), r.error_m)));
+        assert_eq!(
+            counts,
+            FlagCounts { bad: 3, bad_flagged: 3, good: 4, good_flagged: 0 },
+            "{c:?}"
+        );
+        assert!(
+            u.is_some_and(|u| (0.3..0.5).contains(&u)),
+            "the largest limit that separates: {u:?}"
+        );
+        assert!((0.02..0.3).contains(&t), "{t}");
+        assert_eq!(
+            c.rule(),
+            format!("flag threshold {t:.3} m or unseen share {:.2}", u.unwrap_or(0.0))
+        );
+        // The same reads without shares, or with shares that add nothing: the spread alone.
+        let blind: Vec<FoldRead> = reads.iter().map(|r| FoldRead { unseen: None, ..*r }).collect();
+        assert_eq!(choose_rule(&blind).1, None);
+        let flat: Vec<FoldRead> =
+            reads.iter().map(|r| FoldRead { unseen: Some(0.2), ..*r }).collect();
+        assert_eq!(choose_rule(&flat), choose_rule(&blind));
+        let mut one_missing = reads.to_vec();
+        one_missing[3].unseen = None;
+        assert_eq!(choose_rule(&one_missing).1, None, "a share for every read or none is used");
     }
 }

@@ -14,7 +14,8 @@ mod settings;
 mod validation;
 
 pub use confidence::{
-    calibrate, choose_threshold, Calibration, FlagCounts, BAD_ERROR_M, CONFIDENCE_FILE,
+    calibrate, choose_rule, choose_threshold, Calibration, FlagCounts, FoldRead, BAD_ERROR_M,
+    CONFIDENCE_FILE,
 };
 pub use decoder::{combine, distance, GoalData, GoalDecoder, GoalEstimate, Manifest, MANIFEST};
 pub use error::ProbeError;

@@ -313,6 +313,9 @@ pub struct FoldData {
     pub val_x: Vec<f32>,
     /// `n_val` goals.
     pub val_goals: Vec<[f64; 2]>,
+    /// Each held-out row's share of pooling weight on words the fold's pool never saw, when
+    /// its pool reports one (the calibration can then flag on it).
+    pub val_unseen: Option<Vec<f64>>,
 }
 
 /// Rows `idx` of the flat `[n, dim]` matrix `x`.
@@ -328,6 +331,7 @@ pub fn plain_fold_data(train: GoalData<'_>, fold: &Fold) -> FoldData {
         train_goals: fold.train.iter().map(|&i| train.goals[i]).collect(),
         val_x: select_rows(train.x, train.dim, &fold.val),
         val_goals: fold.val.iter().map(|&i| train.goals[i]).collect(),
+        val_unseen: None,
     }
 }
 

@@ -212,6 +212,20 @@ fn embed_tasks(embedder: &mut TaskEmbedder, tasks: &[Task]) -> Result<Vec<f32>, 
     Ok(embedder.embed_checked(&texts)?.concat())
 }
 
+/// Each task's unseen share when `rep`'s pool reports one (see
+/// [`RepresentationConfig::reports_unseen`]).
+fn unseen_shares(
+    embedder: &mut TaskEmbedder,
+    rep: &RepresentationConfig,
+    tasks: &[Task],
+) -> Result<Option<Vec<f64>>, ProbeError> {
+    if !rep.reports_unseen() {
+        return Ok(None);
+    }
+    let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
+    Ok(Some(embedder.unseen_share(&texts)?))
+}
+
 fn rep_err(e: RepresentationError) -> ProbeError {
     ProbeError::Invalid(e.to_string())
 }
@@ -264,6 +278,7 @@ pub(super) fn fold_data(
         train_goals: goals,
         val_x: post.apply(&embed_tasks(emb, &val)?).map_err(rep_err)?,
         val_goals: val.iter().map(|t| t.goal).collect(),
+        val_unseen: unseen_shares(emb, rep, &val)?,
     })
 }
 
@@ -315,9 +330,11 @@ pub fn run_variant(
         .iter()
         .map(|(n, t)| (n.to_string(), *t))
         .chain(extra.iter().map(|s| (s.name.clone(), s.tasks.as_slice())));
+    let mut shares = Vec::new();
     for (name, tasks) in all_splits {
         let xs = post.apply(&embed_tasks(emb, tasks)?).map_err(rep_err)?;
         splits.push(score(&name, &mut decoder, tasks, &xs)?);
+        shares.push(unseen_shares(emb, rep, tasks)?);
     }
     let calibration = if bench.calibrate {
         Some(calibrate(lib, &chosen, &seeds, &families, &mut |fold| {
@@ -329,8 +346,9 @@ pub fn run_variant(
     let flags = calibration.as_ref().map_or_else(Vec::new, |c| {
         splits
             .iter()
+            .zip(&shares)
             .skip(1)
-            .map(|s| (s.name.clone(), FlagCounts::of_split(s, c.threshold_m)))
+            .map(|(s, u)| (s.name.clone(), FlagCounts::of_split_by(s, c, u.as_deref())))
             .collect()
     });
     Ok(VariantResult {

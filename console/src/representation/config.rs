@@ -462,6 +462,12 @@ impl FlagsConfig {
 }
 
 impl RepresentationConfig {
+    /// Whether its pool keeps the vocabulary it was fitted on (`unseen_weight` below 1), so
+    /// the encoder reports each sentence's unseen share and flags can use it.
+    pub fn reports_unseen(&self) -> bool {
+        self.encoder.attention.as_ref().is_some_and(|a| a.unseen_weight < 1.0)
+    }
+
     /// Parse TOML (empty = defaults) and check ranges.
     pub fn parse(text: &str) -> Result<Self, RepresentationError> {
         let c: Self =

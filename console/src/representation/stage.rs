@@ -250,6 +250,14 @@ impl Representation {
                     c.threshold_m
                 )));
             }
+            if c.unseen_share.is_some_and(|u| !(0.0..=1.0).contains(&u))
+                || (c.unseen_share.is_some() && !saved.config.reports_unseen())
+            {
+                return Err(bad(format!(
+                    "its unseen-share limit {:?} is not a share of a pool that keeps its vocabulary: fit the stage again",
+                    c.unseen_share
+                )));
+            }
         }
         saved.config.check()?;
         let decoder = match saved.config.output {

@@ -129,6 +129,20 @@ impl TaskEncoder {
         self.stage.as_ref()
     }
 
+    /// Each sentence's unseen share when the stage flags on one (its calibration chose an
+    /// unseen-share limit); `None` otherwise.
+    pub fn unseen_shares(&mut self, commands: &[&str]) -> anyhow::Result<Option<Vec<f64>>> {
+        let flags_on_share = self
+            .stage
+            .as_ref()
+            .and_then(Representation::calibration)
+            .is_some_and(|c| c.unseen_share.is_some());
+        if !flags_on_share {
+            return Ok(None);
+        }
+        Ok(Some(self.embedder.unseen_share(commands).context("the unseen share")?))
+    }
+
     /// Encode `tasks` into a table (and their sentences).
     pub fn table(&mut self, tasks: &[Task]) -> anyhow::Result<(TaskTable, Vec<String>)> {
         let (table, commands) = table(&mut self.embedder, tasks)?;
@@ -281,5 +295,5 @@ pub fn eval_settings(
 
 /// "; flag threshold 0.144 m (folds: flagged 100 / 100 decoding > 0.5 m off, 3 / 692 within)".
 fn describe_calibration(c: &Calibration) -> String {
-    format!("; flag threshold {:.3} m (folds: {})", c.threshold_m, c.validation)
+    format!("; {} (folds: {})", c.rule(), c.validation)
 }
