@@ -77,6 +77,14 @@ release
         assert!(moved(*a, *b) < 0.05, "robot {} moved {} m", i + 1, moved(*a, *b));
     }
     assert!(r["robots"].as_array().unwrap().iter().all(|x| x["task"].is_null()), "{r}");
+    // A limit on unseen words needs a stage that counts them; this run has no stage.
+    let file = dir.path().join("one.txt");
+    std::fs::write(&file, "wait 1\n").unwrap();
+    let out =
+        murmur(&["console", "--checkpoint", s(&run), "--script", s(&file), "--flag-unseen", "0.3"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--flag-unseen needs a stage whose pool keeps its vocabulary"), "{err}");
 }
 
 #[test]
@@ -290,6 +298,55 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
         "{u}"
     );
     assert_eq!(u["threshold_m"].as_f64(), Some(threshold));
+}
+
+#[test]
+fn with_a_pool_that_keeps_its_vocabulary_words_it_never_saw_are_asked_about() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let data = collect(dir.path(), "5");
+    let tiny = std::fs::read_to_string(tiny_config(dir.path(), 100)).unwrap();
+    let stage = "\n[tasks.representation]\noutput = \"goal\"\nencoder = { layers = [0], attention = { epochs = 2, hidden = 16, gate = true, blocks = 0, unseen_weight = 0 } }\ndecoder = { lr = 3e-3, epochs = 20, seeds = 2, blocks = 0 }\n";
+    let cfg = dir.path().join("vocab.toml");
+    std::fs::write(&cfg, format!("{}{stage}", set(&tiny, "task_dim", "3"))).unwrap();
+    let run = dir.path().join("run");
+    ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"]);
+    // The spread never asks here (50 m); the unseen share alone decides.
+    let flags = ["--flag-spread", "50", "--flag-unseen", "0.2"];
+    let taught = "robot 1, travel to the south west corner\nwait 1\n";
+    let (success, r, err) = console(&run, taught, &flags);
+    assert!(success, "catalogue words only: {err}");
+    assert_eq!(notes(&r, 0).len(), 1, "moved without a question: {r}");
+    assert!(notes(&r, 0)[0].1.contains("0 % unseen words"), "{:?}", notes(&r, 0));
+    let strange = "robot 1, zebra giraffe platypus travel to the south west corner\nwait 1\n";
+    let (success, r, _) = console(&run, strange, &flags);
+    assert!(!success);
+    let said = notes(&r, 0);
+    assert_eq!(said[0].0, "error", "{said:?}");
+    assert!(
+        said[0].1.contains("words this stage never saw carry")
+            && said[0].1.contains("--flag-unseen"),
+        "{said:?}"
+    );
+    assert!(r["robots"][0]["task"].is_null(), "nothing moved: {r}");
+    // A limit of 1 never asks.
+    let (success, _, err) = console(&run, strange, &["--flag-spread", "50", "--flag-unseen", "1"]);
+    assert!(success, "{err}");
+    let file = dir.path().join("one.txt");
+    std::fs::write(&file, taught).unwrap();
+    let out =
+        murmur(&["console", "--checkpoint", s(&run), "--script", s(&file), "--flag-unseen", "1.5"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr)
+        .contains("--flag-unseen must be a share between 0 and 1"));
+    // `murmur eval` reports each sentence's share: every training sentence was taught.
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&["eval", "--checkpoint", s(&run), "--episodes", "2", "--json"]))
+            .unwrap();
+    let train = v["understanding"][0]["sentences"].as_array().unwrap();
+    assert_eq!(train.len(), 396);
+    assert!(train.iter().all(|r| r["unseen_share"].as_f64() == Some(0.0)), "{:?}", &train[..2]);
+    assert!(v["understanding"][0]["unseen_share_limit"].is_null(), "no [flags], no limit");
 }
 
 /// The stage file of a run's newest checkpoint.

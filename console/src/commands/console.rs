@@ -44,6 +44,11 @@ pub struct Args {
     /// fitted without one has every decoded sentence asked about.
     #[arg(long, value_name = "METRES")]
     pub flag_spread: Option<f64>,
+    /// Also ask when words the stage's pool never saw carry more than this share (0..1) of
+    /// a sentence's pooling weight. Needs a stage whose pool keeps its vocabulary
+    /// (`unseen_weight` below 1). Default: the limit its calibration chose, if it chose one.
+    #[arg(long, value_name = "SHARE")]
+    pub flag_unseen: Option<f64>,
     /// What to do with a sentence it is unsure of (default: ask in the TUI, refuse in a script).
     #[arg(long, value_enum)]
     pub unsure: Option<Unsure>,
@@ -103,7 +108,13 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
             anyhow::bail!("--flag-spread must be a distance in metres (0 or more), got {t}");
         }
     }
-    let loaded = launch::load(registry, &args.checkpoint, args.flag_spread)?;
+    if let Some(u) = args.flag_unseen {
+        if !(0.0..=1.0).contains(&u) {
+            anyhow::bail!("--flag-unseen must be a share between 0 and 1, got {u}");
+        }
+    }
+    let flags = launch::Flags { spread: args.flag_spread, unseen: args.flag_unseen };
+    let loaded = launch::load(registry, &args.checkpoint, flags)?;
     // Zenoh needs a multi-threaded runtime; two workers are plenty for a console.
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

@@ -123,17 +123,8 @@ fn splits(
                 ("train".into(), t.train, t.train_commands),
                 ("test".into(), t.test, t.test_commands),
             ];
-            if decodes(&encoder) {
-                // `checkpoint_tasks` standardised these tables in place: encode them again.
-                for (name, table, commands) in &splits {
-                    let tasks: Vec<Task> = commands
-                        .iter()
-                        .zip(&table.goals)
-                        .map(|(c, g)| Task { command: c.clone(), goal: *g })
-                        .collect();
-                    let (raw, _) = encoder.table(&tasks)?;
-                    understood.extend(understand(&mut encoder, name, commands, &raw)?);
-                }
+            for (name, table, commands) in &splits {
+                understood.extend(understand_again(&mut encoder, name, commands, &table.goals)?);
             }
             splits
         }
@@ -143,6 +134,23 @@ fn splits(
 
 fn decodes(encoder: &TaskEncoder) -> bool {
     encoder.stage().is_some_and(Representation::decodes)
+}
+
+/// [`understand`] for a table `checkpoint_tasks` standardised in place: its sentences go
+/// through the encoder again, and only when the stage decodes goals.
+fn understand_again(
+    encoder: &mut TaskEncoder,
+    name: &str,
+    commands: &[String],
+    goals: &[[f64; 2]],
+) -> anyhow::Result<Option<Understanding>> {
+    if !decodes(encoder) {
+        return Ok(None);
+    }
+    let tasks: Vec<Task> =
+        commands.iter().zip(goals).map(|(c, g)| Task { command: c.clone(), goal: *g }).collect();
+    let (raw, _) = encoder.table(&tasks)?;
+    understand(encoder, name, commands, &raw)
 }
 
 /// How the stage's decoders read `raw` (its unstandardised output); `None` without a stage

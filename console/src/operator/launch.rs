@@ -32,14 +32,19 @@ pub struct Loaded {
     pub phrases: Vec<String>,
 }
 
+/// The operator's own flag limits (`None`: the stage's calibrated ones).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Flags {
+    /// `--flag-spread`, metres.
+    pub spread: Option<f64>,
+    /// `--flag-unseen`, a share.
+    pub unseen: Option<f64>,
+}
+
 /// Load `checkpoint` (a checkpoint directory or a run directory) for the console; a spread
-/// above `flag_spread` metres (default: the stage's calibrated threshold) makes the console
+/// or unseen share above `flags`' (default: the stage's calibrated ones) makes the console
 /// ask first.
-pub fn load(
-    registry: &Registry,
-    checkpoint: &Path,
-    flag_spread: Option<f64>,
-) -> anyhow::Result<Loaded> {
+pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Result<Loaded> {
     let dir = resolve_checkpoint(checkpoint)?;
     let state = TrainState::load(&dir)?;
     let cfg = state.config()?;
@@ -49,13 +54,21 @@ pub fn load(
     let robot = robot_config_for(&cfg.eval, dataset.as_ref())?;
     let period = dataset.as_ref().map_or(1.0, |d| 1.0 / d.meta.rate_hz);
     let cat = catalogue(&cfg.tasks)?;
+    if flags.unseen.is_some() && !t.encoder.reports_unseen() {
+        anyhow::bail!(
+            "--flag-unseen needs a stage whose pool keeps its vocabulary \
+             ([tasks.representation.encoder.attention] with unseen_weight below 1); this \
+             checkpoint's does not: drop --flag-unseen"
+        );
+    }
     let interpreter = Interpreter::new(InterpreterParts {
         encoder: t.encoder,
         transform: t.transform,
         prefix: cat.prefix().to_string(),
         train: t.train,
         train_commands: t.train_commands,
-        flag_spread,
+        flag_spread: flags.spread,
+        flag_unseen: flags.unseen,
         arena_half: robot.arena.half(),
     });
     let mut phrases: Vec<String> = cat

@@ -56,19 +56,18 @@ impl FlagThreshold {
 }
 
 /// Why a decoded sentence whose words the stage never saw carry `unseen` of its weight is
-/// asked about: the spread's reason first, else the share above the stage's `limit`.
+/// asked about: the spread's reason first, else the share above `limit` (and whose it is).
 fn unseen_doubt(
     flag: FlagThreshold,
-    limit: Option<f64>,
+    limit: Option<(f64, &str)>,
     spread: f64,
     unseen: f64,
 ) -> Option<String> {
     flag.doubt(spread).or_else(|| {
-        let limit = limit.filter(|&l| unseen > l)?;
+        let (limit, whose) = limit.filter(|&(l, _)| unseen > l)?;
         Some(format!(
             "words this stage never saw carry {:.0} % of the sentence's weight (more than {:.0} %, \
-             the stage's calibrated limit): the sentence may not be understood; say it with \
-             the catalogue's words",
+             {whose}): the sentence may not be understood; say it with the catalogue's words",
             unseen * 100.0,
             limit * 100.0
         ))
@@ -129,8 +128,9 @@ pub struct Interpreter {
     train_commands: Vec<String>,
     decodes: bool,
     flag: FlagThreshold,
-    /// The stage's unseen-share limit, when its calibration chose one.
-    unseen_limit: Option<f64>,
+    /// The unseen-share limit and whose it is (`--flag-unseen`, else the stage's calibrated
+    /// one, if any).
+    unseen_limit: Option<(f64, &'static str)>,
     half: f64,
 }
 
@@ -150,6 +150,9 @@ pub struct InterpreterParts {
     /// Ask first when the decoded spread exceeds this, metres (`--flag-spread`; default:
     /// the stage's calibrated threshold).
     pub flag_spread: Option<f64>,
+    /// Ask first when unseen words carry more than this share (`--flag-unseen`; default:
+    /// the stage's calibrated limit, if any).
+    pub flag_unseen: Option<f64>,
     /// Half the arena's side: a goal outside is refused.
     pub arena_half: f64,
 }
@@ -161,7 +164,9 @@ impl Interpreter {
         let decodes = stage.is_some_and(Representation::decodes);
         let calibration = stage.and_then(|s| s.calibration());
         let calibrated = calibration.map(|c| c.threshold_m);
-        let unseen_limit = calibration.and_then(|c| c.unseen_share);
+        let unseen_limit = p.flag_unseen.map(|u| (u, "--flag-unseen")).or(calibration
+            .and_then(|c| c.unseen_share)
+            .map(|u| (u, "the stage's calibrated limit")));
         let flag = FlagThreshold::resolve(p.flag_spread, calibrated);
         Self {
             encoder: p.encoder,
@@ -287,10 +292,14 @@ mod tests {
     #[test]
     fn an_unseen_share_above_the_stages_limit_is_asked_about_when_the_spread_is_not() {
         let cal = FlagThreshold::Calibrated(0.1);
-        assert_eq!(unseen_doubt(cal, Some(0.3), 0.05, 0.3), None, "at the limit: not flagged");
-        let why = unseen_doubt(cal, Some(0.3), 0.05, 0.62).unwrap();
-        assert!(why.contains("carry 62 % of the sentence's weight (more than 30 %"), "{why}");
-        assert!(unseen_doubt(cal, Some(0.3), 0.2, 0.9).unwrap().contains("disagree by 0.20 m"));
+        let limit = Some((0.3, "the stage's calibrated limit"));
+        assert_eq!(unseen_doubt(cal, limit, 0.05, 0.3), None, "at the limit: not flagged");
+        let why = unseen_doubt(cal, limit, 0.05, 0.62).unwrap();
+        assert!(
+            why.contains("carry 62 % of the sentence's weight (more than 30 %, the stage's"),
+            "{why}"
+        );
+        assert!(unseen_doubt(cal, limit, 0.2, 0.9).unwrap().contains("disagree by 0.20 m"));
         assert_eq!(unseen_doubt(cal, None, 0.05, 0.9), None, "no limit: the spread alone");
     }
 

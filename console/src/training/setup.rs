@@ -129,18 +129,18 @@ impl TaskEncoder {
         self.stage.as_ref()
     }
 
-    /// Each sentence's unseen share when the stage flags on one (its calibration chose an
-    /// unseen-share limit); `None` otherwise.
+    /// Each sentence's unseen share when the stage's pool keeps its vocabulary
+    /// ([`crate::representation::RepresentationConfig::reports_unseen`]); `None` otherwise.
     pub fn unseen_shares(&mut self, commands: &[&str]) -> anyhow::Result<Option<Vec<f64>>> {
-        let flags_on_share = self
-            .stage
-            .as_ref()
-            .and_then(Representation::calibration)
-            .is_some_and(|c| c.unseen_share.is_some());
-        if !flags_on_share {
+        if !self.reports_unseen() {
             return Ok(None);
         }
         Ok(Some(self.embedder.unseen_share(commands).context("the unseen share")?))
+    }
+
+    /// Whether its stage's pool reports each sentence's unseen share.
+    pub fn reports_unseen(&self) -> bool {
+        self.stage.as_ref().is_some_and(|s| s.config().reports_unseen())
     }
 
     /// Encode `tasks` into a table (and their sentences).
