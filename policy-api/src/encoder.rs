@@ -389,22 +389,8 @@ unsafe extern "C" fn encode<T: Encoder>(
     out_len: usize,
     err: StrSink,
 ) -> i32 {
-    // SAFETY: the host passes a live handle, `count` valid strings and `out_len` floats.
-    unsafe {
-        guard(err, || {
-            let e = handle_ref::<T>(handle)?;
-            let want = extent(&[count, e.dim()], "encode output")?;
-            if out_len != want {
-                return Err(PluginError(format!(
-                    "encode: output has {out_len} floats, {count} texts x {} need {want}",
-                    e.dim()
-                )));
-            }
-            // SAFETY: forwarded contract.
-            let strs = texts_of(texts, count)?;
-            e.encode(&strs, slice_mut(out, out_len, "encode output")?)
-        })
-    }
+    // SAFETY: the host's guarantees for a TextsEntry hold for this call.
+    unsafe { texts_entry("encode", T::dim, T::encode, (handle, texts, count), (out, out_len), err) }
 }
 
 unsafe extern "C" fn unseen_share<T: Encoder>(
@@ -415,17 +401,42 @@ unsafe extern "C" fn unseen_share<T: Encoder>(
     out_len: usize,
     err: StrSink,
 ) -> i32 {
-    // SAFETY: the host passes a live handle, `count` valid strings and `out_len` floats.
+    let one = |_: &T| 1;
+    let args = (handle, texts, count);
+    // SAFETY: the host's guarantees for a TextsEntry hold for this call.
+    unsafe { texts_entry("unseen_share", one, T::unseen_share, args, (out, out_len), err) }
+}
+
+/// What a [`TextsEntry`] calls on the encoder.
+type TextsMethod<T> = fn(&mut T, &[&str], &mut [f32]) -> Result<(), PluginError>;
+
+/// The body both text entries share: check that `out_len` is `count` rows of
+/// `per_text(encoder)` values, borrow the host's buffers, call `method`.
+///
+/// # Safety
+/// As for a [`TextsEntry`]: a live handle, `count` valid strings and `out_len` writable
+/// floats, all outliving the call, and a live sink.
+unsafe fn texts_entry<T: Encoder>(
+    name: &str,
+    per_text: impl Fn(&T) -> usize,
+    method: TextsMethod<T>,
+    (handle, texts, count): (*mut c_void, *const StrRef, usize),
+    (out, out_len): (*mut f32, usize),
+    err: StrSink,
+) -> i32 {
+    // SAFETY: the caller's guarantees, passed on.
     unsafe {
         guard(err, || {
             let e = handle_ref::<T>(handle)?;
-            if out_len != count {
+            let width = per_text(e);
+            let want = extent(&[count, width], name)?;
+            if out_len != want {
                 return Err(PluginError(format!(
-                    "unseen_share: output has {out_len} floats for {count} texts; give one per text"
+                    "{name}: output has {out_len} floats, {count} texts x {width} need {want}"
                 )));
             }
             let strs = texts_of(texts, count)?;
-            e.unseen_share(&strs, slice_mut(out, out_len, "unseen_share output")?)
+            method(e, &strs, slice_mut(out, out_len, name)?)
         })
     }
 }

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use super::{call, CallError, InstanceError, PluginLibrary};
 use crate::abi::{PluginKind, StrRef, StrSink};
-use crate::encoder::{EncoderVTable, FitEntry, ProbeDataView};
+use crate::encoder::{EncoderVTable, FitEntry, ProbeDataView, TextsEntry};
 
 /// The size of the encoder table before the probe entries were appended: an encoder-only
 /// host accepts plugins built before them.
@@ -65,18 +65,24 @@ impl EncoderInstance {
 
     /// Encode `texts`; returns `texts.len() * dim` values, row-major.
     pub fn encode(&mut self, texts: &[&str]) -> Result<Vec<f32>, CallError> {
+        // SAFETY: `encode` is in every encoder table (checked at `create`).
+        let entry = unsafe { (*self.vtable).encode };
+        self.texts_call(entry, texts, self.dim)
+    }
+
+    /// Call a text entry the table was checked to hold, with `per_text` values per text.
+    fn texts_call(
+        &mut self,
+        entry: TextsEntry,
+        texts: &[&str],
+        per_text: usize,
+    ) -> Result<Vec<f32>, CallError> {
         let refs: Vec<StrRef> = texts.iter().map(|t| StrRef::new(t)).collect();
-        let mut out = vec![0.0; texts.len() * self.dim];
-        // SAFETY: live handle; `refs` borrow `texts` for the call; `out` has the stated length.
+        let mut out = vec![0.0; texts.len() * per_text];
+        // SAFETY: `entry` is from this table and the caller checked the table holds it; live
+        // handle; `refs` borrow `texts` for the call; `out` has the stated length.
         call(&self.lib.info().name, |err| unsafe {
-            ((*self.vtable).encode)(
-                self.handle,
-                refs.as_ptr(),
-                refs.len(),
-                out.as_mut_ptr(),
-                out.len(),
-                err,
-            )
+            entry(self.handle, refs.as_ptr(), refs.len(), out.as_mut_ptr(), out.len(), err)
         })?;
         Ok(out)
     }
@@ -120,21 +126,9 @@ impl EncoderInstance {
     /// existed is refused by name, without calling it.
     pub fn unseen_share(&mut self, texts: &[&str]) -> Result<Vec<f32>, InstanceError> {
         self.lib.table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?;
-        let refs: Vec<StrRef> = texts.iter().map(|t| StrRef::new(t)).collect();
-        let mut out = vec![0.0; texts.len()];
-        // SAFETY: the table was checked for its full size just now; live handle; `refs`
-        // borrow `texts` for the call; `out` has the stated length.
-        call(&self.lib.info().name, |err| unsafe {
-            ((*self.vtable).unseen_share)(
-                self.handle,
-                refs.as_ptr(),
-                refs.len(),
-                out.as_mut_ptr(),
-                out.len(),
-                err,
-            )
-        })?;
-        Ok(out)
+        // SAFETY: the table was checked for its full size just now.
+        let entry = unsafe { (*self.vtable).unseen_share };
+        Ok(self.texts_call(entry, texts, 1)?)
     }
 
     /// Call a fitting entry the table was checked to hold.
