@@ -3,7 +3,9 @@
 //! target (<= 1 ms added per sentence). Every sentence is really encoded (no cache), one per
 //! call, as an operator's command is. The two paths are timed alternately on the same
 //! sentence so a change in machine load hits both alike; the added cost is the median of
-//! those paired differences.
+//! those paired differences. A stage whose pool counts unseen words also pays for each
+//! sentence's unseen share (the console computes it to decide whether to ask), so that is
+//! timed too and counted in the stage's total.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -45,6 +47,9 @@ struct Numbers {
     plain_p50_ms: f64,
     stage_encoder_p50_ms: f64,
     stage_apply_p50_ms: f64,
+    /// The unseen share's call, when the stage's pool counts unseen words.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    unseen_share_p50_ms: Option<f64>,
     stage_total_p50_ms: f64,
     added_p50_ms: f64,
     added_p90_ms: f64,
@@ -104,7 +109,9 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     plain.encode_uncached(&all)?;
     let warm = stage.embed_uncached(&all)?;
     stage.apply_stage(warm)?;
-    let (mut p, mut e, mut a) = (Times::default(), Times::default(), Times::default());
+    let counts_unseen = stage.reports_unseen();
+    stage.unseen_shares(&all)?;
+    let [mut p, mut e, mut a, mut u]: [Times; 4] = Default::default();
     let (mut total, mut added) = (Times::default(), Times::default());
     for _ in 0..args.repeats {
         for s in &all {
@@ -115,11 +122,14 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
                 Ok(())
             })?;
             let ta = seconds(|| stage.apply_stage(x).map(drop))?;
+            let tu =
+                if counts_unseen { seconds(|| stage.unseen_shares(&[s]).map(drop))? } else { 0.0 };
             p.push(tp);
             e.push(te);
             a.push(ta);
-            total.push(te + ta);
-            added.push(te + ta - tp);
+            u.push(tu);
+            total.push(te + ta + tu);
+            added.push(te + ta + tu - tp);
         }
     }
     let n = Numbers {
@@ -129,6 +139,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         plain_p50_ms: p.p(0.5),
         stage_encoder_p50_ms: e.p(0.5),
         stage_apply_p50_ms: a.p(0.5),
+        unseen_share_p50_ms: counts_unseen.then(|| u.p(0.5)),
         stage_total_p50_ms: total.p(0.5),
         added_p50_ms: added.p(0.5),
         added_p90_ms: added.p(0.9),
@@ -149,12 +160,13 @@ fn print(n: &Numbers, json: bool) -> anyhow::Result<()> {
     writeln!(
         out,
         "one new sentence ({} sentences, {} timed calls): plain encoder p50 {:.2} ms; \
-         stage encoder {:.2} ms + stage {:.3} ms = {:.2} ms",
+         stage encoder {:.2} ms + stage {:.3} ms{} = {:.2} ms",
         n.sentences,
         n.calls,
         n.plain_p50_ms,
         n.stage_encoder_p50_ms,
         n.stage_apply_p50_ms,
+        n.unseen_share_p50_ms.map_or(String::new(), |u| format!(" + unseen share {u:.2} ms")),
         n.stage_total_p50_ms
     )?;
     writeln!(
