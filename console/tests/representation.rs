@@ -161,7 +161,7 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     // The shipped stage's shape (configs/ci-language.toml) with CI-sized schedules.
     let cfg = RepresentationConfig::parse(
         "output = \"goal\"\n[encoder]\nlayers = [0]\n\
-         [encoder.attention]\nepochs = 5\nhidden = 16\ngate = true\nblocks = 0\n\
+         [encoder.attention]\nepochs = 5\nhidden = 16\ngate = true\nblocks = 0\nunseen_weight = 0\n\
          [decoder]\nlr = 3e-3\nepochs = 40\nseeds = 2\nblocks = 0\nbounded = true\n",
     )
     .unwrap();
@@ -191,4 +191,8 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
         assert!(g.iter().all(|v| v.abs() <= 1.1 + 1e-6), "outside the training goals: {g:?}");
     }
     assert!(far[0] > 1.0, "thirty norths point north, to the box's edge: {far:?}");
+    // Its pool keeps its vocabulary: a training sentence's words were all taught.
+    let shares = emb.unseen_share(&[SENTENCES[0], "Agent, zebra giraffe to the north edge"]);
+    let shares = shares.unwrap();
+    assert!(shares[0] == 0.0 && shares[1] > 0.0, "{shares:?}");
 }

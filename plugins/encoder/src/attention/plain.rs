@@ -97,8 +97,9 @@ pub(crate) fn unseen_shares(weights: &[f32], seen: &[u32], len: usize) -> Vec<f3
         .chunks(len.max(1))
         .zip(seen.chunks(len.max(1)))
         .map(|(w, k)| {
-            let total: f32 = w.iter().sum();
-            let unseen: f32 = w.iter().zip(k).filter(|(_, &k)| k == 0).map(|(w, _)| w).sum();
+            // Folds from +0.0: an empty float sum is -0.0, which prints as "-0 %".
+            let total = w.iter().fold(0.0f32, |a, w| a + w);
+            let unseen = w.iter().zip(k).filter(|(_, &k)| k == 0).fold(0.0f32, |a, (w, _)| a + w);
             if total > 0.0 {
                 unseen / total
             } else {
@@ -197,6 +198,7 @@ mod tests {
         let shares = unseen_shares(&w, &seen, 3);
         assert!((shares[0] - 0.25).abs() < 1e-6 && (shares[1] - 0.75).abs() < 1e-6, "{shares:?}");
         assert_eq!(unseen_shares(&[0.0, 0.0], &[0, 0], 2), [0.0]);
+        assert!(unseen_shares(&[0.5, 0.5], &[1, 1], 2)[0].is_sign_positive(), "0, not -0");
     }
 
     #[test]
