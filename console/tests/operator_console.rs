@@ -206,13 +206,8 @@ fn the_console_refuses_what_it_cannot_do_before_anything_moves() {
 fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure() {
     require_plugins();
     let dir = tempfile::tempdir().unwrap();
-    let data = collect(dir.path(), "5");
-    let tiny = std::fs::read_to_string(tiny_config(dir.path(), 100)).unwrap();
-    let stage = "\n[tasks.representation]\noutput = \"goal\"\ndecoder = { lr = 3e-3, epochs = 20, seeds = 2 }\nflags = { folds = 2 }\n";
-    let cfg = dir.path().join("goal.toml");
-    std::fs::write(&cfg, format!("{}{stage}", set(&tiny, "task_dim", "3"))).unwrap();
-    let run = dir.path().join("run");
-    ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"]);
+    let stage = "decoder = { lr = 3e-3, epochs = 20, seeds = 2 }\nflags = { folds = 2 }\n";
+    let run = goal_stage_run(dir.path(), stage);
     let script = "robot 1, travel to the south west corner\nwait 2\n";
     // A threshold nobody passes: a script refuses the sentence and nothing moves.
     let (success, r, _) = console(&run, script, &["--flag-spread", "0"]);
@@ -304,13 +299,8 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
 fn with_a_pool_that_keeps_its_vocabulary_words_it_never_saw_are_asked_about() {
     require_plugins();
     let dir = tempfile::tempdir().unwrap();
-    let data = collect(dir.path(), "5");
-    let tiny = std::fs::read_to_string(tiny_config(dir.path(), 100)).unwrap();
-    let stage = "\n[tasks.representation]\noutput = \"goal\"\nencoder = { layers = [0], attention = { epochs = 2, hidden = 16, gate = true, blocks = 0, unseen_weight = 0 } }\ndecoder = { lr = 3e-3, epochs = 20, seeds = 2, blocks = 0 }\n";
-    let cfg = dir.path().join("vocab.toml");
-    std::fs::write(&cfg, format!("{}{stage}", set(&tiny, "task_dim", "3"))).unwrap();
-    let run = dir.path().join("run");
-    ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"]);
+    let stage = "encoder = { layers = [0], attention = { epochs = 2, hidden = 16, gate = true, blocks = 0, unseen_weight = 0 } }\ndecoder = { lr = 3e-3, epochs = 20, seeds = 2, blocks = 0 }\n";
+    let run = goal_stage_run(dir.path(), stage);
     // The spread never asks here (50 m); the unseen share alone decides.
     let flags = ["--flag-spread", "50", "--flag-unseen", "0.2"];
     let taught = "robot 1, travel to the south west corner\nwait 1\n";
@@ -347,6 +337,19 @@ fn with_a_pool_that_keeps_its_vocabulary_words_it_never_saw_are_asked_about() {
     assert_eq!(train.len(), 396);
     assert!(train.iter().all(|r| r["unseen_share"].as_f64() == Some(0.0)), "{:?}", &train[..2]);
     assert!(v["understanding"][0]["unseen_share_limit"].is_null(), "no [flags], no limit");
+}
+
+/// A small run in `dir` trained with a goal stage (`[tasks.representation]` with
+/// `output = "goal"` and the keys in `stage`), on 5 minutes of collected driving.
+fn goal_stage_run(dir: &std::path::Path, stage: &str) -> std::path::PathBuf {
+    let data = collect(dir, "5");
+    let tiny = std::fs::read_to_string(tiny_config(dir, 100)).unwrap();
+    let stage = format!("\n[tasks.representation]\noutput = \"goal\"\n{stage}");
+    let cfg = dir.join("goal.toml");
+    std::fs::write(&cfg, format!("{}{stage}", set(&tiny, "task_dim", "3"))).unwrap();
+    let run = dir.join("run");
+    ok(&["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run), "--quiet"]);
+    run
 }
 
 /// The stage file of a run's newest checkpoint.
