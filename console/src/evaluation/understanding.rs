@@ -37,7 +37,8 @@ pub struct SentenceRead {
     pub decoded: [f64; 2],
     /// The members' spread, metres.
     pub spread_m: f64,
-    /// The share of the pool's weight on words it never saw (when the stage flags on it).
+    /// The share of the pool's weight on words it never saw (when the stage's pool keeps its
+    /// vocabulary).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unseen_share: Option<f64>,
     /// Distance from `decoded` to `goal`, metres.
@@ -49,8 +50,8 @@ pub struct SentenceRead {
 impl Understanding {
     /// From the stage's raw output rows `[north, east, spread]` (before standardisation),
     /// their goals and sentences, the stage's calibration and each sentence's unseen share
-    /// (when it flags on one); `None` when the rows are not a decoder's (another width) or
-    /// empty.
+    /// (when its pool reports one); `None` when the rows are not a decoder's (another width)
+    /// or empty.
     pub fn of(
         split: &str,
         commands: &[String],
