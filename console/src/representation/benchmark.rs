@@ -330,11 +330,13 @@ pub fn run_variant(
         .iter()
         .map(|(n, t)| (n.to_string(), *t))
         .chain(extra.iter().map(|s| (s.name.clone(), s.tasks.as_slice())));
+    // Shares only where flags are counted: with `calibrate`, on the splits after train.
     let mut shares = Vec::new();
-    for (name, tasks) in all_splits {
+    for (i, (name, tasks)) in all_splits.enumerate() {
         let xs = post.apply(&embed_tasks(emb, tasks)?).map_err(rep_err)?;
         splits.push(score(&name, &mut decoder, tasks, &xs)?);
-        shares.push(unseen_shares(emb, rep, tasks)?);
+        let counted = bench.calibrate && i > 0;
+        shares.push(if counted { unseen_shares(emb, rep, tasks)? } else { None });
     }
     let calibration = if bench.calibrate {
         Some(calibrate(lib, &chosen, &seeds, &families, &mut |fold| {
