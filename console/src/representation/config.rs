@@ -152,6 +152,13 @@ pub struct AttentionSettings {
     /// its gate is scaled.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub unseen_weight: f64,
+    /// `true` (with `unseen_weight` below 1): a word in none of the fitted sentences whose
+    /// spelling begins with one that is (at least 3 letters and half the word) is read as
+    /// that word, so "northern" counts as "north" and "corners" as "corner" (default false).
+    /// It changes how sentences are read, not how the pool is fitted, so the same fitted
+    /// pool serves both settings.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub stems: bool,
     /// Blocks of the decoder trained jointly with the pool (default: the probe's 3;
     /// 0 = a linear readout).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -265,6 +272,14 @@ impl AttentionSettings {
                     .into(),
             ));
         }
+        if self.stems && self.unseen_weight >= 1.0 {
+            return Err(RepresentationError::Config(
+                "encoder.attention.stems = true reads unseen words through the pool's \
+                 vocabulary, which only a pool with unseen_weight below 1 keeps; set \
+                 unseen_weight (0 leaves the words with no stem out)"
+                    .into(),
+            ));
+        }
         let w = self.unseen_weight;
         if !(0.0..=1.0).contains(&w) || (!self.gate && w > 0.0 && w < 1.0) {
             return Err(RepresentationError::Config(format!(
@@ -289,6 +304,8 @@ struct PluginSettings<'a> {
     positions: Option<bool>,
     #[serde(skip_serializing_if = "Option::is_none")]
     attention_pool: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stems: Option<bool>,
 }
 
 impl EncoderSettings {
@@ -300,6 +317,9 @@ impl EncoderSettings {
             layer_mix: self.layer_mix.as_ref(),
             positions: self.positions,
             attention_pool: pool.map(|p| p.display().to_string()),
+            // Stems read through the fitted pool's vocabulary, so only once there is one.
+            stems: (pool.is_some() && self.attention.as_ref().is_some_and(|a| a.stems))
+                .then_some(true),
         };
         toml::to_string(&s).unwrap_or_default()
     }

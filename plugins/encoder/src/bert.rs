@@ -17,6 +17,7 @@ use crate::files::{self, ModelFiles};
 use crate::layered::LayeredBert;
 use crate::model_id::{hex, model_id};
 use crate::pooling::{l2_normalize, Pooling};
+use crate::stems::Stems;
 use crate::threads::OneThread;
 use crate::tune::{self, TuneConfig, TuneInput};
 
@@ -56,6 +57,8 @@ pub struct BertSentenceEncoder {
     always_one_thread: bool,
     /// The learned pooling in use (`attention_pool`), instead of `pooling`.
     attention: Option<AttentionPool>,
+    /// With `stems = true`: unseen tokens read by their stems in the pool's vocabulary.
+    stems: Option<Stems>,
     /// What a pool fitted on this encoder is trained on.
     features: PoolFeatures,
     /// The model directory's files (fine-tuning copies them).
@@ -108,6 +111,14 @@ impl BertSentenceEncoder {
                 Some(pool)
             }
         };
+        let stems = match cfg.stems {
+            Some(true) => Some(stems_for(&tokenizer, attention.as_ref())?),
+            _ => None,
+        };
+        if stems.is_some() {
+            // Only when on, like `positions`: other words make other vectors.
+            representation["stems"] = serde_json::json!(true);
+        }
         let key = hex(&<sha2::Sha256 as sha2::Digest>::digest(format!("{id}:{representation}")));
         let describe = serde_json::json!({
             "model_id": id,
@@ -122,6 +133,7 @@ impl BertSentenceEncoder {
             "layers": representation.get("layers"),
             "layer_mix": representation.get("layer_mix"),
             "attention_pool": representation.get("attention_pool"),
+            "stems": stems.as_ref().map(Stems::len),
         })
         .to_string();
         Ok(Self {
@@ -138,6 +150,7 @@ impl BertSentenceEncoder {
             one_thread: OneThread::new().map_err(EncoderError::Config)?,
             always_one_thread: cfg.threads.unwrap_or(1) == 1,
             attention,
+            stems,
             features,
             files,
         })
@@ -149,7 +162,11 @@ impl BertSentenceEncoder {
             .tokenizer
             .encode_batch(texts.to_vec(), true)
             .map_err(|e| EncoderError::Tokenize(e.to_string()))?;
-        Ok(encodings.into_iter().map(|e| e.get_ids().to_vec()).collect())
+        let mut ids: Vec<Vec<u32>> = encodings.into_iter().map(|e| e.get_ids().to_vec()).collect();
+        if let Some(stems) = &self.stems {
+            ids.iter_mut().for_each(|seq| stems.apply(seq));
+        }
+        Ok(ids)
     }
 
     /// Ids and mask `[n, len]` of sequences padded to `len`.
@@ -438,6 +455,18 @@ fn check_plain_layers(plain: &[usize], pooled: &[usize]) -> Result<(), EncoderEr
         )));
     }
     Ok(())
+}
+
+/// The stems of every vocabulary token outside `pool`'s fitted vocabulary.
+fn stems_for(tokenizer: &Tokenizer, pool: Option<&AttentionPool>) -> Result<Stems, EncoderError> {
+    let seen = pool.and_then(AttentionPool::vocabulary).ok_or_else(|| {
+        EncoderError::Config(
+            "stems = true needs a pool that keeps its vocabulary: fit it with unseen_weight \
+             below 1"
+                .into(),
+        )
+    })?;
+    Ok(Stems::new(&tokenizer.get_vocab(true), seen))
 }
 
 fn load_tokenizer(path: &Path, max_len: usize) -> Result<Tokenizer, EncoderError> {

@@ -37,6 +37,11 @@ pub struct EncoderConfig {
     /// A learned attention pooling (a directory `fit_pool` wrote) used instead of
     /// `pooling`, over the same layers. Its token features must match these settings.
     pub attention_pool: Option<String>,
+    /// `true`: a word the pool never saw whose spelling begins with a word it did see (at
+    /// least 3 letters and half the word) is read as that word ("northern" as "north";
+    /// `stems`). Needs an `attention_pool` that keeps its vocabulary (`unseen_weight`
+    /// below 1). Default false.
+    pub stems: Option<bool>,
 }
 
 /// How pooled vectors of several layers are combined.
@@ -74,6 +79,13 @@ impl EncoderConfig {
         if cfg.positions == Some(false) && cfg.layers.as_deref() != Some(&[0]) {
             return Err(EncoderError::Config(
                 "positions = false needs layers = [0]: the encoder layers need the position embeddings"
+                    .into(),
+            ));
+        }
+        if cfg.stems == Some(true) && cfg.attention_pool.is_none() {
+            return Err(EncoderError::Config(
+                "stems = true reads unseen words by the pool's vocabulary: set attention_pool \
+                 to a fitted pool's directory (one fitted with unseen_weight below 1)"
                     .into(),
             ));
         }

@@ -14,6 +14,7 @@ pub mod layered;
 pub mod model_id;
 pub mod pooling;
 pub mod probe;
+pub mod stems;
 pub mod threads;
 pub mod tune;
 

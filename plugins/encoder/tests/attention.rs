@@ -302,3 +302,49 @@ fn the_unseen_share_is_the_gate_mass_of_the_words_the_pool_never_saw() {
     let e = base.unseen_share(&texts).unwrap_err().to_string();
     assert!(e.contains("no learned pool"), "{e}");
 }
+
+#[test]
+fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with() {
+    let dir = model_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let layer0 = "layers = [0]\npositions = false\n";
+    let mut base = encoder_on(&dir, layer0).unwrap();
+    let silent =
+        fit_small(&mut base, tmp.path(), "gate = true\nunseen_weight = 0", "blocks = 0\n", "s")
+            .unwrap();
+    let scored = fit_small(&mut base, tmp.path(), "gate = true", "blocks = 0\n", "v").unwrap();
+    let open = |p: &std::path::Path, extra: &str| {
+        encoder_on(&dir, &format!("{layer0}{extra}attention_pool = {:?}", p.to_str().unwrap()))
+    };
+    let (mut plain, mut stemmed) =
+        (open(&silent, "").unwrap(), open(&silent, "stems = true\n").unwrap());
+    // "northern" and "western" are single tokens of MiniLM's vocabulary, in no fitted sentence.
+    let texts = [
+        "Agent, go to the north edge",
+        "Agent, go to the northern edge",
+        "Agent, go to the west edge",
+        "Agent, go to the western zebra edge",
+    ];
+    let (p, s) = (plain.encode(&texts).unwrap(), stemmed.encode(&texts).unwrap());
+    let row = |v: &[f32], i: usize| v[i * 384..(i + 1) * 384].to_vec();
+    let gap = |a: &[f32], b: &[f32]| a.iter().zip(b).fold(0f32, |m, (x, y)| m.max((x - y).abs()));
+    assert!(gap(&row(&s, 1), &row(&s, 0)) < 1e-5, "\"northern\" read as \"north\"");
+    assert!(gap(&row(&s, 3), &row(&s, 2)) < 1e-5, "\"western\" as \"west\", \"zebra\" left out");
+    assert!(gap(&row(&p, 1), &row(&p, 0)) > 1e-3, "without stems the word is left out");
+    assert!(gap(&row(&p, 0), &row(&s, 0)) < 1e-5, "seen words are read the same either way");
+    let shares = stemmed.unseen_share(&texts).unwrap();
+    assert_eq!(&shares[..3], &[0.0, 0.0, 0.0], "a word read by its stem is not unseen");
+    assert!(shares[3] > 0.0, "\"zebra\" has no stem: {shares:?}");
+    assert!(plain.unseen_share(&texts).unwrap()[1] > 0.0);
+    let many: Vec<&str> = texts.iter().cycle().take(40).copied().collect();
+    let all = stemmed.encode(&many).unwrap();
+    assert!(gap(&all[..4 * 384], &s) < 1e-5, "the batched path reads stems too");
+    let d: serde_json::Value = serde_json::from_str(&stemmed.describe().unwrap()).unwrap();
+    assert!(d["stems"].as_u64().unwrap() > 10, "{d}");
+    assert_ne!(key(&plain), key(&stemmed), "other words, other vectors: another key");
+
+    let e = open(&scored, "stems = true\n").unwrap_err();
+    assert!(e.contains("keeps its vocabulary") && e.contains("unseen_weight"), "{e}");
+    let e = encoder_on(&dir, &format!("{layer0}stems = true")).unwrap_err();
+    assert!(e.contains("attention_pool"), "{e}");
+}
