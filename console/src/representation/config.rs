@@ -585,6 +585,8 @@ mod tests {
             "[encoder.attention]\ngate = true\nmean_share = 0.5",
             "[encoder.attention]\nunseen_weight = 1.5",
             "[encoder.attention]\nunseen_weight = 0.5",
+            "[encoder.attention]\nstems = true",
+            "[encoder.attention]\nunseen_weight = 1\nstems = true",
             "[encoder.attention]\nplain_layers = [0]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [3]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",
@@ -632,6 +634,31 @@ mod tests {
                 .unwrap();
         let toml = half.encoder.attention.unwrap().to_plugin_toml();
         assert!(toml.contains("unseen_weight = 0.5\n"), "{toml}");
+    }
+
+    #[test]
+    fn stems_go_to_the_encoder_with_the_fitted_pool_and_not_into_the_pools_fit() {
+        let c = RepresentationConfig::parse(
+            "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\nstems = true\n",
+        )
+        .unwrap();
+        let a = c.encoder.attention.as_ref().unwrap();
+        assert!(a.stems);
+        // The same pool is fitted with or without stems: its fit (and cache key) omit them.
+        let without = RepresentationConfig::parse(
+            "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\n",
+        )
+        .unwrap();
+        assert_eq!(
+            a.to_plugin_toml(),
+            without.encoder.attention.as_ref().unwrap().to_plugin_toml()
+        );
+        // Before the pool is fitted there is no vocabulary to read stems by.
+        assert!(!c.encoder.to_plugin_toml(None).contains("stems"));
+        let pooled = c.encoder.to_plugin_toml(Some(Path::new("/x/pool")));
+        assert!(pooled.contains("stems = true"), "{pooled}");
+        assert!(!without.encoder.to_plugin_toml(Some(Path::new("/x/pool"))).contains("stems"));
+        assert_ne!(c.key("e", "c"), without.key("e", "c"), "another stage: another key");
     }
 
     #[test]
