@@ -159,6 +159,12 @@ pub struct AttentionSettings {
     /// pool serves both settings.
     #[serde(default, skip_serializing_if = "is_false")]
     pub stems: bool,
+    /// `true` (with `unseen_weight` below 1): a word the tokenizer splits into pieces (not a
+    /// word it knows) that is one edit from exactly one fitted word of at least 4 letters is
+    /// read as that word, so "rigth" counts as "right" (default false). Like `stems`, it
+    /// changes how sentences are read, not the pool's fit.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub typos: bool,
     /// Blocks of the decoder trained jointly with the pool (default: the probe's 3;
     /// 0 = a linear readout).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -272,13 +278,14 @@ impl AttentionSettings {
                     .into(),
             ));
         }
-        if self.stems && self.unseen_weight >= 1.0 {
-            return Err(RepresentationError::Config(
-                "encoder.attention.stems = true reads unseen words through the pool's \
-                 vocabulary, which only a pool with unseen_weight below 1 keeps; set \
-                 unseen_weight (0 leaves the words with no stem out)"
-                    .into(),
-            ));
+        for (key, on) in [("stems", self.stems), ("typos", self.typos)] {
+            if on && self.unseen_weight >= 1.0 {
+                return Err(RepresentationError::Config(format!(
+                    "encoder.attention.{key} = true reads unseen words through the pool's \
+                     vocabulary, which only a pool with unseen_weight below 1 keeps; set \
+                     unseen_weight (0 leaves the words it cannot read out)"
+                )));
+            }
         }
         let w = self.unseen_weight;
         if !(0.0..=1.0).contains(&w) || (!self.gate && w > 0.0 && w < 1.0) {
@@ -306,6 +313,8 @@ struct PluginSettings<'a> {
     attention_pool: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     stems: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    typos: Option<bool>,
 }
 
 impl EncoderSettings {
@@ -317,11 +326,16 @@ impl EncoderSettings {
             layer_mix: self.layer_mix.as_ref(),
             positions: self.positions,
             attention_pool: pool.map(|p| p.display().to_string()),
-            // Stems read through the fitted pool's vocabulary, so only once there is one.
-            stems: (pool.is_some() && self.attention.as_ref().is_some_and(|a| a.stems))
-                .then_some(true),
+            // Both read through the fitted pool's vocabulary, so only once there is one.
+            stems: self.reads(pool, |a| a.stems),
+            typos: self.reads(pool, |a| a.typos),
         };
         toml::to_string(&s).unwrap_or_default()
+    }
+
+    /// `Some(true)` when `pool` is fitted and the attention settings turn `on` a reading.
+    fn reads(&self, pool: Option<&Path>, on: impl Fn(&AttentionSettings) -> bool) -> Option<bool> {
+        (pool.is_some() && self.attention.as_ref().is_some_and(on)).then_some(true)
     }
 }
 
@@ -587,6 +601,7 @@ mod tests {
             "[encoder.attention]\nunseen_weight = 0.5",
             "[encoder.attention]\nstems = true",
             "[encoder.attention]\nunseen_weight = 1\nstems = true",
+            "[encoder.attention]\ntypos = true",
             "[encoder.attention]\nplain_layers = [0]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [3]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",
@@ -637,13 +652,13 @@ mod tests {
     }
 
     #[test]
-    fn stems_go_to_the_encoder_with_the_fitted_pool_and_not_into_the_pools_fit() {
+    fn stems_and_typos_go_to_the_encoder_with_the_fitted_pool_and_not_into_the_pools_fit() {
         let c = RepresentationConfig::parse(
-            "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\nstems = true\n",
+            "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\nstems = true\ntypos = true\n",
         )
         .unwrap();
         let a = c.encoder.attention.as_ref().unwrap();
-        assert!(a.stems);
+        assert!(a.stems && a.typos);
         // The same pool is fitted with or without stems: its fit (and cache key) omit them.
         let without = RepresentationConfig::parse(
             "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\n",
@@ -656,7 +671,7 @@ mod tests {
         // Before the pool is fitted there is no vocabulary to read stems by.
         assert!(!c.encoder.to_plugin_toml(None).contains("stems"));
         let pooled = c.encoder.to_plugin_toml(Some(Path::new("/x/pool")));
-        assert!(pooled.contains("stems = true"), "{pooled}");
+        assert!(pooled.contains("stems = true\ntypos = true"), "{pooled}");
         assert!(!without.encoder.to_plugin_toml(Some(Path::new("/x/pool"))).contains("stems"));
         assert_ne!(c.key("e", "c"), without.key("e", "c"), "another stage: another key");
     }

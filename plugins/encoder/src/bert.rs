@@ -20,6 +20,7 @@ use crate::pooling::{l2_normalize, Pooling};
 use crate::stems::Stems;
 use crate::threads::OneThread;
 use crate::tune::{self, TuneConfig, TuneInput};
+use crate::typos::Typos;
 
 const DEFAULT_BATCH: usize = 32;
 /// Forward passes over at most this many tokens (padding included) keep their matmuls on one
@@ -59,6 +60,8 @@ pub struct BertSentenceEncoder {
     attention: Option<AttentionPool>,
     /// With `stems = true`: unseen tokens read by their stems in the pool's vocabulary.
     stems: Option<Stems>,
+    /// With `typos = true`: split words one edit from a fitted word read as it.
+    typos: Option<Typos>,
     /// What a pool fitted on this encoder is trained on.
     features: PoolFeatures,
     /// The model directory's files (fine-tuning copies them).
@@ -111,13 +114,28 @@ impl BertSentenceEncoder {
                 Some(pool)
             }
         };
+        // Stems and slips read unseen words through the words the pool was fitted on.
+        let vocabulary = |key: &str| {
+            attention.as_ref().and_then(AttentionPool::vocabulary).ok_or_else(|| {
+                EncoderError::Config(format!(
+                    "{key} = true needs a pool that keeps its vocabulary: fit it with \
+                     unseen_weight below 1"
+                ))
+            })
+        };
         let stems = match cfg.stems {
-            Some(true) => Some(stems_for(&tokenizer, attention.as_ref())?),
+            Some(true) => Some(Stems::new(&tokenizer.get_vocab(true), vocabulary("stems")?)),
             _ => None,
         };
-        if stems.is_some() {
-            // Only when on, like `positions`: other words make other vectors.
-            representation["stems"] = serde_json::json!(true);
+        let typos = match cfg.typos {
+            Some(true) => Some(Typos::new(&tokenizer.get_vocab(true), vocabulary("typos")?)),
+            _ => None,
+        };
+        // Only when on, like `positions`: other words make other vectors.
+        for (key, on) in [("stems", stems.is_some()), ("typos", typos.is_some())] {
+            if on {
+                representation[key] = serde_json::json!(true);
+            }
         }
         let key = hex(&<sha2::Sha256 as sha2::Digest>::digest(format!("{id}:{representation}")));
         let describe = serde_json::json!({
@@ -134,6 +152,7 @@ impl BertSentenceEncoder {
             "layer_mix": representation.get("layer_mix"),
             "attention_pool": representation.get("attention_pool"),
             "stems": stems.as_ref().map(Stems::len),
+            "typos": representation.get("typos"),
         })
         .to_string();
         Ok(Self {
@@ -151,6 +170,7 @@ impl BertSentenceEncoder {
             always_one_thread: cfg.threads.unwrap_or(1) == 1,
             attention,
             stems,
+            typos,
             features,
             files,
         })
@@ -163,6 +183,10 @@ impl BertSentenceEncoder {
             .encode_batch(texts.to_vec(), true)
             .map_err(|e| EncoderError::Tokenize(e.to_string()))?;
         let mut ids: Vec<Vec<u32>> = encodings.into_iter().map(|e| e.get_ids().to_vec()).collect();
+        // Slips first: they read whole split words, stems then read single tokens.
+        if let Some(typos) = &self.typos {
+            ids = ids.iter().map(|seq| typos.apply(seq)).collect();
+        }
         if let Some(stems) = &self.stems {
             ids.iter_mut().for_each(|seq| stems.apply(seq));
         }
@@ -455,18 +479,6 @@ fn check_plain_layers(plain: &[usize], pooled: &[usize]) -> Result<(), EncoderEr
         )));
     }
     Ok(())
-}
-
-/// The stems of every vocabulary token outside `pool`'s fitted vocabulary.
-fn stems_for(tokenizer: &Tokenizer, pool: Option<&AttentionPool>) -> Result<Stems, EncoderError> {
-    let seen = pool.and_then(AttentionPool::vocabulary).ok_or_else(|| {
-        EncoderError::Config(
-            "stems = true needs a pool that keeps its vocabulary: fit it with unseen_weight \
-             below 1"
-                .into(),
-        )
-    })?;
-    Ok(Stems::new(&tokenizer.get_vocab(true), seen))
 }
 
 fn load_tokenizer(path: &Path, max_len: usize) -> Result<Tokenizer, EncoderError> {

@@ -42,6 +42,11 @@ pub struct EncoderConfig {
     /// `stems`). Needs an `attention_pool` that keeps its vocabulary (`unseen_weight`
     /// below 1). Default false.
     pub stems: Option<bool>,
+    /// `true`: a word the tokenizer splits into pieces (so not a word it knows) that is one
+    /// edit (a letter replaced, inserted, deleted, or two neighbours swapped) from exactly
+    /// one fitted word of at least 4 letters is read as that word ("rigth" as "right";
+    /// `typos`). Needs an `attention_pool` that keeps its vocabulary. Default false.
+    pub typos: Option<bool>,
 }
 
 /// How pooled vectors of several layers are combined.
@@ -82,12 +87,14 @@ impl EncoderConfig {
                     .into(),
             ));
         }
-        if cfg.stems == Some(true) && cfg.attention_pool.is_none() {
-            return Err(EncoderError::Config(
-                "stems = true reads unseen words by the pool's vocabulary: set attention_pool \
-                 to a fitted pool's directory (one fitted with unseen_weight below 1)"
-                    .into(),
-            ));
+        for (key, on) in [("stems", cfg.stems), ("typos", cfg.typos)] {
+            if on == Some(true) && cfg.attention_pool.is_none() {
+                return Err(EncoderError::Config(format!(
+                    "{key} = true reads unseen words by the pool's vocabulary: set \
+                     attention_pool to a fitted pool's directory (one fitted with \
+                     unseen_weight below 1)"
+                )));
+            }
         }
         Ok(cfg)
     }

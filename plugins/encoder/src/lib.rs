@@ -17,6 +17,7 @@ pub mod probe;
 pub mod stems;
 pub mod threads;
 pub mod tune;
+pub mod typos;
 
 pub use bert::BertSentenceEncoder;
 pub use probe::MlpProbe;

@@ -348,3 +348,42 @@ fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with(
     let e = encoder_on(&dir, &format!("{layer0}stems = true")).unwrap_err();
     assert!(e.contains("attention_pool"), "{e}");
 }
+
+#[test]
+fn with_typos_a_split_word_one_edit_from_a_fitted_word_is_read_as_it() {
+    let dir = model_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let layer0 = "layers = [0]\npositions = false\n";
+    let mut base = encoder_on(&dir, layer0).unwrap();
+    let silent =
+        fit_small(&mut base, tmp.path(), "gate = true\nunseen_weight = 0", "blocks = 0\n", "s")
+            .unwrap();
+    let open = |extra: &str| {
+        encoder_on(&dir, &format!("{layer0}{extra}attention_pool = {:?}", silent.to_str().unwrap()))
+    };
+    let (mut plain, mut typed) = (open("").unwrap(), open("typos = true\n").unwrap());
+    let texts = [
+        "Agent, go to the north edge",
+        "Agent, go to the nrth edge",
+        "Agent, go to the south edge",
+        "Agent, go to the sotuh edge",
+        "Agent, go to the edge",
+        // "mouth" is one edit from "south" but a word the tokenizer knows: left out.
+        "Agent, go to the mouth edge",
+    ];
+    let (p, t) = (plain.encode(&texts).unwrap(), typed.encode(&texts).unwrap());
+    let row = |v: &[f32], i: usize| v[i * 384..(i + 1) * 384].to_vec();
+    let gap = |a: &[f32], b: &[f32]| a.iter().zip(b).fold(0f32, |m, (x, y)| m.max((x - y).abs()));
+    assert!(gap(&row(&t, 1), &row(&t, 0)) < 1e-5, "\"nrth\" read as \"north\"");
+    assert!(gap(&row(&t, 3), &row(&t, 2)) < 1e-5, "\"sotuh\" read as \"south\"");
+    assert!(gap(&row(&t, 5), &row(&t, 4)) < 1e-5, "\"mouth\" left out, not read as south");
+    assert!(gap(&row(&p, 1), &row(&p, 0)) > 1e-3, "without typos the slip is left out");
+    let shares = typed.unseen_share(&texts).unwrap();
+    assert_eq!(&shares[..4], &[0.0; 4], "a slip read as a fitted word is not unseen");
+    assert!(shares[5] > 0.0, "{shares:?}");
+    let d: serde_json::Value = serde_json::from_str(&typed.describe().unwrap()).unwrap();
+    assert_eq!(d["typos"], true, "{d}");
+    assert_ne!(key(&plain), key(&typed));
+    let e = encoder_on(&dir, &format!("{layer0}typos = true")).unwrap_err();
+    assert!(e.contains("typos") && e.contains("attention_pool"), "{e}");
+}

@@ -1,0 +1,156 @@
+//! Reading a slip of the keyboard as the fitted word it was meant to be: "rigth" as
+//! "right", "nrth" as "north". Only for a word the tokenizer does not know (it splits it
+//! into pieces: "rig", "##th"), so an English word one letter from a catalogue word
+//! ("might", "past", "worth" are each one token) is never taken for it. Like `stems`, it is
+//! spelling against the fitted vocabulary and knows nothing of what a word means.
+
+use std::collections::HashMap;
+
+/// A word is read as a fitted word of at least this many letters: shorter ones have too
+/// many neighbours one edit away.
+pub const MIN_TARGET_LETTERS: usize = 4;
+/// Only slips of words with at least this many letters are read.
+pub const MIN_SLIP_LETTERS: usize = 3;
+
+/// Whether `a` becomes `b` by exactly one edit: a letter replaced, inserted or deleted, or
+/// two neighbouring letters swapped.
+pub fn one_edit(a: &str, b: &str) -> bool {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    if a == b || a.len().abs_diff(b.len()) > 1 {
+        return false;
+    }
+    let head = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let (ra, rb) = (&a[head..], &b[head..]);
+    match ra.len().cmp(&rb.len()) {
+        std::cmp::Ordering::Equal => {
+            ra[1..] == rb[1..]
+                || (ra.len() >= 2 && ra[0] == rb[1] && ra[1] == rb[0] && ra[2..] == rb[2..])
+        }
+        std::cmp::Ordering::Less => ra == &rb[1..],
+        std::cmp::Ordering::Greater => &ra[1..] == rb,
+    }
+}
+
+/// The one fitted word among `seen` (of at least [`MIN_TARGET_LETTERS`]) that `word` is a
+/// single edit from; `None` when there is none or more than one.
+pub fn meant<'a>(word: &str, seen: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    if word.chars().count() < MIN_SLIP_LETTERS || !word.chars().all(char::is_alphabetic) {
+        return None;
+    }
+    let mut near =
+        seen.into_iter().filter(|s| s.chars().count() >= MIN_TARGET_LETTERS && one_edit(word, s));
+    let first = near.next()?;
+    near.next().is_none().then_some(first)
+}
+
+/// The tokenizer's pieces and the pool's fitted whole words, for reading slips.
+#[derive(Debug, Clone, Default)]
+pub struct Typos {
+    /// Every token's text (WordPiece continuations keep their "##").
+    pieces: HashMap<u32, String>,
+    /// Fitted whole words (letters only) and their ids.
+    seen: Vec<(String, u32)>,
+}
+
+impl Typos {
+    /// For a tokenizer `vocabulary` (token -> id) and the pool's fitted token ids `seen`.
+    pub fn new(vocabulary: &HashMap<String, u32>, seen: &[u32]) -> Self {
+        let pieces = vocabulary.iter().map(|(w, &id)| (id, w.clone())).collect();
+        let mut seen: Vec<(String, u32)> = vocabulary
+            .iter()
+            .filter(|(w, id)| seen.binary_search(id).is_ok() && w.chars().all(char::is_alphabetic))
+            .map(|(w, &id)| (w.clone(), id))
+            .collect();
+        seen.sort();
+        Self { pieces, seen }
+    }
+
+    /// `ids` with every word split into two or more pieces that is one edit from a single
+    /// fitted word replaced by that word's one token.
+    pub fn apply(&self, ids: &[u32]) -> Vec<u32> {
+        let mut out = Vec::with_capacity(ids.len());
+        let mut i = 0;
+        while i < ids.len() {
+            let end = i + 1 + ids[i + 1..].iter().take_while(|id| self.continues(**id)).count();
+            match self.reading(&ids[i..end]) {
+                Some(id) => out.push(id),
+                None => out.extend_from_slice(&ids[i..end]),
+            }
+            i = end;
+        }
+        out
+    }
+
+    fn continues(&self, id: u32) -> bool {
+        self.pieces.get(&id).is_some_and(|p| p.starts_with("##"))
+    }
+
+    /// The fitted word a split word's pieces were meant as.
+    fn reading(&self, word: &[u32]) -> Option<u32> {
+        if word.len() < 2 {
+            return None;
+        }
+        let text: String = word
+            .iter()
+            .map(|id| self.pieces.get(id).map_or("", |p| p.trim_start_matches("##")))
+            .collect();
+        let target = meant(&text, self.seen.iter().map(|(w, _)| w.as_str()))?;
+        self.seen.iter().find(|(w, _)| w == target).map(|&(_, id)| id)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_edit_is_a_letter_replaced_inserted_deleted_or_two_neighbours_swapped() {
+        for (a, b) in [("rigth", "right"), ("nrth", "north"), ("sout", "south"), ("lef", "left")] {
+            assert!(one_edit(a, b), "{a} -> {b}");
+            assert!(one_edit(b, a), "{b} -> {a}");
+        }
+        assert!(one_edit("wast", "west"));
+        assert!(!one_edit("west", "west"), "the same word is no edit");
+        assert!(!one_edit("east", "west"), "two letters replaced");
+        assert!(!one_edit("nortwestt", "northwest"), "two edits");
+        assert!(one_edit("rihgt", "right"), "two neighbours swapped");
+        assert!(!one_edit("tighr", "right"), "a swap of letters two apart is two edits");
+    }
+
+    #[test]
+    fn a_slip_is_read_as_the_one_fitted_word_it_is_an_edit_from() {
+        let seen = ["north", "south", "right", "left", "edge", "the", "ne"];
+        assert_eq!(meant("nrth", seen), Some("north"));
+        assert_eq!(meant("lef", seen), Some("left"));
+        // Short targets are never meant ("th" is an edit from "the"), nor short slips.
+        assert_eq!(meant("thee", seen), None);
+        assert_eq!(meant("ne", seen), None);
+        // Two fitted words an edit away: it cannot say which.
+        assert_eq!(meant("sorth", seen), None);
+        assert_eq!(meant("n0rth", seen), None, "letters only");
+    }
+
+    #[test]
+    fn only_words_split_into_pieces_are_read_and_each_becomes_one_token() {
+        let vocab: HashMap<String, u32> = [
+            ("right", 1),
+            ("rig", 2),
+            ("##th", 3),
+            ("night", 4),
+            ("go", 5),
+            ("north", 6),
+            ("nr", 7),
+            ("##most", 8),
+        ]
+        .into_iter()
+        .map(|(w, i)| (w.to_string(), i))
+        .collect();
+        let typos = Typos::new(&vocab, &[1, 5, 6]);
+        // "go rigth", "night" (one token, an English word), "nrth", "rightmost".
+        assert_eq!(typos.apply(&[5, 2, 3]), vec![5, 1]);
+        assert_eq!(typos.apply(&[4, 5]), vec![4, 5], "a word the tokenizer knows is kept");
+        assert_eq!(typos.apply(&[7, 3, 5]), vec![6, 5]);
+        assert_eq!(typos.apply(&[1, 8]), vec![1, 8], "more than an edit from any word");
+        assert_eq!(typos.apply(&[]), Vec::<u32>::new());
+    }
+}
