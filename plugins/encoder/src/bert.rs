@@ -188,7 +188,7 @@ impl BertSentenceEncoder {
             ids = ids.iter().map(|seq| typos.apply(seq)).collect();
         }
         if let Some(stems) = &self.stems {
-            ids.iter_mut().for_each(|seq| stems.apply(seq));
+            ids = ids.iter().map(|seq| stems.apply(seq)).collect();
         }
         Ok(ids)
     }

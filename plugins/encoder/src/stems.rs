@@ -1,5 +1,6 @@
 //! Reading a word the pool never saw by its stem: "northern" as "north", "corners" as
-//! "corner", when the pool was fitted on sentences with the shorter word. The tokenizer's
+//! "corner", when the pool was fitted on sentences with the shorter word; and a closed
+//! compound by its parts: "northeast" as "north" "east", not as its first part. The tokenizer's
 //! vocabulary holds many whole words the catalogue lacks, each its own token, and a pool
 //! that leaves unseen tokens out (`unseen_weight = 0`) would drop them all. The rule knows
 //! nothing of directions: it is spelling against the fitted vocabulary, for any word.
@@ -24,15 +25,43 @@ pub fn stem_of<'a>(word: &str, seen: impl IntoIterator<Item = &'a str>) -> Optio
         .max_by_key(|s| s.len())
 }
 
+/// The two parts of `word` when it is a fitted word followed by another (or by a word with a
+/// [`stem_of`]), each of at least [`MIN_STEM_LETTERS`]: "northeast" is "north" + "east",
+/// "northeastern" "north" + "east" through "eastern". The longest first part wins.
+pub fn compound_of<'a>(word: &str, seen: &[&'a str]) -> Option<(&'a str, &'a str)> {
+    if !is_word(word) {
+        return None;
+    }
+    let find = |part: &str| seen.iter().copied().find(|s| *s == part);
+    (MIN_STEM_LETTERS..=word.len().saturating_sub(MIN_STEM_LETTERS))
+        .rev()
+        .filter(|&i| word.is_char_boundary(i))
+        .find_map(|i| {
+            let (head, tail) = word.split_at(i);
+            let first = find(head)?;
+            let second = find(tail).or_else(|| stem_of(tail, seen.iter().copied()))?;
+            Some((first, second))
+        })
+}
+
+/// How an unseen word is read: as its two parts when it is a compound of fitted words,
+/// else as its stem.
+fn reading<'a>(word: &str, seen: &[&'a str]) -> Option<Vec<&'a str>> {
+    match compound_of(word, seen) {
+        Some((a, b)) => Some(vec![a, b]),
+        None => stem_of(word, seen.iter().copied()).map(|s| vec![s]),
+    }
+}
+
 fn is_word(s: &str) -> bool {
     !s.is_empty() && s.chars().all(char::is_alphabetic)
 }
 
 /// Token id substitutions: every vocabulary token outside the pool's fitted vocabulary
-/// that has a stem in it, mapped to the stem's id.
+/// that is a compound of fitted words or has a stem among them, mapped to their ids.
 #[derive(Debug, Clone, Default)]
 pub struct Stems {
-    to_stem: HashMap<u32, u32>,
+    to_stem: HashMap<u32, Vec<u32>>,
 }
 
 impl Stems {
@@ -45,18 +74,20 @@ impl Stems {
             .map(|(w, &id)| (w.as_str(), id))
             .collect();
         let ids: HashMap<&str, u32> = seen_words.iter().copied().collect();
+        let mut words: Vec<&str> = seen_words.iter().map(|(s, _)| *s).collect();
+        words.sort_unstable();
         let to_stem = vocabulary
             .iter()
             .filter(|(_, id)| seen.binary_search(id).is_err())
             .filter_map(|(w, &id)| {
-                let stem = stem_of(w, seen_words.iter().map(|(s, _)| *s))?;
-                Some((id, ids[stem]))
+                let parts = reading(w, &words)?;
+                Some((id, parts.iter().map(|p| ids[p]).collect()))
             })
             .collect();
         Self { to_stem }
     }
 
-    /// How many vocabulary tokens are read by a stem.
+    /// How many vocabulary tokens are read by a stem or as a compound.
     pub fn len(&self) -> usize {
         self.to_stem.len()
     }
@@ -66,13 +97,16 @@ impl Stems {
         self.to_stem.is_empty()
     }
 
-    /// `ids` with every token that has a stem replaced by it.
-    pub fn apply(&self, ids: &mut [u32]) {
+    /// `ids` with every token that has a reading replaced by it (a compound by two).
+    pub fn apply(&self, ids: &[u32]) -> Vec<u32> {
+        let mut out = Vec::with_capacity(ids.len());
         for id in ids {
-            if let Some(&s) = self.to_stem.get(id) {
-                *id = s;
+            match self.to_stem.get(id) {
+                Some(parts) => out.extend_from_slice(parts),
+                None => out.push(*id),
             }
         }
+        out
     }
 }
 
@@ -80,7 +114,8 @@ impl Stems {
 mod tests {
     use super::*;
 
-    const SEEN: [&str; 9] = ["north", "northeast", "corner", "east", "the", "to", "ne", "top", ","];
+    const SEEN: [&str; 10] =
+        [",", "corner", "east", "ne", "north", "northeast", "the", "to", "top", "west"];
 
     #[test]
     fn a_word_is_read_by_the_longest_seen_word_it_begins_with() {
@@ -116,9 +151,27 @@ mod tests {
                 .collect();
         let stems = Stems::new(&vocab, &[1, 4]);
         assert_eq!(stems.len(), 2);
-        let mut ids = vec![2, 3, 5, 1, 99];
-        stems.apply(&mut ids);
-        assert_eq!(ids, vec![1, 3, 4, 1, 99]);
+        assert_eq!(stems.apply(&[2, 3, 5, 1, 99]), vec![1, 3, 4, 1, 99]);
         assert!(Stems::new(&vocab, &[3]).is_empty());
+    }
+
+    #[test]
+    fn a_closed_compound_of_fitted_words_is_read_as_both_not_as_its_first() {
+        assert_eq!(compound_of("northwest", &SEEN), Some(("north", "west")));
+        assert_eq!(reading("northwest", &SEEN), Some(vec!["north", "west"]));
+        // The second part may be read by its stem; the first must be a fitted word.
+        assert_eq!(compound_of("northwestern", &SEEN), Some(("north", "west")));
+        assert_eq!(compound_of("topcorners", &SEEN), Some(("top", "corner")));
+        assert_eq!(compound_of("eastnorth", &SEEN), Some(("east", "north")));
+        // Not compounds: a fitted word and an unknown rest, or parts under 3 letters.
+        assert_eq!(compound_of("northern", &SEEN), None);
+        assert_eq!(reading("northern", &SEEN), Some(vec!["north"]));
+        assert_eq!(compound_of("toeast", &SEEN), None);
+        // "northeastern": the longest fitted first part ("northeast") with a stemless rest
+        // ("ern") is no compound, so "north" + "eastern" (read "east") is.
+        assert_eq!(compound_of("northeastern", &SEEN), Some(("north", "east")));
+        let vocab: HashMap<String, u32> =
+            [("north", 1), ("west", 2), ("northwest", 3)].map(|(w, i)| (w.to_string(), i)).into();
+        assert_eq!(Stems::new(&vocab, &[1, 2]).apply(&[3, 1]), vec![1, 2, 1]);
     }
 }

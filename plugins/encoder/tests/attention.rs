@@ -324,12 +324,16 @@ fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with(
         "Agent, go to the northern edge",
         "Agent, go to the west edge",
         "Agent, go to the western zebra edge",
+        "Agent, go to the north east edge",
+        // One token of the vocabulary, in no fitted sentence: read as both its parts.
+        "Agent, go to the northeast edge",
     ];
     let (p, s) = (plain.encode(&texts).unwrap(), stemmed.encode(&texts).unwrap());
     let row = |v: &[f32], i: usize| v[i * 384..(i + 1) * 384].to_vec();
     let gap = |a: &[f32], b: &[f32]| a.iter().zip(b).fold(0f32, |m, (x, y)| m.max((x - y).abs()));
     assert!(gap(&row(&s, 1), &row(&s, 0)) < 1e-5, "\"northern\" read as \"north\"");
     assert!(gap(&row(&s, 3), &row(&s, 2)) < 1e-5, "\"western\" as \"west\", \"zebra\" left out");
+    assert!(gap(&row(&s, 5), &row(&s, 4)) < 1e-5, "\"northeast\" as \"north east\"");
     assert!(gap(&row(&p, 1), &row(&p, 0)) > 1e-3, "without stems the word is left out");
     assert!(gap(&row(&p, 0), &row(&s, 0)) < 1e-5, "seen words are read the same either way");
     let shares = stemmed.unseen_share(&texts).unwrap();
@@ -338,7 +342,7 @@ fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with(
     assert!(plain.unseen_share(&texts).unwrap()[1] > 0.0);
     let many: Vec<&str> = texts.iter().cycle().take(40).copied().collect();
     let all = stemmed.encode(&many).unwrap();
-    assert!(gap(&all[..4 * 384], &s) < 1e-5, "the batched path reads stems too");
+    assert!(gap(&all[..texts.len() * 384], &s) < 1e-5, "the batched path reads stems too");
     let d: serde_json::Value = serde_json::from_str(&stemmed.describe().unwrap()).unwrap();
     assert!(d["stems"].as_u64().unwrap() > 10, "{d}");
     assert_ne!(key(&plain), key(&stemmed), "other words, other vectors: another key");
