@@ -28,11 +28,12 @@ pub fn stem_of<'a>(word: &str, seen: impl IntoIterator<Item = &'a str>) -> Optio
 /// The two parts of `word` when it is a fitted word followed by another (or by a word with a
 /// [`stem_of`]), each of at least [`MIN_STEM_LETTERS`]: "northeast" is "north" + "east",
 /// "northeastern" "north" + "east" through "eastern". The longest first part wins.
+/// `seen` is sorted.
 pub fn compound_of<'a>(word: &str, seen: &[&'a str]) -> Option<(&'a str, &'a str)> {
     if !is_word(word) {
         return None;
     }
-    let find = |part: &str| seen.iter().copied().find(|s| *s == part);
+    let find = |part: &str| seen.binary_search(&part).ok().map(|i| seen[i]);
     (MIN_STEM_LETTERS..=word.len().saturating_sub(MIN_STEM_LETTERS))
         .rev()
         .filter(|&i| word.is_char_boundary(i))
@@ -45,7 +46,7 @@ pub fn compound_of<'a>(word: &str, seen: &[&'a str]) -> Option<(&'a str, &'a str
 }
 
 /// How an unseen word is read: as its two parts when it is a compound of fitted words,
-/// else as its stem.
+/// else as its stem (`seen` sorted).
 fn reading<'a>(word: &str, seen: &[&'a str]) -> Option<Vec<&'a str>> {
     match compound_of(word, seen) {
         Some((a, b)) => Some(vec![a, b]),
