@@ -131,11 +131,12 @@ impl BertSentenceEncoder {
             Some(true) => Some(Typos::new(&tokenizer.get_vocab(true), vocabulary("typos")?)),
             _ => None,
         };
-        // Only when on, like `positions`: other words make other vectors.
-        for (key, on) in [("stems", stems.is_some()), ("typos", typos.is_some())] {
-            if on {
-                representation[key] = serde_json::json!(true);
-            }
+        // Only when on, like `positions`: other readings make other vectors.
+        if let Some(s) = &stems {
+            representation["stems"] = serde_json::json!(s.digest());
+        }
+        if typos.is_some() {
+            representation["typos"] = serde_json::json!(crate::typos::RULE);
         }
         let key = hex(&<sha2::Sha256 as sha2::Digest>::digest(format!("{id}:{representation}")));
         let describe = serde_json::json!({

@@ -98,6 +98,14 @@ impl Stems {
         self.to_stem.is_empty()
     }
 
+    /// A digest of every reading, for the embedding key: caches of vectors made under one
+    /// rule (or one vocabulary) are never taken for another's.
+    pub fn digest(&self) -> String {
+        let mut pairs: Vec<_> = self.to_stem.iter().collect();
+        pairs.sort_unstable();
+        crate::model_id::hex(&<sha2::Sha256 as sha2::Digest>::digest(format!("{pairs:?}")))
+    }
+
     /// `ids` with every token that has a reading replaced by it (a compound by two).
     pub fn apply(&self, ids: &[u32]) -> Vec<u32> {
         let mut out = Vec::with_capacity(ids.len());
@@ -154,6 +162,8 @@ mod tests {
         assert_eq!(stems.len(), 2);
         assert_eq!(stems.apply(&[2, 3, 5, 1, 99]), vec![1, 3, 4, 1, 99]);
         assert!(Stems::new(&vocab, &[3]).is_empty());
+        assert_eq!(stems.digest(), Stems::new(&vocab, &[1, 4]).digest());
+        assert_ne!(stems.digest(), Stems::new(&vocab, &[1]).digest(), "other readings");
     }
 
     #[test]

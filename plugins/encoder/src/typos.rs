@@ -11,6 +11,9 @@ use std::collections::HashMap;
 pub const MIN_TARGET_LETTERS: usize = 4;
 /// Only slips of words with at least this many letters are read.
 pub const MIN_SLIP_LETTERS: usize = 3;
+/// The rule's version, in the embedding key: bump it when the rule changes, so vectors
+/// cached under the old rule are not taken for the new one's.
+pub const RULE: u32 = 1;
 
 /// Whether `a` becomes `b` by exactly one edit: a letter replaced, inserted or deleted, or
 /// two neighbouring letters swapped.

@@ -386,7 +386,7 @@ fn with_typos_a_split_word_one_edit_from_a_fitted_word_is_read_as_it() {
     assert_eq!(&shares[..4], &[0.0; 4], "a slip read as a fitted word is not unseen");
     assert!(shares[5] > 0.0, "{shares:?}");
     let d: serde_json::Value = serde_json::from_str(&typed.describe().unwrap()).unwrap();
-    assert_eq!(d["typos"], true, "{d}");
+    assert_eq!(d["typos"], 1, "the rule's version: {d}");
     assert_ne!(key(&plain), key(&typed));
     let e = encoder_on(&dir, &format!("{layer0}typos = true")).unwrap_err();
     assert!(e.contains("typos") && e.contains("attention_pool"), "{e}");
