@@ -162,6 +162,7 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     let cfg = RepresentationConfig::parse(
         "output = \"goal\"\n[encoder]\nlayers = [0]\n\
          [encoder.attention]\nepochs = 5\nhidden = 16\ngate = true\nblocks = 0\nunseen_weight = 0\n\
+         stems = true\ntypos = true\n\
          [decoder]\nlr = 3e-3\nepochs = 40\nseeds = 2\nblocks = 0\nbounded = true\n",
     )
     .unwrap();
@@ -195,4 +196,23 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     let shares = emb.unseen_share(&[SENTENCES[0], "Agent, zebra giraffe to the north edge"]);
     let shares = shares.unwrap();
     assert!(shares[0] == 0.0 && shares[1] > 0.0, "{shares:?}");
+    // Words the catalogue has in another spelling are read through the fitted words: a form
+    // ("northern"), a slip ("nrth") and a closed compound ("northeast": "north east corner"
+    // is a test phrase, so no fitted sentence spells it closed). Each decodes exactly as the
+    // catalogue's own words do.
+    let pairs = [
+        ("Agent, go to the northern edge", "Agent, go to the north edge"),
+        ("Agent, go to the nrth edge", "Agent, go to the north edge"),
+        ("Agent, go to the northeast corner", "Agent, go to the north east corner"),
+    ];
+    for (said, meant) in pairs {
+        let v = emb.embed(&[said, meant]).unwrap().concat();
+        let (a, b) = (back.apply(&v[..384]).unwrap(), back.apply(&v[384..]).unwrap());
+        assert!((a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4, "{said}: {a:?} {b:?}");
+    }
+    // ("go", of the test template, is the one word left unseen in both.)
+    for (said, meant) in pairs {
+        let unseen = emb.unseen_share(&[said, meant]).unwrap();
+        assert_eq!(unseen[0], unseen[1], "{said} counts as the words it is read as");
+    }
 }
