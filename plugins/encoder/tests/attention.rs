@@ -303,21 +303,55 @@ fn the_unseen_share_is_the_gate_mass_of_the_words_the_pool_never_saw() {
     assert!(e.contains("no learned pool"), "{e}");
 }
 
-#[test]
-fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with() {
+/// Layer 0 without positions: a token's state is the same wherever it stands.
+const LAYER0: &str = "layers = [0]\npositions = false\n";
+
+/// A silent gated pool (`unseen_weight = 0`) fitted on [`data`], opened as fitted (`plain`)
+/// and with the encoder keys `extra` (`reading`).
+struct Readers {
+    dir: std::path::PathBuf,
+    tmp: tempfile::TempDir,
+    base: murmur_policy_api::host::EncoderInstance,
+    plain: murmur_policy_api::host::EncoderInstance,
+    reading: murmur_policy_api::host::EncoderInstance,
+}
+
+fn silent_pool_read_with(extra: &str) -> Readers {
     let dir = model_dir();
     let tmp = tempfile::tempdir().unwrap();
-    let layer0 = "layers = [0]\npositions = false\n";
-    let mut base = encoder_on(&dir, layer0).unwrap();
+    let mut base = encoder_on(&dir, LAYER0).unwrap();
     let silent =
         fit_small(&mut base, tmp.path(), "gate = true\nunseen_weight = 0", "blocks = 0\n", "s")
             .unwrap();
+    let plain = opened(&dir, &silent, "").unwrap();
+    let reading = opened(&dir, &silent, extra).unwrap();
+    Readers { dir, tmp, base, plain, reading }
+}
+
+/// The encoder over [`LAYER0`] with the pool in `pool` and the keys `extra`.
+fn opened(
+    dir: &std::path::Path,
+    pool: &std::path::Path,
+    extra: &str,
+) -> Result<murmur_policy_api::host::EncoderInstance, String> {
+    encoder_on(dir, &format!("{LAYER0}{extra}attention_pool = {:?}", pool.to_str().unwrap()))
+}
+
+/// Row `i` of 384-wide vectors `v`.
+fn row(v: &[f32], i: usize) -> Vec<f32> {
+    v[i * 384..(i + 1) * 384].to_vec()
+}
+
+/// The largest element-wise difference.
+fn gap(a: &[f32], b: &[f32]) -> f32 {
+    a.iter().zip(b).fold(0f32, |m, (x, y)| m.max((x - y).abs()))
+}
+
+#[test]
+fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with() {
+    let Readers { dir, tmp, mut base, mut plain, reading: mut stemmed } =
+        silent_pool_read_with("stems = true\n");
     let scored = fit_small(&mut base, tmp.path(), "gate = true", "blocks = 0\n", "v").unwrap();
-    let open = |p: &std::path::Path, extra: &str| {
-        encoder_on(&dir, &format!("{layer0}{extra}attention_pool = {:?}", p.to_str().unwrap()))
-    };
-    let (mut plain, mut stemmed) =
-        (open(&silent, "").unwrap(), open(&silent, "stems = true\n").unwrap());
     // "northern" and "western" are single tokens of MiniLM's vocabulary, in no fitted sentence.
     let texts = [
         "Agent, go to the north edge",
@@ -329,8 +363,6 @@ fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with(
         "Agent, go to the northeast edge",
     ];
     let (p, s) = (plain.encode(&texts).unwrap(), stemmed.encode(&texts).unwrap());
-    let row = |v: &[f32], i: usize| v[i * 384..(i + 1) * 384].to_vec();
-    let gap = |a: &[f32], b: &[f32]| a.iter().zip(b).fold(0f32, |m, (x, y)| m.max((x - y).abs()));
     assert!(gap(&row(&s, 1), &row(&s, 0)) < 1e-5, "\"northern\" read as \"north\"");
     assert!(gap(&row(&s, 3), &row(&s, 2)) < 1e-5, "\"western\" as \"west\", \"zebra\" left out");
     assert!(gap(&row(&s, 5), &row(&s, 4)) < 1e-5, "\"northeast\" as \"north east\"");
@@ -347,25 +379,16 @@ fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with(
     assert!(d["stems"].as_u64().unwrap() > 10, "{d}");
     assert_ne!(key(&plain), key(&stemmed), "other words, other vectors: another key");
 
-    let e = open(&scored, "stems = true\n").unwrap_err();
+    let e = opened(&dir, &scored, "stems = true\n").unwrap_err();
     assert!(e.contains("keeps its vocabulary") && e.contains("unseen_weight"), "{e}");
-    let e = encoder_on(&dir, &format!("{layer0}stems = true")).unwrap_err();
+    let e = encoder_on(&dir, &format!("{LAYER0}stems = true")).unwrap_err();
     assert!(e.contains("attention_pool"), "{e}");
 }
 
 #[test]
 fn with_typos_a_split_word_one_edit_from_a_fitted_word_is_read_as_it() {
-    let dir = model_dir();
-    let tmp = tempfile::tempdir().unwrap();
-    let layer0 = "layers = [0]\npositions = false\n";
-    let mut base = encoder_on(&dir, layer0).unwrap();
-    let silent =
-        fit_small(&mut base, tmp.path(), "gate = true\nunseen_weight = 0", "blocks = 0\n", "s")
-            .unwrap();
-    let open = |extra: &str| {
-        encoder_on(&dir, &format!("{layer0}{extra}attention_pool = {:?}", silent.to_str().unwrap()))
-    };
-    let (mut plain, mut typed) = (open("").unwrap(), open("typos = true\n").unwrap());
+    let Readers { dir, mut plain, reading: mut typed, .. } =
+        silent_pool_read_with("typos = true\n");
     let texts = [
         "Agent, go to the north edge",
         "Agent, go to the nrth edge",
@@ -376,8 +399,6 @@ fn with_typos_a_split_word_one_edit_from_a_fitted_word_is_read_as_it() {
         "Agent, go to the mouth edge",
     ];
     let (p, t) = (plain.encode(&texts).unwrap(), typed.encode(&texts).unwrap());
-    let row = |v: &[f32], i: usize| v[i * 384..(i + 1) * 384].to_vec();
-    let gap = |a: &[f32], b: &[f32]| a.iter().zip(b).fold(0f32, |m, (x, y)| m.max((x - y).abs()));
     assert!(gap(&row(&t, 1), &row(&t, 0)) < 1e-5, "\"nrth\" read as \"north\"");
     assert!(gap(&row(&t, 3), &row(&t, 2)) < 1e-5, "\"sotuh\" read as \"south\"");
     assert!(gap(&row(&t, 5), &row(&t, 4)) < 1e-5, "\"mouth\" left out, not read as south");
@@ -388,6 +409,6 @@ fn with_typos_a_split_word_one_edit_from_a_fitted_word_is_read_as_it() {
     let d: serde_json::Value = serde_json::from_str(&typed.describe().unwrap()).unwrap();
     assert_eq!(d["typos"], 1, "the rule's version: {d}");
     assert_ne!(key(&plain), key(&typed));
-    let e = encoder_on(&dir, &format!("{layer0}typos = true")).unwrap_err();
+    let e = encoder_on(&dir, &format!("{LAYER0}typos = true")).unwrap_err();
     assert!(e.contains("typos") && e.contains("attention_pool"), "{e}");
 }
