@@ -152,9 +152,10 @@ pub struct AttentionSettings {
     /// its gate is scaled.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub unseen_weight: f64,
-    /// `true` (with `unseen_weight` below 1): a word in none of the fitted sentences whose
-    /// spelling begins with one that is (at least 3 letters and half the word) is read as
-    /// that word, so "northern" counts as "north" and "corners" as "corner" (default false).
+    /// `true` (with `unseen_weight` below 1): a word in none of the fitted sentences is read
+    /// through the fitted words by its spelling: a closed compound of two as both
+    /// ("northeast" as "north" "east"), else a word beginning with one (at least 3 letters
+    /// and half the word) as it, so "northern" counts as "north" (default false).
     /// It changes how sentences are read, not how the pool is fitted, so the same fitted
     /// pool serves both settings.
     #[serde(default, skip_serializing_if = "is_false")]

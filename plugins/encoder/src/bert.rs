@@ -123,12 +123,14 @@ impl BertSentenceEncoder {
                 ))
             })
         };
-        let stems = match cfg.stems {
-            Some(true) => Some(Stems::new(&tokenizer.get_vocab(true), vocabulary("stems")?)),
+        let (want_stems, want_typos) = (cfg.stems == Some(true), cfg.typos == Some(true));
+        let words = (want_stems || want_typos).then(|| tokenizer.get_vocab(true));
+        let stems = match &words {
+            Some(w) if want_stems => Some(Stems::new(w, vocabulary("stems")?)),
             _ => None,
         };
-        let typos = match cfg.typos {
-            Some(true) => Some(Typos::new(&tokenizer.get_vocab(true), vocabulary("typos")?)),
+        let typos = match &words {
+            Some(w) if want_typos => Some(Typos::new(w, vocabulary("typos")?)),
             _ => None,
         };
         // Only when on, like `positions`: other readings make other vectors.
@@ -190,6 +192,12 @@ impl BertSentenceEncoder {
         }
         if let Some(stems) = &self.stems {
             ids = ids.iter().map(|seq| stems.apply(seq)).collect();
+            // A compound adds a token: stay within the sequence length, keeping [SEP] last.
+            for seq in ids.iter_mut().filter(|s| s.len() > self.max_seq_length) {
+                let last = seq.pop();
+                seq.truncate(self.max_seq_length.saturating_sub(1));
+                seq.extend(last);
+            }
         }
         Ok(ids)
     }

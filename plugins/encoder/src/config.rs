@@ -37,10 +37,11 @@ pub struct EncoderConfig {
     /// A learned attention pooling (a directory `fit_pool` wrote) used instead of
     /// `pooling`, over the same layers. Its token features must match these settings.
     pub attention_pool: Option<String>,
-    /// `true`: a word the pool never saw whose spelling begins with a word it did see (at
-    /// least 3 letters and half the word) is read as that word ("northern" as "north";
-    /// `stems`). Needs an `attention_pool` that keeps its vocabulary (`unseen_weight`
-    /// below 1). Default false.
+    /// `true`: a word the pool never saw is read through the words it did see by its
+    /// spelling: a closed compound of two as both ("northeast" as "north" "east"), else a
+    /// word beginning with one (at least 3 letters and half the word) as it ("northern" as
+    /// "north"; `stems`). Needs an `attention_pool` that keeps its vocabulary
+    /// (`unseen_weight` below 1). Default false.
     pub stems: Option<bool>,
     /// `true`: a word the tokenizer splits into pieces (so not a word it knows) that is one
     /// edit (a letter replaced, inserted, deleted, or two neighbours swapped) from exactly

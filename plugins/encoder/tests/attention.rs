@@ -379,6 +379,14 @@ fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with(
     assert!(d["stems"].as_u64().unwrap() > 10, "{d}");
     assert_ne!(key(&plain), key(&stemmed), "other words, other vectors: another key");
 
+    // A compound adds a token; the sequence still ends at max_seq_length with [SEP]:
+    // [CLS] agent , go to the northeast [SEP] (8) reads as ... the north east [SEP], cut to
+    // ... the north [SEP].
+    let short = "max_seq_length = 8\nstems = true\n";
+    let mut cut = opened(&dir, &tmp.path().join("s"), short).unwrap();
+    let v = cut.encode(&["Agent, go to the northeast edge", "Agent, go to the north"]).unwrap();
+    assert!(gap(&row(&v, 0), &row(&v, 1)) < 1e-5, "cut to the sequence length");
+
     let e = opened(&dir, &scored, "stems = true\n").unwrap_err();
     assert!(e.contains("keeps its vocabulary") && e.contains("unseen_weight"), "{e}");
     let e = encoder_on(&dir, &format!("{LAYER0}stems = true")).unwrap_err();
