@@ -1,9 +1,11 @@
-//! Reading a word the pool never saw by its stem: "northern" as "north", "corners" as
-//! "corner", when the pool was fitted on sentences with the shorter word; and a closed
-//! compound by its parts: "northeast" as "north" "east", not as its first part. The tokenizer's
+//! Reading a word the pool never saw through the words it did see, by spelling: a closed
+//! compound as its parts ("northeast" as "north" "east", not as its first part), else a
+//! form as its stem ("northern" as "north", "corners" as "corner"). The tokenizer's
 //! vocabulary holds many whole words the catalogue lacks, each its own token, and a pool
 //! that leaves unseen tokens out (`unseen_weight = 0`) would drop them all. The rule knows
 //! nothing of directions: it is spelling against the fitted vocabulary, for any word.
+//! Lengths are counted in bytes, which are letters for the uncased, accent-stripped
+//! vocabulary of MiniLM.
 
 use std::collections::HashMap;
 
