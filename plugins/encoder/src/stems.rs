@@ -56,6 +56,21 @@ fn reading<'a>(word: &str, seen: &[&'a str]) -> Option<Vec<&'a str>> {
     }
 }
 
+/// The fitted whole words (letters only) among a tokenizer `vocabulary` (token -> id), with
+/// their ids, sorted by word: what both readings (stems, typos) read unseen words through.
+pub(crate) fn fitted_words<'a>(
+    vocabulary: &'a HashMap<String, u32>,
+    seen: &[u32],
+) -> Vec<(&'a str, u32)> {
+    let mut words: Vec<(&str, u32)> = vocabulary
+        .iter()
+        .filter(|(w, id)| seen.binary_search(id).is_ok() && is_word(w))
+        .map(|(w, &id)| (w.as_str(), id))
+        .collect();
+    words.sort_unstable();
+    words
+}
+
 fn is_word(s: &str) -> bool {
     !s.is_empty() && s.chars().all(char::is_alphabetic)
 }
@@ -71,14 +86,9 @@ impl Stems {
     /// The substitutions for a tokenizer `vocabulary` (token -> id) and the pool's fitted
     /// token ids `seen`.
     pub fn new(vocabulary: &HashMap<String, u32>, seen: &[u32]) -> Self {
-        let seen_words: Vec<(&str, u32)> = vocabulary
-            .iter()
-            .filter(|(_, id)| seen.binary_search(id).is_ok())
-            .map(|(w, &id)| (w.as_str(), id))
-            .collect();
+        let seen_words = fitted_words(vocabulary, seen);
         let ids: HashMap<&str, u32> = seen_words.iter().copied().collect();
-        let mut words: Vec<&str> = seen_words.iter().map(|(s, _)| *s).collect();
-        words.sort_unstable();
+        let words: Vec<&str> = seen_words.iter().map(|(s, _)| *s).collect();
         let to_stem = vocabulary
             .iter()
             .filter(|(_, id)| seen.binary_search(id).is_err())

@@ -59,12 +59,10 @@ impl Typos {
     /// For a tokenizer `vocabulary` (token -> id) and the pool's fitted token ids `seen`.
     pub fn new(vocabulary: &HashMap<String, u32>, seen: &[u32]) -> Self {
         let pieces = vocabulary.iter().map(|(w, &id)| (id, w.clone())).collect();
-        let mut seen: Vec<(String, u32)> = vocabulary
-            .iter()
-            .filter(|(w, id)| seen.binary_search(id).is_ok() && w.chars().all(char::is_alphabetic))
-            .map(|(w, &id)| (w.clone(), id))
+        let seen = crate::stems::fitted_words(vocabulary, seen)
+            .into_iter()
+            .map(|(w, id)| (w.to_string(), id))
             .collect();
-        seen.sort();
         Self { pieces, seen }
     }
 
@@ -98,7 +96,9 @@ impl Typos {
             .map(|id| self.pieces.get(id).map_or("", |p| p.trim_start_matches("##")))
             .collect();
         let target = meant(&text, self.seen.iter().map(|(w, _)| w.as_str()))?;
-        self.seen.iter().find(|(w, _)| w == target).map(|&(_, id)| id)
+        // `seen` is sorted by word (`fitted_words`).
+        let i = self.seen.binary_search_by(|(w, _)| w.as_str().cmp(target)).ok()?;
+        Some(self.seen[i].1)
     }
 }
 
