@@ -166,6 +166,13 @@ pub struct AttentionSettings {
     /// changes how sentences are read, not the pool's fit.
     #[serde(default, skip_serializing_if = "is_false")]
     pub typos: bool,
+    /// `true` (with `unseen_weight` below 1): a single letter no fitted sentence has is read
+    /// as the word the fitted sentences abbreviate with it, learned from same-goal pairs
+    /// such as "NE corner" and "north east corner" (`initials`), so "N wall" counts as
+    /// "north wall" (default false). Like `stems`, it changes how sentences are read, not
+    /// the pool's fit: the table is written beside the pool.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub initials: bool,
     /// Blocks of the decoder trained jointly with the pool (default: the probe's 3;
     /// 0 = a linear readout).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -279,7 +286,8 @@ impl AttentionSettings {
                     .into(),
             ));
         }
-        for (key, on) in [("stems", self.stems), ("typos", self.typos)] {
+        for (key, on) in [("stems", self.stems), ("typos", self.typos), ("initials", self.initials)]
+        {
             if on && self.unseen_weight >= 1.0 {
                 return Err(RepresentationError::Config(format!(
                     "encoder.attention.{key} = true reads unseen words through the pool's \
@@ -316,6 +324,8 @@ struct PluginSettings<'a> {
     stems: Option<bool>,
     #[serde(skip_serializing_if = "Option::is_none")]
     typos: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    initials: Option<bool>,
 }
 
 impl EncoderSettings {
@@ -330,6 +340,7 @@ impl EncoderSettings {
             // Both read through the fitted pool's vocabulary, so only once there is one.
             stems: self.reads(pool, |a| a.stems),
             typos: self.reads(pool, |a| a.typos),
+            initials: self.reads(pool, |a| a.initials),
         };
         toml::to_string(&s).unwrap_or_default()
     }
@@ -603,6 +614,7 @@ mod tests {
             "[encoder.attention]\nstems = true",
             "[encoder.attention]\nunseen_weight = 1\nstems = true",
             "[encoder.attention]\ntypos = true",
+            "[encoder.attention]\ninitials = true",
             "[encoder.attention]\nplain_layers = [0]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [3]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",
@@ -653,13 +665,13 @@ mod tests {
     }
 
     #[test]
-    fn stems_and_typos_go_to_the_encoder_with_the_fitted_pool_and_not_into_the_pools_fit() {
+    fn readings_go_to_the_encoder_with_the_fitted_pool_and_not_into_the_pools_fit() {
         let c = RepresentationConfig::parse(
-            "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\nstems = true\ntypos = true\n",
+            "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\nstems = true\ntypos = true\ninitials = true\n",
         )
         .unwrap();
         let a = c.encoder.attention.as_ref().unwrap();
-        assert!(a.stems && a.typos);
+        assert!(a.stems && a.typos && a.initials);
         // The same pool is fitted with or without stems: its fit (and cache key) omit them.
         let without = RepresentationConfig::parse(
             "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\n",
@@ -670,10 +682,12 @@ mod tests {
             without.encoder.attention.as_ref().unwrap().to_plugin_toml()
         );
         // Before the pool is fitted there is no vocabulary to read stems by.
-        assert!(!c.encoder.to_plugin_toml(None).contains("stems"));
+        let plain = c.encoder.to_plugin_toml(None);
+        assert!(!plain.contains("stems") && !plain.contains("initials"), "{plain}");
         let pooled = c.encoder.to_plugin_toml(Some(Path::new("/x/pool")));
-        assert!(pooled.contains("stems = true\ntypos = true"), "{pooled}");
-        assert!(!without.encoder.to_plugin_toml(Some(Path::new("/x/pool"))).contains("stems"));
+        assert!(pooled.contains("stems = true\ntypos = true\ninitials = true"), "{pooled}");
+        let bare = without.encoder.to_plugin_toml(Some(Path::new("/x/pool")));
+        assert!(!bare.contains("stems") && !bare.contains("initials"), "{bare}");
         assert_ne!(c.key("e", "c"), without.key("e", "c"), "another stage: another key");
     }
 

@@ -11,6 +11,7 @@ mod config;
 mod error;
 mod fitted;
 mod flags;
+mod initials;
 mod pool;
 mod post;
 mod stage;

@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 
 use super::config::{AttentionSettings, EncoderSettings};
 use super::fitted::{file_err, CachedFit};
+use super::initials;
 use super::RepresentationError;
-use crate::embedding::TaskEmbedder;
+use crate::embedding::{EmbedError, TaskEmbedder};
 use crate::tasks::Task;
 
 /// Sub-directory of a stage directory holding its pool.
@@ -35,8 +36,15 @@ pub fn pooled_embedder(
     tasks: &[Task],
 ) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
     let config = attention.to_plugin_toml();
-    pool_fit(&config, embedder)
-        .open(embedder, tasks, |e, dir| e.reopen(&settings.to_plugin_toml(Some(dir))))
+    pool_fit(&config, embedder).open(embedder, tasks, |e, dir| {
+        if attention.initials {
+            // Learned from the same sentences as the pool, so it is kept in the pool's
+            // directory (whose cache key already names them) and travels with it.
+            initials::write_beside_pool(dir, tasks)
+                .map_err(|err| EmbedError::Encode(err.to_string()))?;
+        }
+        e.reopen(&settings.to_plugin_toml(Some(dir)))
+    })
 }
 
 fn pool_fit<'a>(config: &'a str, embedder: &TaskEmbedder) -> CachedFit<'a> {
@@ -49,13 +57,23 @@ fn pool_fit<'a>(config: &'a str, embedder: &TaskEmbedder) -> CachedFit<'a> {
     }
 }
 
-/// Copy the pool in `from` into `to` (created), each file atomically.
+/// Copy the pool in `from` into `to` (created), each file atomically, with its table of
+/// initials when it has one.
 pub fn copy_pool(from: &Path, to: &Path) -> Result<(), RepresentationError> {
     if from == to {
         return Ok(());
     }
     std::fs::create_dir_all(to).map_err(|e| file_err(to, format!("cannot create: {e}")))?;
-    for f in POOL_FILES {
+    let table = from.join(initials::FILE).is_file().then_some(initials::FILE);
+    if table.is_none() {
+        // A stage saved over another must not keep the other's table.
+        let stale = to.join(initials::FILE);
+        if stale.is_file() {
+            std::fs::remove_file(&stale)
+                .map_err(|e| file_err(&stale, format!("cannot remove: {e}")))?;
+        }
+    }
+    for f in POOL_FILES.into_iter().chain(table) {
         let bytes = std::fs::read(from.join(f))
             .map_err(|e| file_err(&from.join(f), format!("cannot read: {e}")))?;
         crate::files::replace(&to.join(f), &bytes)

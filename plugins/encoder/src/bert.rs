@@ -14,6 +14,7 @@ use crate::attention::{self, AttentionPool, PoolConfig, PoolFeatures, TokenState
 use crate::config::{EncoderConfig, LayerMix};
 use crate::error::EncoderError;
 use crate::files::{self, ModelFiles};
+use crate::initials::Initials;
 use crate::layered::LayeredBert;
 use crate::model_id::{hex, model_id};
 use crate::pooling::{l2_normalize, Pooling};
@@ -62,6 +63,8 @@ pub struct BertSentenceEncoder {
     stems: Option<Stems>,
     /// With `typos = true`: split words one edit from a fitted word read as it.
     typos: Option<Typos>,
+    /// With `initials = true`: single letters read as the words the catalogue abbreviates.
+    initials: Option<Initials>,
     /// What a pool fitted on this encoder is trained on.
     features: PoolFeatures,
     /// The model directory's files (fine-tuning copies them).
@@ -124,7 +127,8 @@ impl BertSentenceEncoder {
             })
         };
         let (want_stems, want_typos) = (cfg.stems == Some(true), cfg.typos == Some(true));
-        let words = (want_stems || want_typos).then(|| tokenizer.get_vocab(true));
+        let want_initials = cfg.initials == Some(true);
+        let words = (want_stems || want_typos || want_initials).then(|| tokenizer.get_vocab(true));
         let stems = match &words {
             Some(w) if want_stems => Some(Stems::new(w, vocabulary("stems")?)),
             _ => None,
@@ -133,12 +137,21 @@ impl BertSentenceEncoder {
             Some(w) if want_typos => Some(Typos::new(w, vocabulary("typos")?)),
             _ => None,
         };
+        let initials = match (&words, &cfg.attention_pool) {
+            (Some(w), Some(dir)) if want_initials => {
+                Some(Initials::load(Path::new(dir), w, vocabulary("initials")?)?)
+            }
+            _ => None,
+        };
         // Only when on, like `positions`: other readings make other vectors.
         if let Some(s) = &stems {
             representation["stems"] = serde_json::json!(s.digest());
         }
         if typos.is_some() {
             representation["typos"] = serde_json::json!(crate::typos::RULE);
+        }
+        if let Some(i) = &initials {
+            representation["initials"] = serde_json::json!(i.digest());
         }
         let key = hex(&<sha2::Sha256 as sha2::Digest>::digest(format!("{id}:{representation}")));
         let describe = serde_json::json!({
@@ -156,6 +169,7 @@ impl BertSentenceEncoder {
             "attention_pool": representation.get("attention_pool"),
             "stems": stems.as_ref().map(Stems::len),
             "typos": representation.get("typos"),
+            "initials": initials.as_ref().map(Initials::len),
         })
         .to_string();
         Ok(Self {
@@ -174,6 +188,7 @@ impl BertSentenceEncoder {
             attention,
             stems,
             typos,
+            initials,
             features,
             files,
         })
@@ -189,6 +204,9 @@ impl BertSentenceEncoder {
         // Slips first: they read whole split words, stems then read single tokens.
         if let Some(typos) = &self.typos {
             ids = ids.iter().map(|seq| typos.apply(seq)).collect();
+        }
+        if let Some(initials) = &self.initials {
+            ids = ids.iter().map(|seq| initials.apply(seq)).collect();
         }
         if let Some(stems) = &self.stems {
             ids = ids.iter().map(|seq| stems.apply(seq)).collect();

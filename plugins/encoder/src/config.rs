@@ -48,6 +48,12 @@ pub struct EncoderConfig {
     /// one fitted word of at least 4 letters is read as that word ("rigth" as "right";
     /// `typos`). Needs an `attention_pool` that keeps its vocabulary. Default false.
     pub typos: Option<bool>,
+    /// `true`: a single letter the pool never saw, with a word in the table the host keeps
+    /// beside the pool (`initials.json`, learned from the catalogue's own abbreviations:
+    /// "NE corner" beside "north east corner"), is read as that word ("N wall" as "north
+    /// wall"), unless it follows an apostrophe (`initials`). Needs an `attention_pool` that
+    /// keeps its vocabulary and has the table. Default false.
+    pub initials: Option<bool>,
 }
 
 /// How pooled vectors of several layers are combined.
@@ -88,7 +94,7 @@ impl EncoderConfig {
                     .into(),
             ));
         }
-        for (key, on) in [("stems", cfg.stems), ("typos", cfg.typos)] {
+        for (key, on) in [("stems", cfg.stems), ("typos", cfg.typos), ("initials", cfg.initials)] {
             if on == Some(true) && cfg.attention_pool.is_none() {
                 return Err(EncoderError::Config(format!(
                     "{key} = true reads unseen words by the pool's vocabulary: set \

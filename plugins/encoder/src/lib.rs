@@ -9,6 +9,7 @@ pub mod config;
 pub mod error;
 pub mod files;
 pub mod gelu;
+pub mod initials;
 pub mod joint;
 pub mod layered;
 pub mod model_id;

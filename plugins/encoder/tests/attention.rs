@@ -420,3 +420,53 @@ fn with_typos_a_split_word_one_edit_from_a_fitted_word_is_read_as_it() {
     let e = encoder_on(&dir, &format!("{LAYER0}typos = true")).unwrap_err();
     assert!(e.contains("typos") && e.contains("attention_pool"), "{e}");
 }
+
+#[test]
+fn with_initials_a_lone_letter_is_read_as_the_word_the_table_beside_the_pool_gives() {
+    let Readers { dir, tmp, mut plain, .. } = silent_pool_read_with("");
+    let pool = tmp.path().join("s");
+    let e = opened(&dir, &pool, "initials = true\n").unwrap_err();
+    assert!(e.contains("initials.json") && e.contains("fit the stage again"), "{e}");
+    // What the host learns from "NE corner" beside "north east corner"; "x" is no token's
+    // word here (the pool never saw "corner"), so a table of another pool is refused.
+    let table = |letters: &str| {
+        std::fs::write(
+            pool.join("initials.json"),
+            format!(r#"{{"rule": 1, "letters": {letters}}}"#),
+        )
+        .unwrap()
+    };
+    table(r#"{"x": "corner"}"#);
+    let e = opened(&dir, &pool, "initials = true\n").unwrap_err();
+    assert!(e.contains("another pool"), "{e}");
+    table(r#"{"n": "north", "s": "south"}"#);
+    let mut read = opened(&dir, &pool, "initials = true\n").unwrap();
+    let texts = [
+        "Agent, go to the north edge",
+        "Agent, go to the N edge",
+        "Agent, go to the n. edge",
+        "Agent, go to the edge",
+        // After an apostrophe a letter belongs to the word before it: left out.
+        "Agent, go to the robot's edge",
+        "Agent, go to the robot edge",
+        // "e" has no word in this table.
+        "Agent, go to the E edge",
+    ];
+    let (p, r) = (plain.encode(&texts).unwrap(), read.encode(&texts).unwrap());
+    assert!(gap(&row(&r, 1), &row(&r, 0)) < 1e-5, "\"N\" read as \"north\"");
+    assert!(gap(&row(&r, 2), &row(&r, 0)) < 1e-5, "\"n.\" read as \"north\"");
+    assert!(gap(&row(&r, 4), &row(&r, 5)) < 1e-5, "the \"s\" of \"robot's\" is not south");
+    assert!(gap(&row(&r, 6), &row(&r, 3)) < 1e-5, "\"E\" left out");
+    assert!(gap(&row(&p, 1), &row(&p, 0)) > 1e-3, "without initials the letter is left out");
+    let shares = read.unseen_share(&texts).unwrap();
+    assert_eq!(&shares[..2], &[0.0; 2], "a letter read as a fitted word is not unseen");
+    assert!(shares[6] > 0.0, "{shares:?}");
+    let d: serde_json::Value = serde_json::from_str(&read.describe().unwrap()).unwrap();
+    assert_eq!(d["initials"], 2, "{d}");
+    let before = key(&read);
+    assert_ne!(key(&plain), before);
+    table(r#"{"n": "north"}"#);
+    assert_ne!(key(&opened(&dir, &pool, "initials = true\n").unwrap()), before, "another table");
+    let e = encoder_on(&dir, &format!("{LAYER0}initials = true")).unwrap_err();
+    assert!(e.contains("initials") && e.contains("attention_pool"), "{e}");
+}
