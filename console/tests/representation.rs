@@ -162,7 +162,7 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     let cfg = RepresentationConfig::parse(
         "output = \"goal\"\n[encoder]\nlayers = [0]\n\
          [encoder.attention]\nepochs = 5\nhidden = 16\ngate = true\nblocks = 0\nunseen_weight = 0\n\
-         stems = true\ntypos = true\n\
+         stems = true\ntypos = true\ninitials = true\n\
          [decoder]\nlr = 3e-3\nepochs = 40\nseeds = 2\nblocks = 0\nbounded = true\n",
     )
     .unwrap();
@@ -197,13 +197,15 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     let shares = shares.unwrap();
     assert!(shares[0] == 0.0 && shares[1] > 0.0, "{shares:?}");
     // Words the catalogue has in another spelling are read through the fitted words: a form
-    // ("northern"), a slip ("nrth") and a closed compound ("northeast": "north east corner"
-    // is a test phrase, so no fitted sentence spells it closed). Each decodes exactly as the
+    // ("northern"), a slip ("nrth"), a closed compound ("northeast": "north east corner"
+    // is a test phrase, so no fitted sentence spells it closed) and a letter the catalogue
+    // abbreviates with ("NE corner" beside "north east corner"). Each decodes exactly as the
     // catalogue's own words do.
     let pairs = [
         ("Agent, go to the northern edge", "Agent, go to the north edge"),
         ("Agent, go to the nrth edge", "Agent, go to the north edge"),
         ("Agent, go to the northeast corner", "Agent, go to the north east corner"),
+        ("Agent, go to the W edge", "Agent, go to the west edge"),
     ];
     for (said, meant) in pairs {
         let v = emb.embed(&[said, meant]).unwrap().concat();
@@ -215,4 +217,15 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
         let unseen = emb.unseen_share(&[said, meant]).unwrap();
         assert_eq!(unseen[0], unseen[1], "{said} counts as the words it is read as");
     }
+    // The table of initials travels with the saved stage: reopened from it alone, with no
+    // cache, "W" still reads as "west".
+    let registry = Registry::scan(&[]);
+    let mut opts = cfg.embedder_options(None, back.pool());
+    opts.no_cache = true;
+    let mut saved = TaskEmbedder::open_with(&registry, &opts).unwrap();
+    assert_eq!(saved.info().cache_key, rep.embedding_key());
+    let v = saved.embed(&[pairs[3].0]).unwrap().concat();
+    let (a, b) =
+        (back.apply(&v).unwrap(), back.apply(&emb.embed(&[pairs[3].1]).unwrap().concat()).unwrap());
+    assert!((a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4, "{a:?} {b:?}");
 }
