@@ -51,18 +51,14 @@ impl Initials {
         })?;
         let table: Table = serde_json::from_str(&text)
             .map_err(|e| bad(format!("not a table of initials ({e}): fit the stage again")))?;
-        Self::new(&table.letters, vocabulary, seen)
-            .map(|mut s| {
-                s.digest = digest(table.rule, &table.letters);
-                s
-            })
-            .map_err(bad)
+        Self::new(table.rule, &table.letters, vocabulary, seen).map_err(bad)
     }
 
-    /// From `letters` (letter -> word). A word that is one token must be a fitted one (else
+    /// From `letters` (letter -> word), learned by the host's rule version `rule`. A word that is one token must be a fitted one (else
     /// the table is another pool's); a word the tokenizer splits is not read this way, and a
     /// letter the pool saw itself stays what it is.
     pub fn new(
+        rule: u32,
         letters: &BTreeMap<String, String>,
         vocabulary: &HashMap<String, u32>,
         seen: &[u32],
@@ -84,7 +80,7 @@ impl Initials {
             }
         }
         let apostrophes = APOSTROPHES.iter().filter_map(|a| vocabulary.get(*a).copied()).collect();
-        Ok(Self { to_word, apostrophes, digest: digest(0, letters) })
+        Ok(Self { to_word, apostrophes, digest: digest(rule, letters) })
     }
 
     /// How many letters are read.
@@ -140,7 +136,8 @@ mod tests {
     fn a_letter_is_read_as_its_word_but_not_after_an_apostrophe() {
         let v = vocab();
         // Fitted: north, east, a, ne.
-        let i = Initials::new(&table(&[("n", "north"), ("e", "east")]), &v, &[0, 1, 8, 9]).unwrap();
+        let i =
+            Initials::new(1, &table(&[("n", "north"), ("e", "east")]), &v, &[0, 1, 8, 9]).unwrap();
         assert_eq!(i.len(), 2);
         // "n wall", "robot ' n", "ne" (a fitted word), "s" (no word).
         assert_eq!(i.apply(&[3, 2]), vec![0, 2]);
@@ -152,16 +149,17 @@ mod tests {
     #[test]
     fn a_table_that_is_not_the_pools_is_refused_and_fitted_letters_stay() {
         let v = vocab();
-        let err = Initials::new(&table(&[("n", "wall")]), &v, &[0, 1]).unwrap_err();
+        let err = Initials::new(1, &table(&[("n", "wall")]), &v, &[0, 1]).unwrap_err();
         assert!(err.contains("\"wall\"") && err.contains("another pool"), "{err}");
-        let err = Initials::new(&table(&[("ne", "north")]), &v, &[0, 1]).unwrap_err();
+        let err = Initials::new(1, &table(&[("ne", "north")]), &v, &[0, 1]).unwrap_err();
         assert!(err.contains("not a single letter"), "{err}");
         // "a" is a fitted word itself: it is left as it is.
-        let i = Initials::new(&table(&[("a", "east")]), &v, &[0, 1, 8]).unwrap();
+        let i = Initials::new(1, &table(&[("a", "east")]), &v, &[0, 1, 8]).unwrap();
         assert!(i.is_empty());
         assert_eq!(i.apply(&[8]), vec![8]);
         // A word the tokenizer splits ("pathfind") cannot stand in as one token.
-        let i = Initials::new(&table(&[("p", "pathfind"), ("n", "north")]), &v, &[0, 1]).unwrap();
+        let i =
+            Initials::new(1, &table(&[("p", "pathfind"), ("n", "north")]), &v, &[0, 1]).unwrap();
         assert_eq!(i.len(), 1);
     }
 
