@@ -3,6 +3,7 @@
 //! tokenization, pooling and normalisation, so vectors match that
 //! library's `encode(..., normalize_embeddings=True)`.
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use candle_core::{DType, Device, Tensor};
@@ -65,6 +66,10 @@ pub struct BertSentenceEncoder {
     typos: Option<Typos>,
     /// With `initials = true`: single letters read as the words the catalogue abbreviates.
     initials: Option<Initials>,
+    /// The unseen shares of the last `encode` call's sentences, where its pass made them:
+    /// a console asks for a new sentence's share right after encoding it, and the same
+    /// scores give both.
+    last_shares: std::sync::Mutex<HashMap<String, f32>>,
     /// What a pool fitted on this encoder is trained on.
     features: PoolFeatures,
     /// The model directory's files (fine-tuning copies them).
@@ -189,6 +194,7 @@ impl BertSentenceEncoder {
             stems,
             typos,
             initials,
+            last_shares: std::sync::Mutex::default(),
             features,
             files,
         })
@@ -246,20 +252,32 @@ impl BertSentenceEncoder {
         &self.model.layers
     }
 
-    /// One forward pass over sequences padded to the longest: `[n, dim]` sentence vectors.
-    fn forward(&self, ids: &[&Vec<u32>]) -> Result<Tensor, EncoderError> {
+    /// One forward pass over sequences padded to the longest: `[n, dim]` sentence vectors,
+    /// and on the few-sentence path through a pool that keeps its vocabulary each one's
+    /// unseen share, from the same scores.
+    fn forward(&self, ids: &[&Vec<u32>]) -> Result<(Tensor, Option<Vec<f32>>), EncoderError> {
         let len = ids.iter().map(|v| v.len()).max().unwrap_or(0).max(1);
         let (input, mask) = self.padded(ids, len)?;
         let states = self.layer_states(&input, &mask)?;
         // The layers attend over every token; only the pooling weighs unseen ones apart.
-        let Some(pool) = &self.attention else { return self.sentence(&states, &mask, None, None) };
-        let mask = pool.keep_seen(ids, &mask)?;
+        let Some(pool) = &self.attention else {
+            return Ok((self.sentence(&states, &mask, None, None)?, None));
+        };
+        let kept = pool.keep_seen(ids, &mask)?;
         let scale = pool.unseen_scale(ids, len);
-        if ids.len() <= PLAIN_POOL_ROWS {
-            self.sentence_plain(&states, &mask, pool, scale.as_deref())
-        } else {
-            self.sentence(&states, &mask, Some(pool), scale.as_deref())
+        if ids.len() > PLAIN_POOL_ROWS {
+            return Ok((self.sentence(&states, &kept, Some(pool), scale.as_deref())?, None));
         }
+        let scores = plain_scores(pool, &states)?;
+        let shares = pool.vocabulary().map(|seen| shares_of(pool, &scores, &mask, ids, seen));
+        let v = self.sentence_plain(&states, &kept, pool, &scores, scale.as_deref())?;
+        Ok((v, shares.transpose()?))
+    }
+
+    /// The shares the last `encode` made for every one of `texts`, if it made them all.
+    fn remembered_shares(&self, texts: &[&str]) -> Option<Vec<f32>> {
+        let last = self.last_shares.lock().ok()?;
+        texts.iter().map(|t| last.get(*t).copied()).collect()
     }
 
     /// [`Encoder::unseen_share`] of `texts` into `out`, from the pool's weights with every
@@ -276,6 +294,10 @@ impl BertSentenceEncoder {
         if out.len() != texts.len() {
             return Err(no(&format!("{} outputs for {} texts", out.len(), texts.len())));
         }
+        if let Some(shares) = self.remembered_shares(texts) {
+            out.copy_from_slice(&shares);
+            return Ok(());
+        }
         let ids = self.tokenize(texts)?;
         for (chunk, o) in ids.chunks(self.batch_size).zip(out.chunks_mut(self.batch_size)) {
             let batch: Vec<&Vec<u32>> = chunk.iter().collect();
@@ -283,12 +305,7 @@ impl BertSentenceEncoder {
             let (input, mask) = self.padded(&batch, len)?;
             let shares = self.one_thread.run(|| -> Result<Vec<f32>, EncoderError> {
                 let states = self.layer_states(&input, &mask)?;
-                let scores: Vec<f32> =
-                    pool.scores(&Tensor::cat(&states, 2)?)?.flatten_all()?.to_vec1()?;
-                let keep: Vec<u32> = mask.flatten_all()?.to_vec1()?;
-                let weights = pool.plain_weights(&scores, &keep, len);
-                let seen = attention::plain::seen_mask(&batch, len, seen);
-                Ok(attention::plain::unseen_shares(&weights, &seen, len))
+                shares_of(pool, &plain_scores(pool, &states)?, &mask, &batch, seen)
             })?;
             o.copy_from_slice(&shares);
         }
@@ -309,13 +326,13 @@ impl BertSentenceEncoder {
         states: &[Tensor],
         mask: &Tensor,
         pool: &AttentionPool,
+        scores: &[f32],
         scale: Option<&[f32]>,
     ) -> Result<Tensor, EncoderError> {
         use attention::plain;
         let (b, s) = mask.dims2()?;
-        let scores: Vec<f32> = pool.scores(&Tensor::cat(states, 2)?)?.flatten_all()?.to_vec1()?;
         let keep: Vec<u32> = mask.flatten_all()?.to_vec1()?;
-        let mut weights = pool.plain_weights(&scores, &keep, s);
+        let mut weights = pool.plain_weights(scores, &keep, s);
         for (w, f) in weights.iter_mut().zip(scale.unwrap_or_default()) {
             *w *= f;
         }
@@ -591,6 +608,27 @@ impl Encoder for BertSentenceEncoder {
     }
 }
 
+/// The pool's token scores `[b * len]` over the pooled layers' states.
+fn plain_scores(pool: &AttentionPool, states: &[Tensor]) -> Result<Vec<f32>, EncoderError> {
+    Ok(pool.scores(&Tensor::cat(states, 2)?)?.flatten_all()?.to_vec1()?)
+}
+
+/// Each sentence's unseen share: the pool's weights from `scores` with every token of `mask`
+/// counted fully, and the part of them on tokens outside `seen`.
+fn shares_of(
+    pool: &AttentionPool,
+    scores: &[f32],
+    mask: &Tensor,
+    ids: &[&Vec<u32>],
+    seen: &[u32],
+) -> Result<Vec<f32>, EncoderError> {
+    let len = mask.dims2()?.1;
+    let keep: Vec<u32> = mask.flatten_all()?.to_vec1()?;
+    let weights = pool.plain_weights(scores, &keep, len);
+    let seen = attention::plain::seen_mask(ids, len, seen);
+    Ok(attention::plain::unseen_shares(&weights, &seen, len))
+}
+
 impl BertSentenceEncoder {
     /// Encode into `out` (`texts.len() * dim`). Sentences are sorted by length and run in
     /// batches, so padding stays small; results go back in input order.
@@ -606,11 +644,15 @@ impl BertSentenceEncoder {
         let ids = self.tokenize(texts)?;
         let mut order: Vec<usize> = (0..texts.len()).collect();
         order.sort_by_key(|&i| ids[i].len());
+        let mut shares = HashMap::new();
         for chunk in order.chunks(self.batch_size) {
             let batch: Vec<&Vec<u32>> = chunk.iter().map(|&i| &ids[i]).collect();
             let tokens = batch.len() * batch.iter().map(|v| v.len()).max().unwrap_or(0);
-            let run = || self.forward(&batch).and_then(|t| Ok(t.to_vec2::<f32>()?));
-            let rows = if self.always_one_thread || tokens <= SINGLE_THREAD_TOKENS {
+            let run = || {
+                let (t, shares) = self.forward(&batch)?;
+                Ok::<_, EncoderError>((t.to_vec2::<f32>()?, shares))
+            };
+            let (rows, made) = if self.always_one_thread || tokens <= SINGLE_THREAD_TOKENS {
                 self.one_thread.run(run)
             } else {
                 run()
@@ -618,6 +660,12 @@ impl BertSentenceEncoder {
             for (&i, row) in chunk.iter().zip(rows) {
                 out[i * self.dim..(i + 1) * self.dim].copy_from_slice(&row);
             }
+            for (&i, share) in chunk.iter().zip(made.unwrap_or_default()) {
+                shares.insert(texts[i].to_string(), share);
+            }
+        }
+        if let Ok(mut last) = self.last_shares.lock() {
+            *last = shares;
         }
         Ok(())
     }

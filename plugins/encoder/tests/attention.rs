@@ -297,6 +297,18 @@ fn the_unseen_share_is_the_gate_mass_of_the_words_the_pool_never_saw() {
     let many: Vec<&str> = texts.iter().cycle().take(40).copied().collect();
     let all = s.unseen_share(&many).unwrap();
     assert!(all.iter().zip(shares.iter().cycle()).all(|(a, b)| (a - b).abs() < 1e-6));
+    // After encoding, the pass's own shares are handed back (in any order, for any of its
+    // sentences), and they are the ones computed afresh; for sentences it did not encode
+    // they are computed.
+    let mut fresh = open(&silent);
+    fresh.encode(&texts).unwrap();
+    let back = [texts[2], texts[0]];
+    assert_eq!(fresh.unseen_share(&back).unwrap(), [shares[2], shares[0]]);
+    fresh.encode(&texts[..1]).unwrap();
+    assert_eq!(fresh.unseen_share(&texts).unwrap(), shares, "not all encoded last: computed");
+    fresh.encode(&many).unwrap();
+    let again = fresh.unseen_share(&many).unwrap();
+    assert!(again.iter().zip(&all).all(|(a, b)| (a - b).abs() < 1e-6), "{again:?}");
     let e = open(&scored).unseen_share(&texts).unwrap_err().to_string();
     assert!(e.contains("keeps no vocabulary") && e.contains("unseen_weight"), "{e}");
     let e = base.unseen_share(&texts).unwrap_err().to_string();
