@@ -212,18 +212,14 @@ fn embed_tasks(embedder: &mut TaskEmbedder, tasks: &[Task]) -> Result<Vec<f32>, 
     Ok(embedder.embed_checked(&texts)?.concat())
 }
 
-/// Each task's unseen share when `rep`'s pool reports one (see
-/// [`RepresentationConfig::reports_unseen`]).
+/// Each task's unseen share when `rep`'s pool reports one.
 fn unseen_shares(
     embedder: &mut TaskEmbedder,
     rep: &RepresentationConfig,
     tasks: &[Task],
 ) -> Result<Option<Vec<f64>>, ProbeError> {
-    if !rep.reports_unseen() {
-        return Ok(None);
-    }
     let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
-    Ok(Some(embedder.unseen_share(&texts)?))
+    Ok(rep.unseen_shares(embedder, &texts)?)
 }
 
 fn rep_err(e: RepresentationError) -> ProbeError {

@@ -10,7 +10,7 @@ use sha2::{Digest, Sha256};
 use super::augment::Augment;
 use super::post::PostConfig;
 use super::RepresentationError;
-use crate::embedding::EmbedderOptions;
+use crate::embedding::{EmbedError, EmbedderOptions, TaskEmbedder};
 use crate::probe::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 
 /// The encoder plugin settings that change the vectors (passed to the `bert` plugin).
@@ -512,6 +512,19 @@ impl RepresentationConfig {
     /// the encoder reports each sentence's unseen share and flags can use it.
     pub fn reports_unseen(&self) -> bool {
         self.encoder.attention.as_ref().is_some_and(|a| a.unseen_weight < 1.0)
+    }
+
+    /// Each text's unseen share through `embedder` (opened with this stage's pool) when the
+    /// pool [reports one](Self::reports_unseen); `None` otherwise.
+    pub fn unseen_shares(
+        &self,
+        embedder: &mut TaskEmbedder,
+        texts: &[&str],
+    ) -> Result<Option<Vec<f64>>, EmbedError> {
+        if !self.reports_unseen() {
+            return Ok(None);
+        }
+        embedder.unseen_share(texts).map(Some)
     }
 
     /// Parse TOML (empty = defaults) and check ranges.

@@ -95,3 +95,27 @@ pub fn saved_pool(stage_dir: &Path) -> Result<PathBuf, RepresentationError> {
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pool_is_copied_with_its_table_of_initials_and_a_stale_table_is_removed() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (from, to) = (tmp.path().join("from"), tmp.path().join("to"));
+        std::fs::create_dir_all(&from).unwrap();
+        for f in POOL_FILES {
+            std::fs::write(from.join(f), f).unwrap();
+        }
+        // Saved over a stage whose pool had a table: the old table must not stay.
+        std::fs::create_dir_all(&to).unwrap();
+        std::fs::write(to.join(initials::FILE), "old").unwrap();
+        copy_pool(&from, &to).unwrap();
+        assert!(!to.join(initials::FILE).exists(), "a stale table stays beside the pool");
+        assert_eq!(std::fs::read_to_string(to.join(POOL_FILES[1])).unwrap(), POOL_FILES[1]);
+        std::fs::write(from.join(initials::FILE), "table").unwrap();
+        copy_pool(&from, &to).unwrap();
+        assert_eq!(std::fs::read_to_string(to.join(initials::FILE)).unwrap(), "table");
+    }
+}

@@ -132,10 +132,8 @@ impl TaskEncoder {
     /// Each sentence's unseen share when the stage's pool keeps its vocabulary
     /// ([`crate::representation::RepresentationConfig::reports_unseen`]); `None` otherwise.
     pub fn unseen_shares(&mut self, commands: &[&str]) -> anyhow::Result<Option<Vec<f64>>> {
-        if !self.reports_unseen() {
-            return Ok(None);
-        }
-        Ok(Some(self.embedder.unseen_share(commands).context("the unseen share")?))
+        let Some(stage) = &self.stage else { return Ok(None) };
+        stage.config().unseen_shares(&mut self.embedder, commands).context("the unseen share")
     }
 
     /// Whether its stage's pool reports each sentence's unseen share.
