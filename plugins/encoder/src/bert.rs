@@ -139,7 +139,11 @@ impl BertSentenceEncoder {
             _ => None,
         };
         let typos = match &words {
-            Some(w) if want_typos => Some(Typos::new(w, vocabulary("typos")?)),
+            Some(w) if want_typos => {
+                // A slip may also be of a word the stems read ("norhteast").
+                let also = stems.as_ref().map(Stems::read_ids).unwrap_or_default();
+                Some(Typos::new(w, vocabulary("typos")?, &also))
+            }
             _ => None,
         };
         let initials = match (&words, &cfg.attention_pool) {

@@ -110,6 +110,11 @@ impl Stems {
         self.to_stem.is_empty()
     }
 
+    /// The ids of the tokens that have a reading.
+    pub fn read_ids(&self) -> Vec<u32> {
+        self.to_stem.keys().copied().collect()
+    }
+
     /// A digest of every reading, for the embedding key: caches of vectors made under one
     /// rule (or one vocabulary) are never taken for another's.
     pub fn digest(&self) -> String {

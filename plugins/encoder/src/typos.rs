@@ -2,7 +2,9 @@
 //! "right", "nrth" as "north". Only for a word the tokenizer does not know (it splits it
 //! into pieces: "rig", "##th"), so an English word one letter from a catalogue word
 //! ("might", "past", "worth" are each one token) is never taken for it. Like `stems`, it is
-//! spelling against the fitted vocabulary and knows nothing of what a word means.
+//! spelling against the fitted vocabulary and knows nothing of what a word means. With
+//! `stems` on too, a slip may also be of a word the stems read ("norhteast" of "northeast",
+//! which they read as "north" "east").
 
 use std::collections::HashMap;
 
@@ -13,7 +15,7 @@ pub const MIN_TARGET_LETTERS: usize = 4;
 pub const MIN_SLIP_LETTERS: usize = 3;
 /// The rule's version, in the embedding key: bump it when the rule changes, so vectors
 /// cached under the old rule are not taken for the new one's.
-pub const RULE: u32 = 1;
+pub const RULE: u32 = 2;
 
 /// Whether `a` becomes `b` by exactly one edit: a letter replaced, inserted or deleted, or
 /// two neighbouring letters swapped.
@@ -46,24 +48,31 @@ pub fn meant<'a>(word: &str, seen: impl IntoIterator<Item = &'a str>) -> Option<
     near.next().is_none().then_some(first)
 }
 
-/// The tokenizer's pieces and the pool's fitted whole words, for reading slips.
+/// The tokenizer's pieces and the whole words a slip may be of, for reading slips.
 #[derive(Debug, Clone, Default)]
 pub struct Typos {
     /// Every token's text (WordPiece continuations keep their "##").
     pieces: HashMap<u32, String>,
-    /// Fitted whole words (letters only) and their ids.
-    seen: Vec<(String, u32)>,
+    /// The words a slip is read as (letters only) and their ids, sorted: the fitted ones,
+    /// and those another reading turns into fitted ones.
+    targets: Vec<(String, u32)>,
 }
 
 impl Typos {
-    /// For a tokenizer `vocabulary` (token -> id) and the pool's fitted token ids `seen`.
-    pub fn new(vocabulary: &HashMap<String, u32>, seen: &[u32]) -> Self {
-        let pieces = vocabulary.iter().map(|(w, &id)| (id, w.clone())).collect();
-        let seen = crate::stems::fitted_words(vocabulary, seen)
+    /// For a tokenizer `vocabulary` (token -> id), the pool's fitted token ids `seen`, and
+    /// the ids of the words `also` read as fitted ones (the stems' words; may be empty).
+    pub fn new(vocabulary: &HashMap<String, u32>, seen: &[u32], also: &[u32]) -> Self {
+        let pieces: HashMap<u32, String> =
+            vocabulary.iter().map(|(w, &id)| (id, w.clone())).collect();
+        let mut targets: Vec<(String, u32)> = crate::stems::fitted_words(vocabulary, seen)
             .into_iter()
             .map(|(w, id)| (w.to_string(), id))
             .collect();
-        Self { pieces, seen }
+        let words = also.iter().filter_map(|id| Some((pieces.get(id)?.clone(), *id)));
+        targets.extend(words.filter(|(w, _)| w.chars().all(char::is_alphabetic)));
+        targets.sort_unstable();
+        targets.dedup();
+        Self { pieces, targets }
     }
 
     /// `ids` with every word split into two or more pieces that is one edit from a single
@@ -95,10 +104,9 @@ impl Typos {
             .iter()
             .map(|id| self.pieces.get(id).map_or("", |p| p.trim_start_matches("##")))
             .collect();
-        let target = meant(&text, self.seen.iter().map(|(w, _)| w.as_str()))?;
-        // `seen` is sorted by word (`fitted_words`).
-        let i = self.seen.binary_search_by(|(w, _)| w.as_str().cmp(target)).ok()?;
-        Some(self.seen[i].1)
+        let target = meant(&text, self.targets.iter().map(|(w, _)| w.as_str()))?;
+        let i = self.targets.binary_search_by(|(w, _)| w.as_str().cmp(target)).ok()?;
+        Some(self.targets[i].1)
     }
 }
 
@@ -148,12 +156,29 @@ mod tests {
         .into_iter()
         .map(|(w, i)| (w.to_string(), i))
         .collect();
-        let typos = Typos::new(&vocab, &[1, 5, 6]);
+        let typos = Typos::new(&vocab, &[1, 5, 6], &[]);
         // "go rigth", "night" (one token, an English word), "nrth", "rightmost".
         assert_eq!(typos.apply(&[5, 2, 3]), vec![5, 1]);
         assert_eq!(typos.apply(&[4, 5]), vec![4, 5], "a word the tokenizer knows is kept");
         assert_eq!(typos.apply(&[7, 3, 5]), vec![6, 5]);
         assert_eq!(typos.apply(&[1, 8]), vec![1, 8], "more than an edit from any word");
         assert_eq!(typos.apply(&[]), Vec::<u32>::new());
+    }
+
+    #[test]
+    fn a_slip_may_be_of_a_word_another_reading_turns_into_fitted_ones() {
+        let vocab: HashMap<String, u32> =
+            [("north", 1), ("east", 2), ("northeast", 3), ("nor", 4), ("##ht", 5), ("##east", 6)]
+                .into_iter()
+                .map(|(w, i)| (w.to_string(), i))
+                .collect();
+        // "norhteast": "nor" "##ht" "##east", one swap from "northeast", which the stems read.
+        let only_fitted = Typos::new(&vocab, &[1, 2], &[]);
+        assert_eq!(only_fitted.apply(&[4, 5, 6]), vec![4, 5, 6], "not a fitted word");
+        let with_stems = Typos::new(&vocab, &[1, 2], &[3]);
+        assert_eq!(with_stems.apply(&[4, 5, 6]), vec![3]);
+        // The fitted words are still reached, and a word is listed once.
+        let twice = Typos::new(&vocab, &[1, 2], &[3, 3, 1]);
+        assert_eq!(twice.targets.len(), 3);
     }
 }

@@ -407,7 +407,7 @@ fn with_stems_a_word_the_pool_never_saw_is_read_as_the_seen_word_it_begins_with(
 
 #[test]
 fn with_typos_a_split_word_one_edit_from_a_fitted_word_is_read_as_it() {
-    let Readers { dir, mut plain, reading: mut typed, .. } =
+    let Readers { dir, tmp, mut plain, reading: mut typed, .. } =
         silent_pool_read_with("typos = true\n");
     let texts = [
         "Agent, go to the north edge",
@@ -427,8 +427,16 @@ fn with_typos_a_split_word_one_edit_from_a_fitted_word_is_read_as_it() {
     assert_eq!(&shares[..4], &[0.0; 4], "a slip read as a fitted word is not unseen");
     assert!(shares[5] > 0.0, "{shares:?}");
     let d: serde_json::Value = serde_json::from_str(&typed.describe().unwrap()).unwrap();
-    assert_eq!(d["typos"], 1, "the rule's version: {d}");
+    assert_eq!(d["typos"], 2, "the rule's version: {d}");
     assert_ne!(key(&plain), key(&typed));
+    // With stems too, a slip may be of a word the stems read: "norhteast" is one swap from
+    // "northeast" (a token in no fitted sentence), read as "north east".
+    let pool = tmp.path().join("s");
+    let mut both = opened(&dir, &pool, "stems = true\ntypos = true\n").unwrap();
+    let pair = ["Agent, go to the norhteast edge", "Agent, go to the north east edge"];
+    let (t, b) = (typed.encode(&pair).unwrap(), both.encode(&pair).unwrap());
+    assert!(gap(&row(&b, 0), &row(&b, 1)) < 1e-5, "\"norhteast\" read as \"north east\"");
+    assert!(gap(&row(&t, 0), &row(&t, 1)) > 1e-3, "without stems it is no fitted word's slip");
     let e = encoder_on(&dir, &format!("{LAYER0}typos = true")).unwrap_err();
     assert!(e.contains("typos") && e.contains("attention_pool"), "{e}");
 }
