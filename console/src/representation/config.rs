@@ -162,8 +162,9 @@ pub struct AttentionSettings {
     pub stems: bool,
     /// `true` (with `unseen_weight` below 1): a word the tokenizer splits into pieces (not a
     /// word it knows) that is one edit from exactly one fitted word of at least 4 letters is
-    /// read as that word, so "rigth" counts as "right" (default false). Like `stems`, it
-    /// changes how sentences are read, not the pool's fit.
+    /// read as that word, so "rigth" counts as "right" (default false); with `stems` too,
+    /// also a word the stems read ("norhteast" as "northeast"). Like `stems`, it changes
+    /// how sentences are read, not the pool's fit.
     #[serde(default, skip_serializing_if = "is_false")]
     pub typos: bool,
     /// `true` (with `unseen_weight` below 1): a single letter no fitted sentence has is read

@@ -46,7 +46,8 @@ pub struct EncoderConfig {
     /// `true`: a word the tokenizer splits into pieces (so not a word it knows) that is one
     /// edit (a letter replaced, inserted, deleted, or two neighbours swapped) from exactly
     /// one fitted word of at least 4 letters is read as that word ("rigth" as "right";
-    /// `typos`). Needs an `attention_pool` that keeps its vocabulary. Default false.
+    /// `typos`); with `stems` too, also one the stems read ("norhteast" as "northeast").
+    /// Needs an `attention_pool` that keeps its vocabulary. Default false.
     pub typos: Option<bool>,
     /// `true`: a single letter the pool never saw, with a word in the table the host keeps
     /// beside the pool (`initials.json`, learned from the catalogue's own abbreviations:
