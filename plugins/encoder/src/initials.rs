@@ -66,7 +66,7 @@ impl Initials {
         let fitted = |id: &u32| seen.binary_search(id).is_ok();
         let mut to_word = HashMap::new();
         for (letter, word) in letters {
-            if letter.chars().count() != 1 || !letter.chars().all(char::is_alphabetic) {
+            if letter.chars().count() != 1 || !crate::stems::is_word(letter) {
                 return Err(format!("{letter:?} is not a single letter"));
             }
             let Some(w) = vocabulary.get(word) else { continue };

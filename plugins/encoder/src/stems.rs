@@ -71,7 +71,8 @@ pub(crate) fn fitted_words<'a>(
     words
 }
 
-fn is_word(s: &str) -> bool {
+/// Whether `s` is a whole word: letters only, no punctuation or WordPiece "##".
+pub(crate) fn is_word(s: &str) -> bool {
     !s.is_empty() && s.chars().all(char::is_alphabetic)
 }
 

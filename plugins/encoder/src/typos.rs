@@ -8,6 +8,8 @@
 
 use std::collections::HashMap;
 
+use crate::stems::is_word;
+
 /// A word is read as a fitted word of at least this many letters: shorter ones have too
 /// many neighbours one edit away.
 pub const MIN_TARGET_LETTERS: usize = 4;
@@ -39,7 +41,7 @@ pub fn one_edit(a: &str, b: &str) -> bool {
 /// The one fitted word among `seen` (of at least [`MIN_TARGET_LETTERS`]) that `word` is a
 /// single edit from; `None` when there is none or more than one.
 pub fn meant<'a>(word: &str, seen: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    if word.chars().count() < MIN_SLIP_LETTERS || !word.chars().all(char::is_alphabetic) {
+    if word.chars().count() < MIN_SLIP_LETTERS || !is_word(word) {
         return None;
     }
     let mut near =
@@ -69,7 +71,7 @@ impl Typos {
             .map(|(w, id)| (w.to_string(), id))
             .collect();
         let words = also.iter().filter_map(|id| Some((pieces.get(id)?.clone(), *id)));
-        targets.extend(words.filter(|(w, _)| w.chars().all(char::is_alphabetic)));
+        targets.extend(words.filter(|(w, _)| is_word(w)));
         targets.sort_unstable();
         targets.dedup();
         Self { pieces, targets }
