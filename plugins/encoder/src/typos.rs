@@ -41,11 +41,16 @@ pub fn one_edit(a: &str, b: &str) -> bool {
 /// The one fitted word among `seen` (of at least [`MIN_TARGET_LETTERS`]) that `word` is a
 /// single edit from; `None` when there is none or more than one.
 pub fn meant<'a>(word: &str, seen: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    if word.chars().count() < MIN_SLIP_LETTERS || !is_word(word) {
+    let n = word.chars().count();
+    if n < MIN_SLIP_LETTERS || !is_word(word) {
         return None;
     }
-    let mut near =
-        seen.into_iter().filter(|s| s.chars().count() >= MIN_TARGET_LETTERS && one_edit(word, s));
+    // Lengths first: with the stems' words there are thousands of targets, and a word more
+    // than a letter longer or shorter is never one edit away.
+    let mut near = seen.into_iter().filter(|s| {
+        let m = s.chars().count();
+        m >= MIN_TARGET_LETTERS && m.abs_diff(n) <= 1 && one_edit(word, s)
+    });
     let first = near.next()?;
     near.next().is_none().then_some(first)
 }
