@@ -228,4 +228,15 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     let (a, b) =
         (back.apply(&v).unwrap(), back.apply(&emb.embed(&[pairs[3].1]).unwrap().concat()).unwrap());
     assert!((a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4, "{a:?} {b:?}");
+    // A table that cannot be written is that error, naming it; the cached pool is not taken
+    // for damaged, so it is neither removed nor fitted again.
+    let cached = rep.pool().unwrap().to_path_buf();
+    let table = cached.join("initials.json");
+    std::fs::remove_file(&table).unwrap();
+    std::fs::create_dir_all(table.join("in-the-way")).unwrap();
+    let weights = std::fs::read(cached.join("pool.safetensors")).unwrap();
+    let (mut emb4, _) = open(&cfg, tmp.path());
+    let e = Representation::fit(&cfg, &Catalogue::builtin(), &mut emb4, &lib).unwrap_err();
+    assert!(e.to_string().contains("initials.json"), "{e}");
+    assert_eq!(std::fs::read(cached.join("pool.safetensors")).unwrap(), weights);
 }

@@ -77,7 +77,21 @@ impl CachedFit<'_> {
         tasks: &[Task],
         open: impl Fn(&TaskEmbedder, &Path) -> Result<TaskEmbedder, EmbedError>,
     ) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
+        self.open_prepared(embedder, tasks, |_| Ok(()), open)
+    }
+
+    /// [`Self::open`], with `prepare` run on the part's directory before each `open` (for a
+    /// file the host keeps beside the part). Its error is returned as it is: a file that
+    /// cannot be written is not a damaged part, so it must not cost the part a refit.
+    pub fn open_prepared(
+        &self,
+        embedder: &mut TaskEmbedder,
+        tasks: &[Task],
+        prepare: impl Fn(&Path) -> Result<(), RepresentationError>,
+        open: impl Fn(&TaskEmbedder, &Path) -> Result<TaskEmbedder, EmbedError>,
+    ) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
         let dir = self.dir(embedder, tasks)?;
+        prepare(&dir)?;
         match open(embedder, &dir) {
             Ok(opened) => Ok((opened, dir)),
             Err(e) => {
@@ -90,6 +104,7 @@ impl CachedFit<'_> {
                     file_err(&dir, format!("does not load ({e}) and cannot be removed: {r}"))
                 })?;
                 let dir = self.dir(embedder, tasks)?;
+                prepare(&dir)?;
                 Ok((open(embedder, &dir)?, dir))
             }
         }

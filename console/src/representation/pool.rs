@@ -8,7 +8,7 @@ use super::config::{AttentionSettings, EncoderSettings};
 use super::fitted::{file_err, CachedFit};
 use super::initials;
 use super::RepresentationError;
-use crate::embedding::{EmbedError, TaskEmbedder};
+use crate::embedding::TaskEmbedder;
 use crate::tasks::Task;
 
 /// Sub-directory of a stage directory holding its pool.
@@ -36,13 +36,16 @@ pub fn pooled_embedder(
     tasks: &[Task],
 ) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
     let config = attention.to_plugin_toml();
-    pool_fit(&config, embedder).open(embedder, tasks, |e, dir| {
+    // Learned from the same sentences as the pool, so it is kept in the pool's directory
+    // (whose cache key already names them) and travels with it.
+    let table = |dir: &Path| {
         if attention.initials {
-            // Learned from the same sentences as the pool, so it is kept in the pool's
-            // directory (whose cache key already names them) and travels with it.
             initials::write_beside_pool(dir, tasks)
-                .map_err(|err| EmbedError::Encode(err.to_string()))?;
+        } else {
+            Ok(())
         }
+    };
+    pool_fit(&config, embedder).open_prepared(embedder, tasks, table, |e, dir| {
         e.reopen(&settings.to_plugin_toml(Some(dir)))
     })
 }
