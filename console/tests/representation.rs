@@ -199,13 +199,14 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     // Words the catalogue has in another spelling are read through the fitted words: a form
     // ("northern"), a slip ("nrth"), a closed compound ("northeast": "north east corner"
     // is a test phrase, so no fitted sentence spells it closed) and a letter the catalogue
-    // abbreviates with ("NE corner" beside "north east corner"). Each decodes exactly as the
-    // catalogue's own words do.
+    // abbreviates with ("NE corner" beside "north east corner"), and an abbreviation by
+    // dropped letters ("btm"). Each decodes exactly as the catalogue's own words do.
     let pairs = [
         ("Agent, go to the northern edge", "Agent, go to the north edge"),
         ("Agent, go to the nrth edge", "Agent, go to the north edge"),
         ("Agent, go to the northeast corner", "Agent, go to the north east corner"),
         ("Agent, go to the W edge", "Agent, go to the west edge"),
+        ("Agent, go to the btm edge", "Agent, go to the bottom edge"),
     ];
     for (said, meant) in pairs {
         let v = emb.embed(&[said, meant]).unwrap().concat();

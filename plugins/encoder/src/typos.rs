@@ -4,7 +4,9 @@
 //! ("might", "past", "worth" are each one token) is never taken for it. Like `stems`, it is
 //! spelling against the fitted vocabulary and knows nothing of what a word means. With
 //! `stems` on too, a slip may also be of a word the stems read ("norhteast" of "northeast",
-//! which they read as "north" "east").
+//! which they read as "north" "east"). A split word that is no slip may be an abbreviation
+//! by dropped letters ("btm" of "bottom", "crnr" of "corner"): its first and last letters
+//! and the rest in order, of one fitted word only.
 
 use std::collections::HashMap;
 
@@ -17,7 +19,9 @@ pub const MIN_TARGET_LETTERS: usize = 4;
 pub const MIN_SLIP_LETTERS: usize = 3;
 /// The rule's version, in the embedding key: bump it when the rule changes, so vectors
 /// cached under the old rule are not taken for the new one's.
-pub const RULE: u32 = 2;
+pub const RULE: u32 = 3;
+/// An abbreviation drops at least this many letters (one fewer is a slip, read by [`meant`]).
+pub const MIN_DROPPED_LETTERS: usize = 2;
 
 /// Whether `a` becomes `b` by exactly one edit: a letter replaced, inserted or deleted, or
 /// two neighbouring letters swapped.
@@ -55,6 +59,34 @@ pub fn meant<'a>(word: &str, seen: impl IntoIterator<Item = &'a str>) -> Option<
     near.next().is_none().then_some(first)
 }
 
+/// Whether `short` keeps `long`'s first and last letters and some of the others, in order.
+fn keeps_ends_and_order(short: &[char], long: &[char]) -> bool {
+    let (Some(first), Some(last)) = (short.first(), short.last()) else {
+        return false;
+    };
+    let mut rest = long.iter();
+    long.first() == Some(first)
+        && long.last() == Some(last)
+        && short.iter().all(|c| rest.any(|l| l == c))
+}
+
+/// The one fitted word among `fitted` (of at least [`MIN_TARGET_LETTERS`]) that `word`
+/// abbreviates by dropping at least [`MIN_DROPPED_LETTERS`] letters ("btm" of "bottom");
+/// `None` when there is none or more than one.
+pub fn abbreviates<'a>(word: &str, fitted: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let w: Vec<char> = word.chars().collect();
+    if w.len() < MIN_SLIP_LETTERS || !is_word(word) {
+        return None;
+    }
+    let mut full = fitted.into_iter().filter(|f| {
+        let f: Vec<char> = f.chars().collect();
+        f.len() >= MIN_TARGET_LETTERS.max(w.len() + MIN_DROPPED_LETTERS)
+            && keeps_ends_and_order(&w, &f)
+    });
+    let first = full.next()?;
+    full.next().is_none().then_some(first)
+}
+
 /// The tokenizer's pieces and the whole words a slip may be of, for reading slips.
 #[derive(Debug, Clone, Default)]
 pub struct Typos {
@@ -63,6 +95,10 @@ pub struct Typos {
     /// The words a slip is read as (letters only) and their ids, sorted: the fitted ones,
     /// and those another reading turns into fitted ones.
     targets: Vec<(String, u32)>,
+    /// The words an abbreviation is read as: the fitted ones only, sorted. The stems' words
+    /// are thousands of English words, and dropped letters match far more loosely than a
+    /// slip, so among them nearly every abbreviation would be ambiguous or misread.
+    fitted: Vec<(String, u32)>,
 }
 
 impl Typos {
@@ -71,19 +107,23 @@ impl Typos {
     pub fn new(vocabulary: &HashMap<String, u32>, seen: &[u32], also: &[u32]) -> Self {
         let pieces: HashMap<u32, String> =
             vocabulary.iter().map(|(w, &id)| (id, w.clone())).collect();
-        let mut targets: Vec<(String, u32)> = crate::stems::fitted_words(vocabulary, seen)
+        let mut fitted: Vec<(String, u32)> = crate::stems::fitted_words(vocabulary, seen)
             .into_iter()
             .map(|(w, id)| (w.to_string(), id))
             .collect();
+        fitted.sort_unstable();
+        fitted.dedup();
+        let mut targets = fitted.clone();
         let words = also.iter().filter_map(|id| Some((pieces.get(id)?.clone(), *id)));
         targets.extend(words.filter(|(w, _)| is_word(w)));
         targets.sort_unstable();
         targets.dedup();
-        Self { pieces, targets }
+        Self { pieces, targets, fitted }
     }
 
     /// `ids` with every word split into two or more pieces that is one edit from a single
-    /// fitted word replaced by that word's one token.
+    /// fitted word, or else abbreviates a single fitted word, replaced by that word's one
+    /// token.
     pub fn apply(&self, ids: &[u32]) -> Vec<u32> {
         let mut out = Vec::with_capacity(ids.len());
         let mut i = 0;
@@ -111,10 +151,22 @@ impl Typos {
             .iter()
             .map(|id| self.pieces.get(id).map_or("", |p| p.trim_start_matches("##")))
             .collect();
-        let target = meant(&text, self.targets.iter().map(|(w, _)| w.as_str()))?;
-        let i = self.targets.binary_search_by(|(w, _)| w.as_str().cmp(target)).ok()?;
-        Some(self.targets[i].1)
+        match meant(&text, words(&self.targets)) {
+            Some(target) => id_of(&self.targets, target),
+            None => id_of(&self.fitted, abbreviates(&text, words(&self.fitted))?),
+        }
     }
+}
+
+/// The words of a sorted (word, id) list.
+fn words(list: &[(String, u32)]) -> impl Iterator<Item = &str> {
+    list.iter().map(|(w, _)| w.as_str())
+}
+
+/// The id of `word` in a sorted (word, id) list.
+fn id_of(list: &[(String, u32)], word: &str) -> Option<u32> {
+    let i = list.binary_search_by(|(w, _)| w.as_str().cmp(word)).ok()?;
+    Some(list[i].1)
 }
 
 #[cfg(test)]
@@ -146,6 +198,21 @@ mod tests {
         // Two fitted words an edit away: it cannot say which.
         assert_eq!(meant("sorth", seen), None);
         assert_eq!(meant("n0rth", seen), None, "letters only");
+    }
+
+    #[test]
+    fn an_abbreviation_keeps_the_ends_and_the_order_of_one_fitted_word() {
+        let fitted = ["bottom", "corner", "north", "south", "right", "edge", "the"];
+        assert_eq!(abbreviates("btm", fitted), Some("bottom"));
+        assert_eq!(abbreviates("crnr", fitted), Some("corner"));
+        assert_eq!(abbreviates("sth", fitted), Some("south"));
+        assert_eq!(abbreviates("bot", fitted), None, "the last letter differs");
+        assert_eq!(abbreviates("bmt", fitted), None, "letters out of order");
+        assert_eq!(abbreviates("eg", fitted), None, "too short");
+        assert_eq!(abbreviates("nrth", fitted), None, "one letter dropped is a slip");
+        assert_eq!(abbreviates("nh", ["north", "nth"]), None, "too short");
+        assert_eq!(abbreviates("sth", ["south", "smooth"]), None, "two fitted words");
+        assert_eq!(abbreviates("b0m", fitted), None, "letters only");
     }
 
     #[test]
@@ -187,5 +254,32 @@ mod tests {
         // The fitted words are still reached, and a word is listed once.
         let twice = Typos::new(&vocab, &[1, 2], &[3, 3, 1]);
         assert_eq!(twice.targets.len(), 3);
+    }
+
+    #[test]
+    fn a_split_word_that_is_no_slip_is_read_as_the_fitted_word_it_abbreviates() {
+        let vocab: HashMap<String, u32> = [
+            ("bottom", 1),
+            ("edge", 2),
+            ("bt", 3),
+            ("##m", 4),
+            ("bot", 5),
+            ("bantam", 6),
+            ("bo", 7),
+            ("##tm", 8),
+        ]
+        .into_iter()
+        .map(|(w, i)| (w.to_string(), i))
+        .collect();
+        // "btm edge" reads as "bottom edge"; "bot" is one token, a word, and kept.
+        let typos = Typos::new(&vocab, &[1, 2], &[]);
+        assert_eq!(typos.apply(&[3, 4, 2]), vec![1, 2]);
+        assert_eq!(typos.apply(&[5, 2]), vec![5, 2]);
+        // "botm" is one letter from "bottom": read as a slip, the same word.
+        assert_eq!(typos.apply(&[7, 8]), vec![1]);
+        // A word the stems read is no abbreviation's target, so "bantam" (b..t..m) adds no
+        // doubt.
+        let with_stems = Typos::new(&vocab, &[1, 2], &[6]);
+        assert_eq!(with_stems.apply(&[3, 4, 2]), vec![1, 2]);
     }
 }

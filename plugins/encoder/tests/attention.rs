@@ -417,17 +417,21 @@ fn with_typos_a_split_word_one_edit_from_a_fitted_word_is_read_as_it() {
         "Agent, go to the edge",
         // "mouth" is one edit from "south" but a word the tokenizer knows: left out.
         "Agent, go to the mouth edge",
+        // "sth" ("st" "##h") abbreviates "south".
+        "Agent, go to the sth edge",
     ];
     let (p, t) = (plain.encode(&texts).unwrap(), typed.encode(&texts).unwrap());
     assert!(gap(&row(&t, 1), &row(&t, 0)) < 1e-5, "\"nrth\" read as \"north\"");
     assert!(gap(&row(&t, 3), &row(&t, 2)) < 1e-5, "\"sotuh\" read as \"south\"");
     assert!(gap(&row(&t, 5), &row(&t, 4)) < 1e-5, "\"mouth\" left out, not read as south");
+    assert!(gap(&row(&t, 6), &row(&t, 2)) < 1e-5, "\"sth\" read as \"south\"");
+    assert!(gap(&row(&p, 6), &row(&p, 2)) > 1e-3, "without typos it is left out");
     assert!(gap(&row(&p, 1), &row(&p, 0)) > 1e-3, "without typos the slip is left out");
     let shares = typed.unseen_share(&texts).unwrap();
     assert_eq!(&shares[..4], &[0.0; 4], "a slip read as a fitted word is not unseen");
     assert!(shares[5] > 0.0, "{shares:?}");
     let d: serde_json::Value = serde_json::from_str(&typed.describe().unwrap()).unwrap();
-    assert_eq!(d["typos"], 2, "the rule's version: {d}");
+    assert_eq!(d["typos"], 3, "the rule's version: {d}");
     assert_ne!(key(&plain), key(&typed));
     // With stems too, a slip may be of a word the stems read: "norhteast" is one swap from
     // "northeast" (a token in no fitted sentence), read as "north east".
