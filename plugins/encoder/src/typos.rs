@@ -60,29 +60,25 @@ pub fn meant<'a>(word: &str, seen: impl IntoIterator<Item = &'a str>) -> Option<
 }
 
 /// Whether `short` keeps `long`'s first and last letters and some of the others, in order.
-fn keeps_ends_and_order(short: &[char], long: &[char]) -> bool {
-    let (Some(first), Some(last)) = (short.first(), short.last()) else {
-        return false;
-    };
-    let mut rest = long.iter();
-    long.first() == Some(first)
-        && long.last() == Some(last)
-        && short.iter().all(|c| rest.any(|l| l == c))
+fn keeps_ends_and_order(short: &str, long: &str) -> bool {
+    let mut rest = long.chars();
+    short.chars().next() == long.chars().next()
+        && short.chars().last() == long.chars().last()
+        && short.chars().all(|c| rest.any(|l| l == c))
 }
 
 /// The one fitted word among `fitted` (of at least [`MIN_TARGET_LETTERS`]) that `word`
 /// abbreviates by dropping at least [`MIN_DROPPED_LETTERS`] letters ("btm" of "bottom");
 /// `None` when there is none or more than one.
 pub fn abbreviates<'a>(word: &str, fitted: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    let w: Vec<char> = word.chars().collect();
-    if w.len() < MIN_SLIP_LETTERS || !is_word(word) {
+    let n = word.chars().count();
+    if n < MIN_SLIP_LETTERS || !is_word(word) {
         return None;
     }
-    let mut full = fitted.into_iter().filter(|f| {
-        let f: Vec<char> = f.chars().collect();
-        f.len() >= MIN_TARGET_LETTERS.max(w.len() + MIN_DROPPED_LETTERS)
-            && keeps_ends_and_order(&w, &f)
-    });
+    let shortest = MIN_TARGET_LETTERS.max(n + MIN_DROPPED_LETTERS);
+    let mut full = fitted
+        .into_iter()
+        .filter(|f| f.chars().count() >= shortest && keeps_ends_and_order(word, f));
     let first = full.next()?;
     full.next().is_none().then_some(first)
 }
