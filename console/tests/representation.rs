@@ -241,3 +241,64 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     assert!(e.to_string().contains("initials.json"), "{e}");
     assert_eq!(std::fs::read(cached.join("pool.safetensors")).unwrap(), weights);
 }
+
+#[test]
+fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_without_drifted_words() {
+    use murmur_console::tasks::Task;
+    use murmur_console::training::{TaskEncoder, TasksConfig};
+    // The shipped stage's shape with CI-sized schedules, flags and the sense check.
+    let cfg = RepresentationConfig::parse(
+        "output = \"goal\"\n[encoder]\nlayers = [0]\n\
+         [encoder.attention]\nepochs = 5\nhidden = 16\ngate = true\nblocks = 0\nunseen_weight = 0\n\
+         [decoder]\nlr = 3e-3\nepochs = 40\nseeds = 2\nblocks = 0\nbounded = true\n\
+         [flags]\nfolds = 2\n[sense]\nlayer = 3\n",
+    )
+    .unwrap();
+    let tasks_cfg = TasksConfig { representation: Some(cfg.clone()), ..Default::default() };
+    let registry = Registry::scan(&[]);
+    let cat = Catalogue::builtin();
+    let mut enc = TaskEncoder::open(&registry, &tasks_cfg, &cat, None).unwrap();
+    let stage = enc.stage().unwrap();
+    let pool = stage.pool().unwrap().to_path_buf();
+    let calibration = stage.calibration().unwrap().clone();
+    assert!(pool.join("sense.json").is_file(), "the table is fitted with the pool");
+    let mut plain =
+        TaskEmbedder::open_with(&registry, &cfg.embedder_options(None, Some(&pool))).unwrap();
+    let mut reader = plain.reopen(&cfg.encoder.to_reader_toml(&pool)).unwrap();
+    // Sentences of no file: "right" as an intensifier or a discourse word, and as a
+    // direction; and unseen words, so that some are flagged.
+    let said = [
+        "Agent, stop right at the middle of the lower wall",
+        "Agent, right, off you trot to the upper left bit",
+        "Agent, make for the corner that is top right",
+        "Agent, right away, the west edge please",
+        "Agent, trundle over to the north edge",
+        "Agent, go to the upper left corner",
+    ];
+    let tasks: Vec<Task> =
+        said.iter().map(|s| Task { command: (*s).to_string(), goal: [0.0; 2] }).collect();
+    let (table, _) = enc.table(&tasks).unwrap();
+    let first = enc.apply_stage(plain.embed(&said).unwrap().concat()).unwrap();
+    let shares = plain.unseen_share(&said).unwrap();
+    let mut changed = 0;
+    for (i, s) in said.iter().enumerate() {
+        let row = &first[i * 3..i * 3 + 3];
+        let doubted = calibration.flags(f64::from(row[2]), Some(shares[i]));
+        let again = reader.embed(&[s]).unwrap().concat();
+        let want = if doubted { enc.apply_stage(again.clone()).unwrap() } else { row.to_vec() };
+        assert_eq!(table.vector(i), want.as_slice(), "{s:?} (doubted: {doubted})");
+        changed += usize::from(doubted && again != plain.embed(&[s]).unwrap().concat());
+    }
+    assert!(
+        changed > 0,
+        "no sentence was both doubted and read differently: the test tests nothing"
+    );
+    // A stage with the check must have its table: loading one without it says what is missing.
+    let dir = tempfile::tempdir().unwrap();
+    enc.stage().unwrap().save(dir.path()).unwrap();
+    let lib = registry.load(PluginKind::Encoder, "bert").unwrap();
+    assert!(Representation::load(dir.path(), &lib).is_ok());
+    std::fs::remove_file(dir.path().join(POOL_DIR).join("sense.json")).unwrap();
+    let e = Representation::load(dir.path(), &lib).unwrap_err().to_string();
+    assert!(e.contains("sense.json"), "{e}");
+}

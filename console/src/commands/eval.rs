@@ -166,8 +166,10 @@ fn understand(
     }
     let texts: Vec<&str> = commands.iter().map(String::as_str).collect();
     let shares = encoder.unseen_shares(&texts)?;
+    let rereads = encoder.rereads(&texts)?;
     let calibration = encoder.stage().and_then(Representation::calibration);
-    Ok(Understanding::of(name, commands, raw, calibration, shares.as_deref()))
+    let read = Understanding::of(name, commands, raw, calibration, shares.as_deref());
+    Ok(read.map(|u| u.with_rereads(&rereads)))
 }
 
 impl Args {

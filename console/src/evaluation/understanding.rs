@@ -45,6 +45,11 @@ pub struct SentenceRead {
     pub error_m: f64,
     /// Whether the console would ask before moving (spread or unseen share above the limits).
     pub flagged: bool,
+    /// Whether the stage read it again, without a location word used in a sense the
+    /// catalogue never shows (`[sense]`): it was flagged as first read, and `decoded`,
+    /// `spread_m` and `unseen_share` are the second reading's.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub reread: bool,
 }
 
 impl Understanding {
@@ -80,6 +85,7 @@ impl Understanding {
                     unseen_share,
                     error_m: distance(decoded, *g),
                     flagged: calibration.is_some_and(|c| c.flags(spread_m, unseen_share)),
+                    reread: false,
                 }
             })
             .collect();
@@ -96,6 +102,14 @@ impl Understanding {
         })
     }
 
+    /// Mark the sentences the stage read again (`rereads[i]` for sentence `i`).
+    pub fn with_rereads(mut self, rereads: &[bool]) -> Self {
+        for (r, &again) in self.sentences.iter_mut().zip(rereads) {
+            r.reread = again;
+        }
+        self
+    }
+
     /// "test   decoded 0.019 m off on average; flagged 0 / 0 decoding > 0.5 m off, 0 / 8 within (threshold 0.133 m)".
     pub fn line(&self) -> String {
         let f = &self.flags;
@@ -105,8 +119,14 @@ impl Understanding {
             self.threshold_m.map_or("no flag threshold in this stage".to_string(), |t| {
                 format!("threshold {t:.3} m{share}")
             });
+        let again = self.sentences.iter().filter(|r| r.reread).count();
+        let again = if again == 0 {
+            String::new()
+        } else {
+            format!("; {again} read again without a word used in another sense")
+        };
         format!(
-            "{:<6} decoded {:.3} m off on average; {f} ({threshold})",
+            "{:<6} decoded {:.3} m off on average; {f} ({threshold}){again}",
             self.split, self.mean_error_m
         )
     }
@@ -158,6 +178,18 @@ mod tests {
         let none = Understanding::of("para", &said, &raw, None, None).unwrap();
         assert_eq!((none.flags.bad_flagged, none.flags.good_flagged), (0, 0));
         assert!(none.line().contains("no flag threshold"), "{}", none.line());
+        // Sentences the stage read again are marked, counted on the line and in the JSON.
+        assert!(!u.line().contains("read again"), "{}", u.line());
+        let again = u.clone().with_rereads(&[false, true, false]);
+        assert!(again.line().ends_with("; 1 read again without a word used in another sense"));
+        let json = serde_json::to_value(&again).unwrap();
+        let marked: Vec<bool> = json["sentences"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r.get("reread").is_some_and(|v| v == true))
+            .collect();
+        assert_eq!(marked, [false, true, false]);
         // Plain sentence vectors are not decodes.
         let plain = TaskTable::new(&[vec![0.0; 4]], vec![[0.0, 0.0]]).unwrap();
         assert!(Understanding::of("x", &said[..1], &plain, None, None).is_none());

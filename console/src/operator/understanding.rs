@@ -100,11 +100,19 @@ pub struct Understood {
     pub basis: Basis,
     /// Why the console should ask before moving, if it should.
     pub unsure: Option<String>,
+    /// Read again without a location word used in a sense the catalogue never shows
+    /// (the stage's `[sense]`): the goal, spread and share are that reading's.
+    pub reread: bool,
 }
 
 impl Understood {
     /// "(+1.10 N, -1.10 E) +- 0.04 m" or "(+1.10 N, -1.10 E) like \"...\"".
     pub fn describe(&self) -> String {
+        let again = if self.reread { ", read without a word used in another sense" } else { "" };
+        format!("{}{again}", self.how())
+    }
+
+    fn how(&self) -> String {
         let g = format!("({:+.2} N, {:+.2} E)", self.goal[0], self.goal[1]);
         match &self.basis {
             Basis::Decoded { spread } => format!("{g} +- {spread:.2} m"),
@@ -194,7 +202,9 @@ impl Interpreter {
         let raw = table.vector(0).to_vec();
         let mut vector = raw.clone();
         self.transform.apply(&mut vector);
+        let mut reread = false;
         let (goal, basis) = if self.decodes && raw.len() >= 3 {
+            reread = self.encoder.rereads(&[sentence.as_str()])?.contains(&true);
             let spread = f64::from(raw[2]);
             let shares = self.encoder.unseen_shares(&[sentence.as_str()])?;
             let basis = match shares.as_deref() {
@@ -210,7 +220,7 @@ impl Interpreter {
             (goal, basis)
         };
         let unsure = self.doubt(goal, &basis);
-        Ok(Understood { sentence, vector, goal, basis, unsure })
+        Ok(Understood { sentence, vector, goal, basis, unsure, reread })
     }
 
     fn doubt(&self, goal: [f64; 2], basis: &Basis) -> Option<String> {
@@ -311,8 +321,15 @@ mod tests {
             goal: [1.1, -1.1],
             basis: Basis::Decoded { spread: 0.04 },
             unsure: None,
+            reread: false,
         };
         assert_eq!(u.describe(), "(+1.10 N, -1.10 E) +- 0.04 m");
+        u.reread = true;
+        assert_eq!(
+            u.describe(),
+            "(+1.10 N, -1.10 E) +- 0.04 m, read without a word used in another sense"
+        );
+        u.reread = false;
         u.basis = Basis::DecodedWithUnseen { spread: 0.04, unseen: 0.25 };
         assert_eq!(u.describe(), "(+1.10 N, -1.10 E) +- 0.04 m, 25 % unseen words");
         u.basis = Basis::Nearest { task: "reach the north edge".into(), cosine: 0.91 };

@@ -247,7 +247,7 @@ fn rows_embedder(
     };
     let Some(a) = &rep.encoder.attention else { return Ok(tuned) };
     let base = tuned.as_mut().unwrap_or(embedder);
-    let (pooled, _) = pool::pooled_embedder(base, &rep.encoder, a, tasks).map_err(rep_err)?;
+    let (pooled, _) = pool::pooled_embedder(base, &rep.encoder, a, tasks, "").map_err(rep_err)?;
     Ok(Some(pooled))
 }
 

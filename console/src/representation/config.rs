@@ -9,6 +9,7 @@ use sha2::{Digest, Sha256};
 
 use super::augment::Augment;
 use super::post::PostConfig;
+use super::sense::SenseSettings;
 use super::RepresentationError;
 use crate::embedding::{EmbedError, EmbedderOptions, TaskEmbedder};
 use crate::probe::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
@@ -327,11 +328,23 @@ struct PluginSettings<'a> {
     typos: Option<bool>,
     #[serde(skip_serializing_if = "Option::is_none")]
     initials: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sense: Option<bool>,
 }
 
 impl EncoderSettings {
     /// The plugin's TOML, with the fitted attention pool in `pool` when there is one.
     pub fn to_plugin_toml(&self, pool: Option<&Path>) -> String {
+        self.plugin_toml(pool, None)
+    }
+
+    /// [`Self::to_plugin_toml`] for the encoder that re-reads flagged sentences with the
+    /// pool's sense table (`[sense]`).
+    pub fn to_reader_toml(&self, pool: &Path) -> String {
+        self.plugin_toml(Some(pool), Some(true))
+    }
+
+    fn plugin_toml(&self, pool: Option<&Path>, sense: Option<bool>) -> String {
         let s = PluginSettings {
             pooling: self.pooling.as_ref(),
             layers: self.layers.as_ref(),
@@ -342,6 +355,7 @@ impl EncoderSettings {
             stems: self.reads(pool, |a| a.stems),
             typos: self.reads(pool, |a| a.typos),
             initials: self.reads(pool, |a| a.initials),
+            sense,
         };
         toml::to_string(&s).unwrap_or_default()
     }
@@ -473,6 +487,10 @@ pub struct RepresentationConfig {
     /// Unset, it is not serialised: stages fitted before it existed keep their keys.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flags: Option<FlagsConfig>,
+    /// Re-read flagged sentences without the location words used in a sense the catalogue
+    /// never shows (`representation::sense`). Unset, it is not serialised, like `flags`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sense: Option<SenseSettings>,
 }
 
 /// How the stage chooses its own flag threshold: validation folds of the training catalogue
@@ -568,6 +586,9 @@ impl RepresentationConfig {
         }
         if let Some(f) = &self.flags {
             f.check(self.output, self.decoder.seeds)?;
+        }
+        if let Some(s) = &self.sense {
+            s.check(self.encoder.attention.is_some(), self.flags.is_some())?;
         }
         Ok(())
     }

@@ -14,6 +14,7 @@ mod flags;
 mod initials;
 mod pool;
 mod post;
+mod sense;
 mod stage;
 mod tuned;
 
@@ -26,5 +27,6 @@ pub use config::{
 pub use error::RepresentationError;
 pub use pool::{fit_pool, POOL_DIR};
 pub use post::{Affine, PostConfig};
+pub use sense::{flagged_rows, location_words, splice, SenseSettings};
 pub use stage::{FitInput, Representation, DECODER_DIR, STAGE_FILE};
 pub use tuned::tuned_embedder;

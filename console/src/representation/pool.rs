@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use super::config::{AttentionSettings, EncoderSettings};
 use super::fitted::{file_err, CachedFit};
-use super::initials;
 use super::RepresentationError;
+use super::{initials, sense};
 use crate::embedding::TaskEmbedder;
 use crate::tasks::Task;
 
@@ -28,14 +28,16 @@ pub fn fit_pool(
 }
 
 /// `embedder` (opened without a pool) reopened with the pool `settings.attention` fits on
-/// `tasks`, and that pool's directory.
+/// `tasks`, and that pool's directory. `also` is appended to the pool's TOML (the sense
+/// table's `[sense]`, fitted with it; empty for none).
 pub fn pooled_embedder(
     embedder: &mut TaskEmbedder,
     settings: &EncoderSettings,
     attention: &AttentionSettings,
     tasks: &[Task],
+    also: &str,
 ) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
-    let config = attention.to_plugin_toml();
+    let config = attention.to_plugin_toml() + also;
     // Learned from the same sentences as the pool, so it is kept in the pool's directory
     // (whose cache key already names them) and travels with it.
     let table = |dir: &Path| {
@@ -60,23 +62,28 @@ fn pool_fit<'a>(config: &'a str, embedder: &TaskEmbedder) -> CachedFit<'a> {
     }
 }
 
-/// Copy the pool in `from` into `to` (created), each file atomically, with its table of
-/// initials when it has one.
+/// Tables kept beside a pool when it has them: the initials the host learns, the sense
+/// table the plugin fits with it.
+const TABLES: [&str; 2] = [initials::FILE, sense::FILE];
+
+/// Copy the pool in `from` into `to` (created), each file atomically, with the tables it
+/// has.
 pub fn copy_pool(from: &Path, to: &Path) -> Result<(), RepresentationError> {
     if from == to {
         return Ok(());
     }
     std::fs::create_dir_all(to).map_err(|e| file_err(to, format!("cannot create: {e}")))?;
-    let table = from.join(initials::FILE).is_file().then_some(initials::FILE);
-    if table.is_none() {
+    let (present, absent): (Vec<&str>, Vec<&str>) =
+        TABLES.into_iter().partition(|f| from.join(f).is_file());
+    for f in absent {
         // A stage saved over another must not keep the other's table.
-        let stale = to.join(initials::FILE);
+        let stale = to.join(f);
         if stale.is_file() {
             std::fs::remove_file(&stale)
                 .map_err(|e| file_err(&stale, format!("cannot remove: {e}")))?;
         }
     }
-    for f in POOL_FILES.into_iter().chain(table) {
+    for f in POOL_FILES.into_iter().chain(present) {
         let bytes = std::fs::read(from.join(f))
             .map_err(|e| file_err(&from.join(f), format!("cannot read: {e}")))?;
         crate::files::replace(&to.join(f), &bytes)
@@ -85,10 +92,12 @@ pub fn copy_pool(from: &Path, to: &Path) -> Result<(), RepresentationError> {
     Ok(())
 }
 
-/// The pool directory of a saved stage, which must hold both files.
-pub fn saved_pool(stage_dir: &Path) -> Result<PathBuf, RepresentationError> {
+/// The pool directory of a saved stage, which must hold both files (and the sense table,
+/// with `sense`).
+pub fn saved_pool(stage_dir: &Path, sense: bool) -> Result<PathBuf, RepresentationError> {
     let dir = stage_dir.join(POOL_DIR);
-    match POOL_FILES.iter().find(|f| !dir.join(f).is_file()) {
+    let needed = POOL_FILES.iter().chain(sense.then_some(&sense::FILE));
+    match needed.into_iter().find(|f| !dir.join(f).is_file()) {
         None => Ok(dir),
         Some(f) => Err(file_err(
             &dir.join(f),
@@ -118,7 +127,18 @@ mod tests {
         assert!(!to.join(initials::FILE).exists(), "a stale table stays beside the pool");
         assert_eq!(std::fs::read_to_string(to.join(POOL_FILES[1])).unwrap(), POOL_FILES[1]);
         std::fs::write(from.join(initials::FILE), "table").unwrap();
+        std::fs::write(from.join(sense::FILE), "senses").unwrap();
         copy_pool(&from, &to).unwrap();
         assert_eq!(std::fs::read_to_string(to.join(initials::FILE)).unwrap(), "table");
+        assert_eq!(std::fs::read_to_string(to.join(sense::FILE)).unwrap(), "senses");
+        // A stage without the sense table saved over one with it.
+        std::fs::remove_file(from.join(sense::FILE)).unwrap();
+        copy_pool(&from, &to).unwrap();
+        assert!(!to.join(sense::FILE).exists(), "a stale sense table stays beside the pool");
+        let stage = tmp.path();
+        std::fs::rename(&to, stage.join(POOL_DIR)).unwrap();
+        assert!(saved_pool(stage, false).is_ok());
+        let e = saved_pool(stage, true).unwrap_err().to_string();
+        assert!(e.contains(sense::FILE), "{e}");
     }
 }

@@ -90,7 +90,8 @@ impl Representation {
         let pool = match &config.encoder.attention {
             None => None,
             Some(a) => {
-                let (pooled, dir) = pooled_embedder(embedder, &config.encoder, a, &tasks)?;
+                let also = config.sense.as_ref().map_or(String::new(), |s| s.pool_toml(cat));
+                let (pooled, dir) = pooled_embedder(embedder, &config.encoder, a, &tasks, &also)?;
                 *embedder = pooled;
                 Some(dir)
             }
@@ -277,7 +278,7 @@ impl Representation {
         };
         let pool = match saved.config.encoder.attention {
             None => None,
-            Some(_) => Some(saved_pool(dir)?),
+            Some(_) => Some(saved_pool(dir, saved.config.sense.is_some())?),
         };
         Ok(Self { saved, decoder, pool })
     }

@@ -18,7 +18,7 @@ use crate::embedding::{TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
 use crate::evaluation::EvalSettings;
 use crate::plugins::Registry;
 use crate::probe::Calibration;
-use crate::representation::{Representation, STAGE_FILE};
+use crate::representation::{flagged_rows, splice, Representation, STAGE_FILE};
 use crate::tasks::{Catalogue, Task};
 
 /// Train and test tasks with their vectors.
@@ -47,6 +47,17 @@ pub struct TaskTables {
 pub struct TaskEncoder {
     embedder: TaskEmbedder,
     stage: Option<Representation>,
+    /// With `[sense]`: the encoder that re-reads the sentences the stage's flags doubt,
+    /// without the location words used in a sense the catalogue never shows.
+    reader: Option<TaskEmbedder>,
+}
+
+/// Flagged rows [`TaskEncoder`]'s reader reads differently: their indices, the stage's
+/// outputs for them and their unseen shares as re-read.
+struct Reread {
+    rows: Vec<usize>,
+    outputs: Vec<f32>,
+    shares: Option<Vec<f64>>,
 }
 
 /// Sub-directory of a checkpoint holding the fitted representation stage.
@@ -63,7 +74,7 @@ impl TaskEncoder {
     ) -> anyhow::Result<Self> {
         let Some(rep) = &cfg.representation else {
             let embedder = TaskEmbedder::open(registry, cfg.model_dir.as_deref())?;
-            return Ok(Self { embedder, stage: None });
+            return Ok(Self { embedder, stage: None, reader: None });
         };
         let lib = registry.load(PluginKind::Encoder, DEFAULT_ENCODER_PLUGIN)?;
         let (embedder, stage) = match saved.filter(|d| d.join(STAGE_FILE).is_file()) {
@@ -116,7 +127,15 @@ impl TaskEncoder {
                 (embedder, stage)
             }
         };
-        Ok(Self { embedder, stage: Some(stage) })
+        let reader = match (&rep.sense, stage.pool()) {
+            (Some(_), Some(pool)) => Some(
+                embedder
+                    .reopen(&rep.encoder.to_reader_toml(pool))
+                    .context("opening the encoder that re-reads doubted sentences ([sense])")?,
+            ),
+            _ => None,
+        };
+        Ok(Self { embedder, stage: Some(stage), reader })
     }
 
     /// The encoder's content hash.
@@ -131,9 +150,84 @@ impl TaskEncoder {
 
     /// Each sentence's unseen share when the stage's pool keeps its vocabulary
     /// ([`crate::representation::RepresentationConfig::reports_unseen`]); `None` otherwise.
+    /// A sentence the stage re-reads ([`Self::table`]) has the share of its re-reading.
     pub fn unseen_shares(&mut self, commands: &[&str]) -> anyhow::Result<Option<Vec<f64>>> {
+        let mut shares = self.first_shares(commands)?;
+        if let (Some(all), Some(r)) = (&mut shares, self.reread_afresh(commands)?) {
+            for (i, s) in r.rows.iter().zip(r.shares.unwrap_or_default()) {
+                all[*i] = s;
+            }
+        }
+        Ok(shares)
+    }
+
+    /// Which of `commands` the stage reads again, and differently: flagged, with a location
+    /// word used in a sense the catalogue never shows (`[sense]`; always false without it).
+    pub fn rereads(&mut self, commands: &[&str]) -> anyhow::Result<Vec<bool>> {
+        let mut out = vec![false; commands.len()];
+        for i in self.reread_afresh(commands)?.map(|r| r.rows).unwrap_or_default() {
+            out[i] = true;
+        }
+        Ok(out)
+    }
+
+    /// The unseen shares as the encoder first reads the sentences.
+    fn first_shares(&mut self, commands: &[&str]) -> anyhow::Result<Option<Vec<f64>>> {
         let Some(stage) = &self.stage else { return Ok(None) };
         stage.config().unseen_shares(&mut self.embedder, commands).context("the unseen share")
+    }
+
+    /// [`Self::reread`] from the first reading's vectors, encoded (or taken from the cache)
+    /// here.
+    fn reread_afresh(&mut self, texts: &[&str]) -> anyhow::Result<Option<Reread>> {
+        if self.reader.is_none() {
+            return Ok(None);
+        }
+        let x = self.embedder.embed_checked(texts)?.concat();
+        let outputs = self.apply_stage(x.clone())?;
+        self.reread(texts, &x, &outputs)
+    }
+
+    /// With a reader: the rows that the stage's flags doubt (from `outputs`, the stage's
+    /// for the first reading `x`) and that the reader reads differently, with the stage's
+    /// outputs and unseen shares for them as re-read.
+    fn reread(
+        &mut self,
+        texts: &[&str],
+        x: &[f32],
+        outputs: &[f32],
+    ) -> anyhow::Result<Option<Reread>> {
+        if self.reader.is_none() {
+            return Ok(None);
+        }
+        let Some(calibration) = self.stage.as_ref().and_then(|s| s.calibration()).cloned() else {
+            return Ok(None);
+        };
+        let shares = self.first_shares(texts)?;
+        let doubted = flagged_rows(outputs, shares.as_deref(), &calibration);
+        let (Some(stage), Some(reader)) = (&mut self.stage, &mut self.reader) else {
+            return Ok(None);
+        };
+        if doubted.is_empty() {
+            return Ok(None);
+        }
+        let said: Vec<&str> = doubted.iter().map(|&i| texts[i]).collect();
+        let again = reader.embed_checked(&said)?;
+        let d = stage.input_dim();
+        // A sentence with no such word reads the same: it keeps its first reading.
+        let (rows, vectors): (Vec<usize>, Vec<Vec<f32>>) = doubted
+            .iter()
+            .zip(again)
+            .filter(|(&i, v)| v.as_slice() != &x[i * d..(i + 1) * d])
+            .map(|(&i, v)| (i, v))
+            .unzip();
+        if rows.is_empty() {
+            return Ok(None);
+        }
+        let changed: Vec<&str> = rows.iter().map(|&i| texts[i]).collect();
+        let outputs = stage.apply(&vectors.concat()).context("the task representation, re-read")?;
+        let shares = stage.config().unseen_shares(reader, &changed).context("the unseen share")?;
+        Ok(Some(Reread { rows, outputs, shares }))
     }
 
     /// Whether its stage's pool reports each sentence's unseen share.
@@ -147,7 +241,12 @@ impl TaskEncoder {
         let Some(dim) = self.stage.as_ref().map(Representation::dim) else {
             return Ok((table, commands));
         };
-        let x = self.apply_stage(table.vectors)?;
+        let first = table.vectors.clone();
+        let mut x = self.apply_stage(table.vectors)?;
+        let texts: Vec<&str> = commands.iter().map(String::as_str).collect();
+        if let Some(r) = self.reread(&texts, &first, &x)? {
+            splice(&mut x, dim, &r.rows, &r.outputs);
+        }
         let vectors: Vec<Vec<f32>> = x.chunks(dim).map(<[f32]>::to_vec).collect();
         Ok((TaskTable::new(&vectors, table.goals)?, commands))
     }

@@ -19,6 +19,7 @@ use crate::initials::Initials;
 use crate::layered::LayeredBert;
 use crate::model_id::{hex, model_id};
 use crate::pooling::{l2_normalize, Pooling};
+use crate::sense::{self, Sense, SenseConfig};
 use crate::stems::Stems;
 use crate::threads::OneThread;
 use crate::tune::{self, TuneConfig, TuneInput};
@@ -66,6 +67,9 @@ pub struct BertSentenceEncoder {
     typos: Option<Typos>,
     /// With `initials = true`: single letters read as the words the catalogue abbreviates.
     initials: Option<Initials>,
+    /// With `sense = true`: the table of location words' fitted senses, and which token ids
+    /// continue a word.
+    sense: Option<(Sense, Vec<bool>)>,
     /// The unseen shares of the last `encode` call's sentences, where its pass made them:
     /// a console asks for a new sentence's share right after encoding it, and the same
     /// scores give both.
@@ -162,6 +166,16 @@ impl BertSentenceEncoder {
         if let Some(i) = &initials {
             representation["initials"] = serde_json::json!(i.digest());
         }
+        let sense = match &cfg.attention_pool {
+            Some(pool_dir) if cfg.sense == Some(true) => {
+                let vocab = tokenizer.get_vocab(true);
+                let table = Sense::load(Path::new(pool_dir), &vocab, &id)?;
+                check_sense_layer(table.layer(), files.bert.num_hidden_layers)?;
+                representation["sense"] = serde_json::json!(table.digest());
+                Some((table, pieces(&vocab)))
+            }
+            _ => None,
+        };
         let key = hex(&<sha2::Sha256 as sha2::Digest>::digest(format!("{id}:{representation}")));
         let describe = serde_json::json!({
             "model_id": id,
@@ -179,6 +193,7 @@ impl BertSentenceEncoder {
             "stems": stems.as_ref().map(Stems::len),
             "typos": representation.get("typos"),
             "initials": initials.as_ref().map(Initials::len),
+            "sense": representation.get("sense"),
         })
         .to_string();
         Ok(Self {
@@ -198,6 +213,7 @@ impl BertSentenceEncoder {
             stems,
             typos,
             initials,
+            sense,
             last_shares: std::sync::Mutex::default(),
             features,
             files,
@@ -206,11 +222,11 @@ impl BertSentenceEncoder {
 
     /// Token ids of each text, truncated to `max_seq_length` (including [CLS] and [SEP]).
     fn tokenize(&self, texts: &[&str]) -> Result<Vec<Vec<u32>>, EncoderError> {
-        let encodings = self
-            .tokenizer
-            .encode_batch(texts.to_vec(), true)
-            .map_err(|e| EncoderError::Tokenize(e.to_string()))?;
-        let mut ids: Vec<Vec<u32>> = encodings.into_iter().map(|e| e.get_ids().to_vec()).collect();
+        let mut ids = self.raw_ids(texts)?;
+        // Before any other reading: a word used in another sense is not read at all.
+        if let Some((table, pieces)) = &self.sense {
+            ids = self.without_other_senses(ids, table, pieces)?;
+        }
         // Slips first: they read whole split words, stems then read single tokens.
         if let Some(typos) = &self.typos {
             ids = ids.iter().map(|seq| typos.apply(seq)).collect();
@@ -228,6 +244,81 @@ impl BertSentenceEncoder {
             }
         }
         Ok(ids)
+    }
+
+    /// The tokenizer's own ids of each text, truncated to `max_seq_length`.
+    fn raw_ids(&self, texts: &[&str]) -> Result<Vec<Vec<u32>>, EncoderError> {
+        let encodings = self
+            .tokenizer
+            .encode_batch(texts.to_vec(), true)
+            .map_err(|e| EncoderError::Tokenize(e.to_string()))?;
+        Ok(encodings.into_iter().map(|e| e.get_ids().to_vec()).collect())
+    }
+
+    /// `ids` with the location words `table` finds used in another sense left out; only
+    /// sequences holding a word it checks go through the layers.
+    fn without_other_senses(
+        &self,
+        mut ids: Vec<Vec<u32>>,
+        table: &Sense,
+        pieces: &[bool],
+    ) -> Result<Vec<Vec<u32>>, EncoderError> {
+        let checked: Vec<usize> =
+            (0..ids.len()).filter(|&i| table.concerns(&ids[i], pieces)).collect();
+        let seqs: Vec<Vec<u32>> = checked.iter().map(|&i| ids[i].clone()).collect();
+        let states = self.context_states(&seqs, table.layer())?;
+        for (&i, st) in checked.iter().zip(&states) {
+            ids[i] = table.keep(&ids[i], st, pieces);
+        }
+        Ok(ids)
+    }
+
+    /// Each sequence's token states after encoder layer `layer` (with positions), one row
+    /// per token, in batches.
+    fn context_states(
+        &self,
+        ids: &[Vec<u32>],
+        layer: usize,
+    ) -> Result<Vec<Vec<Vec<f32>>>, EncoderError> {
+        let mut out = Vec::with_capacity(ids.len());
+        for chunk in ids.chunks(self.batch_size) {
+            let batch: Vec<&Vec<u32>> = chunk.iter().collect();
+            let len = batch.iter().map(|v| v.len()).max().unwrap_or(0).max(1);
+            let (input, mask) = self.padded(&batch, len)?;
+            let rows = self.one_thread.run(|| -> Result<_, EncoderError> {
+                let mut states = self.model.model.states(&input, &mask, layer, true)?;
+                let last = states.pop().ok_or_else(|| {
+                    EncoderError::Config(format!("no states after layer {layer}"))
+                })?;
+                Ok(last.to_vec3::<f32>()?)
+            })?;
+            for (seq, mut r) in chunk.iter().zip(rows) {
+                r.truncate(seq.len());
+                out.push(r);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Learn `cfg`'s sense table from `texts` (the pool's fitted sentences) into `dir`.
+    fn fit_sense(
+        &self,
+        cfg: &SenseConfig,
+        texts: &[&str],
+        dir: &Path,
+    ) -> Result<sense::SenseReport, EncoderError> {
+        let ids = self.raw_ids(texts)?;
+        let states = self.context_states(&ids, cfg.layer)?;
+        let vocabulary = self.tokenizer.get_vocab(true);
+        let input = sense::FitInput {
+            ids: &ids,
+            texts,
+            states: &states,
+            pieces: &pieces(&vocabulary),
+            vocabulary: &vocabulary,
+            model_id: &self.features.model_id,
+        };
+        sense::fit_and_save(cfg, &input, dir)
     }
 
     /// Ids and mask `[n, len]` of sequences padded to `len`.
@@ -445,6 +536,9 @@ impl BertSentenceEncoder {
     ) -> Result<String, EncoderError> {
         let cfg = PoolConfig::parse(config)?;
         check_plain_layers(&cfg.plain_layers, self.pooled_layers())?;
+        if let Some(s) = &cfg.sense {
+            check_sense_layer(s.layer, self.files.bert.num_hidden_layers)?;
+        }
         let width = targets.len() / texts.len().max(1);
         let y = Tensor::from_slice(targets, (texts.len(), width), &self.device)?;
         let ids = self.tokenize(texts)?;
@@ -455,9 +549,14 @@ impl BertSentenceEncoder {
             attention::fit(&cfg, &states, &y, &sentence, &self.device)
         })?;
         let pool = if cfg.unseen_weight < 1.0 { pool.with_vocabulary(&ids) } else { pool };
-        let json =
+        // Before the pool's description, whose presence marks the directory complete.
+        let sense = cfg.sense.as_ref().map(|s| self.fit_sense(s, texts, dir)).transpose()?;
+        let mut json =
             serde_json::to_value(&report).map_err(|e| EncoderError::Config(e.to_string()))?;
         attention::save(&pool, &cfg, &self.features, json.clone(), dir)?;
+        if let Some(s) = sense {
+            json["sense"] = serde_json::json!(s);
+        }
         Ok(json.to_string())
     }
 
@@ -527,6 +626,25 @@ fn check_plain_layers(plain: &[usize], pooled: &[usize]) -> Result<(), EncoderEr
         )));
     }
     Ok(())
+}
+
+/// A sense table compares the states after an encoder layer this model has.
+fn check_sense_layer(layer: usize, depth: usize) -> Result<(), EncoderError> {
+    if layer == 0 || layer > depth {
+        return Err(EncoderError::Config(format!(
+            "sense: layer {layer} is not one of the model's encoder layers 1..={depth}"
+        )));
+    }
+    Ok(())
+}
+
+/// `pieces[id]`: token `id` continues a word (WordPiece's "##" tokens).
+fn pieces(vocabulary: &HashMap<String, u32>) -> Vec<bool> {
+    let mut out = vec![false; vocabulary.values().max().map_or(0, |m| *m as usize + 1)];
+    for (tok, &id) in vocabulary {
+        out[id as usize] = tok.starts_with("##");
+    }
+    out
 }
 
 fn load_tokenizer(path: &Path, max_len: usize) -> Result<Tokenizer, EncoderError> {

@@ -55,6 +55,11 @@ pub struct EncoderConfig {
     /// wall"), unless it follows an apostrophe (`initials`). Needs an `attention_pool` that
     /// keeps its vocabulary and has the table. Default false.
     pub initials: Option<bool>,
+    /// `true`: a location word whose contextual state is further from its centroid over
+    /// the pool's fitted sentences than any of them (the table fitted with the pool,
+    /// `sense.json`) is left out before anything else reads the sentence ("right in the
+    /// middle"; `sense`). Needs an `attention_pool` fitted with `[sense]`. Default false.
+    pub sense: Option<bool>,
 }
 
 /// How pooled vectors of several layers are combined.
@@ -95,7 +100,13 @@ impl EncoderConfig {
                     .into(),
             ));
         }
-        for (key, on) in [("stems", cfg.stems), ("typos", cfg.typos), ("initials", cfg.initials)] {
+        let readings = [
+            ("stems", cfg.stems),
+            ("typos", cfg.typos),
+            ("initials", cfg.initials),
+            ("sense", cfg.sense),
+        ];
+        for (key, on) in readings {
             if on == Some(true) && cfg.attention_pool.is_none() {
                 return Err(EncoderError::Config(format!(
                     "{key} = true reads unseen words by the pool's vocabulary: set \

@@ -15,6 +15,7 @@ pub mod layered;
 pub mod model_id;
 pub mod pooling;
 pub mod probe;
+pub mod sense;
 pub mod stems;
 pub mod threads;
 pub mod tune;

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::is_false;
 use crate::error::EncoderError;
 use crate::probe::ProbeConfig;
+use crate::sense::SenseConfig;
 
 /// Attention pooling settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,6 +45,11 @@ pub struct PoolConfig {
     /// scaled (a gated pool only, whose sum is linear in the weights).
     #[serde(skip_serializing_if = "is_one")]
     pub unseen_weight: f64,
+    /// With `[sense]`: also learn, from the same sentences, when a location word is used in
+    /// a sense they never show (`crate::sense`), saved beside the pool. Not part of the
+    /// pool's own description: the pool is the same with or without it.
+    #[serde(default, skip_serializing)]
+    pub sense: Option<SenseConfig>,
     /// The decoder trained jointly with the pool, and the schedule (lr, epochs, batch_size,
     /// seed, weight_decay) both are trained with: the probe's keys.
     pub train: ProbeConfig,
@@ -58,6 +64,7 @@ impl Default for PoolConfig {
             token_dropout: 0.0,
             gate: false,
             unseen_weight: 1.0,
+            sense: None,
             train: ProbeConfig { epochs: 60, lr: 1e-3, ..Default::default() },
         }
     }
@@ -96,6 +103,13 @@ impl PoolConfig {
                 cfg.unseen_weight
             )));
         }
+        if cfg.sense.as_ref().is_some_and(|s| s.layer == 0 || s.words.is_empty()) {
+            return Err(EncoderError::Config(
+                "attention pool: sense needs a layer of at least 1 (layer 0 has no context) \
+                 and the catalogue's location words"
+                    .into(),
+            ));
+        }
         cfg.train.check_joint("attention pool")?;
         Ok(cfg)
     }
@@ -130,6 +144,10 @@ mod tests {
             PoolConfig::parse("gate = true\nunseen_weight = 0.5").unwrap().unseen_weight,
             0.5
         );
+        let c = PoolConfig::parse("[sense]\nlayer = 3\nwords = [\"north\"]").unwrap();
+        assert_eq!(c.sense.as_ref().map(|s| s.layer), Some(3));
+        // The pool's description is the same with or without it.
+        assert_eq!(toml::to_string(&c).unwrap(), toml::to_string(&PoolConfig::default()).unwrap());
         // Defaults are not written, so older pools' descriptions stay the same.
         let default = toml::to_string(&PoolConfig::default()).unwrap();
         // (The `[train]` table too: it is hashed with the pool into the embedding key.)
@@ -147,6 +165,9 @@ mod tests {
             "unseen_weight = 1.5",
             "unseen_weight = -0.1",
             "unseen_weight = 0.5",
+            "[sense]\nlayer = 0\nwords = [\"north\"]",
+            "[sense]\nlayer = 3\nwords = []",
+            "[sense]\nlayer = 3",
         ];
         for bad in bad {
             assert!(PoolConfig::parse(bad).is_err(), "{bad}");
