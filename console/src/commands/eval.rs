@@ -13,7 +13,7 @@ use crate::representation::Representation;
 use crate::tasks::Task;
 use crate::training::{
     checkpoint_tasks, eval_settings, load_policy, load_transition, resolve_checkpoint,
-    robot_config_for, TaskEncoder, TrainState,
+    robot_config_for, Reading, TaskEncoder, TrainState,
 };
 
 /// Options of `murmur eval`.
@@ -111,12 +111,13 @@ fn splits(
     let splits = match &args.tasks {
         Some(file) => {
             let tasks = crate::tasks::load_tsv(file)?;
-            let (mut table, commands) = encoder.table(&tasks)?;
+            let reading = encoder.read(&tasks)?;
             let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
             // Read before standardising: the file goes through the encoder once.
-            understood.extend(understand(&mut encoder, &name, &commands, &table)?);
+            understood.extend(understand(&encoder, &name, &reading));
+            let mut table = reading.table;
             t.transform.apply_table(&mut table);
-            vec![(name, table, commands)]
+            vec![(name, table, reading.commands)]
         }
         None => {
             let splits: Vec<Split> = vec![
@@ -149,27 +150,20 @@ fn understand_again(
     }
     let tasks: Vec<Task> =
         commands.iter().zip(goals).map(|(c, g)| Task { command: c.clone(), goal: *g }).collect();
-    let (raw, _) = encoder.table(&tasks)?;
-    understand(encoder, name, commands, &raw)
+    let reading = encoder.read(&tasks)?;
+    Ok(understand(encoder, name, &reading))
 }
 
-/// How the stage's decoders read `raw` (its unstandardised output); `None` without a stage
-/// that decodes goals.
-fn understand(
-    encoder: &mut TaskEncoder,
-    name: &str,
-    commands: &[String],
-    raw: &crate::batch::TaskTable,
-) -> anyhow::Result<Option<Understanding>> {
+/// How the stage's decoders read the sentences (`reading`, unstandardised); `None` without a
+/// stage that decodes goals.
+fn understand(encoder: &TaskEncoder, name: &str, reading: &Reading) -> Option<Understanding> {
     if !decodes(encoder) {
-        return Ok(None);
+        return None;
     }
-    let texts: Vec<&str> = commands.iter().map(String::as_str).collect();
-    let shares = encoder.unseen_shares(&texts)?;
-    let rereads = encoder.rereads(&texts)?;
     let calibration = encoder.stage().and_then(Representation::calibration);
-    let read = Understanding::of(name, commands, raw, calibration, shares.as_deref());
-    Ok(read.map(|u| u.with_rereads(&rereads)))
+    let shares = reading.shares.as_deref();
+    Understanding::of(name, &reading.commands, &reading.table, calibration, shares)
+        .map(|u| u.with_rereads(&reading.rereads))
 }
 
 impl Args {

@@ -198,16 +198,14 @@ impl Interpreter {
     pub fn understand(&mut self, instruction: &str) -> anyhow::Result<Understood> {
         let sentence = format!("{}{}", self.prefix, instruction.trim());
         let task = Task { command: sentence.clone(), goal: [0.0; 2] };
-        let (table, _) = self.encoder.table(std::slice::from_ref(&task))?;
-        let raw = table.vector(0).to_vec();
+        let reading = self.encoder.read(std::slice::from_ref(&task))?;
+        let raw = reading.table.vector(0).to_vec();
+        let reread = reading.rereads.contains(&true);
         let mut vector = raw.clone();
         self.transform.apply(&mut vector);
-        let mut reread = false;
         let (goal, basis) = if self.decodes && raw.len() >= 3 {
-            reread = self.encoder.rereads(&[sentence.as_str()])?.contains(&true);
             let spread = f64::from(raw[2]);
-            let shares = self.encoder.unseen_shares(&[sentence.as_str()])?;
-            let basis = match shares.as_deref() {
+            let basis = match reading.shares.as_deref() {
                 Some([unseen]) => Basis::DecodedWithUnseen { spread, unseen: *unseen },
                 _ => Basis::Decoded { spread },
             };

@@ -6,6 +6,7 @@ mod config;
 mod metrics;
 mod run;
 mod setup;
+mod task_encoder;
 
 pub use checkpoint::{
     latest_checkpoint, load_task_transform, load_transition, resolve_checkpoint, save_checkpoint,
@@ -18,5 +19,6 @@ pub use metrics::{read as read_metrics, MetricsLog};
 pub use run::{train, TrainOptions, TrainSummary};
 pub use setup::{
     catalogue, checkpoint_tasks, eval_settings, load_policy, robot_config_for,
-    table as setup_table, task_tables, TaskEncoder, TaskTables, REPRESENTATION_DIR,
+    table as setup_table, task_tables, TaskTables,
 };
+pub use task_encoder::{Reading, TaskEncoder, REPRESENTATION_DIR};

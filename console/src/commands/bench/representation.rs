@@ -5,7 +5,8 @@
 //! sentence so a change in machine load hits both alike; the added cost is the median of
 //! those paired differences. A stage whose pool counts unseen words also pays for each
 //! sentence's unseen share (the console computes it to decide whether to ask), so that is
-//! timed too and counted in the stage's total.
+//! timed too and counted in the stage's total; so is, with `[sense]`, the second reading of
+//! a sentence the flags doubt (the encoder's layers up to the check's, for those only).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -50,11 +51,24 @@ struct Numbers {
     /// The unseen share's call, when the stage's pool counts unseen words.
     #[serde(skip_serializing_if = "Option::is_none")]
     unseen_share_p50_ms: Option<f64>,
+    /// With `[sense]`: the second reading's cost on the calls that doubted their sentence
+    /// (a sentence read again or not), how many those were and how many were read again.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reread: Option<RereadCost>,
     stage_total_p50_ms: f64,
     added_p50_ms: f64,
     added_p90_ms: f64,
     added_target_ms: f64,
     meets_target: bool,
+}
+
+/// The `[sense]` second reading, on the calls that paid for it.
+#[derive(Serialize)]
+struct RereadCost {
+    p50_ms: f64,
+    p90_ms: f64,
+    doubted_calls: usize,
+    read_differently_calls: usize,
 }
 
 /// Per-call times, ms, of one path.
@@ -111,25 +125,25 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
     stage.apply_stage(warm)?;
     let counts_unseen = stage.reports_unseen();
     stage.unseen_shares(&all)?;
-    let [mut p, mut e, mut a, mut u]: [Times; 4] = Default::default();
+    let sensing = stage.stage().is_some_and(|r| r.config().sense.is_some());
+    let [mut p, mut e, mut a, mut u, mut r]: [Times; 5] = Default::default();
     let (mut total, mut added) = (Times::default(), Times::default());
+    let mut read_again = 0;
     for _ in 0..args.repeats {
         for s in &all {
             let tp = seconds(|| Ok(plain.encode_uncached(&[s]).map(drop)?))?;
-            let mut x = Vec::new();
-            let te = seconds(|| {
-                x = stage.embed_uncached(&[s])?;
-                Ok(())
-            })?;
-            let ta = seconds(|| stage.apply_stage(x).map(drop))?;
-            let tu =
-                if counts_unseen { seconds(|| stage.unseen_shares(&[s]).map(drop))? } else { 0.0 };
+            let call = stage_call(&mut stage, s, counts_unseen)?;
             p.push(tp);
-            e.push(te);
-            a.push(ta);
-            u.push(tu);
-            total.push(te + ta + tu);
-            added.push(te + ta + tu - tp);
+            e.push(call.encoder);
+            a.push(call.apply);
+            u.push(call.share);
+            if call.doubted {
+                r.push(call.reread);
+                read_again += usize::from(call.read_again);
+            }
+            let t = call.encoder + call.apply + call.share + call.reread;
+            total.push(t);
+            added.push(t - tp);
         }
     }
     let n = Numbers {
@@ -140,6 +154,12 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         stage_encoder_p50_ms: e.p(0.5),
         stage_apply_p50_ms: a.p(0.5),
         unseen_share_p50_ms: counts_unseen.then(|| u.p(0.5)),
+        reread: sensing.then(|| RereadCost {
+            p50_ms: r.p(0.5),
+            p90_ms: r.p(0.9),
+            doubted_calls: r.0.len(),
+            read_differently_calls: read_again,
+        }),
         stage_total_p50_ms: total.p(0.5),
         added_p50_ms: added.p(0.5),
         added_p90_ms: added.p(0.9),
@@ -147,6 +167,51 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         meets_target: added.p(0.5) <= ADDED_TARGET_MS,
     };
     print(&n, args.json)
+}
+
+/// One new sentence through the stage, each part timed, seconds.
+struct StageCall {
+    encoder: f64,
+    apply: f64,
+    share: f64,
+    /// The second reading (0 unless the flags doubted the sentence).
+    reread: f64,
+    doubted: bool,
+    read_again: bool,
+}
+
+fn stage_call(stage: &mut TaskEncoder, s: &str, counts_unseen: bool) -> anyhow::Result<StageCall> {
+    let mut x = Vec::new();
+    let encoder = seconds(|| {
+        x = stage.embed_uncached(&[s])?;
+        Ok(())
+    })?;
+    let mut out = Vec::new();
+    let first = x.clone();
+    let apply = seconds(|| {
+        out = stage.apply_stage(x)?;
+        Ok(())
+    })?;
+    let mut shares = None;
+    let share = if counts_unseen {
+        seconds(|| {
+            shares = stage.unseen_shares(&[s])?;
+            Ok(())
+        })?
+    } else {
+        0.0
+    };
+    let doubted = stage.doubts(&out, shares.as_deref());
+    let mut again = 0;
+    let reread = if doubted {
+        seconds(|| {
+            again = stage.reread_uncached(&[s], &first, &out, shares.as_deref())?;
+            Ok(())
+        })?
+    } else {
+        0.0
+    };
+    Ok(StageCall { encoder, apply, share, reread, doubted, read_again: again > 0 })
 }
 
 fn print(n: &Numbers, json: bool) -> anyhow::Result<()> {
@@ -169,6 +234,14 @@ fn print(n: &Numbers, json: bool) -> anyhow::Result<()> {
         n.unseen_share_p50_ms.map_or(String::new(), |u| format!(" + unseen share {u:.2} ms")),
         n.stage_total_p50_ms
     )?;
+    if let Some(r) = &n.reread {
+        writeln!(
+            out,
+            "read again ([sense]) on the {} calls the flags doubted: p50 {:.2} ms, p90 {:.2} ms \
+             ({} read differently)",
+            r.doubted_calls, r.p50_ms, r.p90_ms, r.read_differently_calls
+        )?;
+    }
     writeln!(
         out,
         "added per sentence (paired): p50 {:.2} ms, p90 {:.2} ms ({} target {} ms)",
