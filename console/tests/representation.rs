@@ -243,7 +243,7 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
 }
 
 #[test]
-fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_without_drifted_words() {
+fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word() {
     use murmur_console::tasks::Task;
     use murmur_console::training::{TaskEncoder, TasksConfig};
     // The shipped stage's shape with CI-sized schedules, flags and the sense check.
@@ -277,7 +277,7 @@ fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_without_drifted_
     ];
     let tasks: Vec<Task> =
         said.iter().map(|s| Task { command: (*s).to_string(), goal: [0.0; 2] }).collect();
-    let (table, _) = enc.table(&tasks).unwrap();
+    let reading = enc.read(&tasks).unwrap();
     let first = enc.apply_stage(plain.embed(&said).unwrap().concat()).unwrap();
     let shares = plain.unseen_share(&said).unwrap();
     let mut changed = 0;
@@ -285,9 +285,13 @@ fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_without_drifted_
         let row = &first[i * 3..i * 3 + 3];
         let doubted = calibration.flags(f64::from(row[2]), Some(shares[i]));
         let again = reader.embed(&[s]).unwrap().concat();
-        let want = if doubted { enc.apply_stage(again.clone()).unwrap() } else { row.to_vec() };
-        assert_eq!(table.vector(i), want.as_slice(), "{s:?} (doubted: {doubted})");
-        changed += usize::from(doubted && again != plain.embed(&[s]).unwrap().concat());
+        let differs = doubted && again != plain.embed(&[s]).unwrap().concat();
+        let want = if differs { enc.apply_stage(again).unwrap() } else { row.to_vec() };
+        let got = reading.table.vector(i);
+        let close = got.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-4);
+        assert!(close, "{s:?} (doubted: {doubted}, read differently: {differs}): {got:?} {want:?}");
+        assert_eq!(reading.rereads[i], differs, "{s:?}");
+        changed += usize::from(differs);
     }
     assert!(
         changed > 0,

@@ -148,11 +148,10 @@ impl TaskEncoder {
         };
         let texts: Vec<&str> = commands.iter().map(String::as_str).collect();
         let mut shares = self.unseen_shares(&texts)?;
-        let first = table.vectors.clone();
         let mut x = self.apply_stage(table.vectors)?;
         let mut rereads = vec![false; texts.len()];
         let doubted = self.doubted(&x, shares.as_deref());
-        if let Some(r) = self.reread(&texts, &first, &doubted, false)? {
+        if let Some(r) = self.reread(&texts, &doubted)? {
             splice(&mut x, dim, &r.rows, &r.outputs);
             for (k, &i) in r.rows.iter().enumerate() {
                 rereads[i] = true;
@@ -196,29 +195,21 @@ impl TaskEncoder {
         !self.doubted(outputs, shares).is_empty()
     }
 
-    /// The second reading, as a sentence nobody typed before pays for it (no cache), of the
-    /// rows of `outputs` (the stage's for the first reading `x`, with `shares`) that it
-    /// doubts: how many were read differently (`murmur bench representation`).
-    pub fn reread_uncached(
+    /// The second reading (never cached) of the rows of `outputs` (the stage's, with
+    /// `shares`) that it doubts: how many were read differently (`murmur bench
+    /// representation` times it).
+    pub fn reread_doubted(
         &mut self,
         texts: &[&str],
-        x: &[f32],
         outputs: &[f32],
         shares: Option<&[f64]>,
     ) -> anyhow::Result<usize> {
         let doubted = self.doubted(outputs, shares);
-        Ok(self.reread(texts, x, &doubted, true)?.map_or(0, |r| r.rows.len()))
+        Ok(self.reread(texts, &doubted)?.map_or(0, |r| r.rows.len()))
     }
 
-    /// The `doubted` rows read by the reader (afresh with `uncached`) that it reads
-    /// differently from the first reading `x`, through the stage.
-    fn reread(
-        &mut self,
-        texts: &[&str],
-        x: &[f32],
-        doubted: &[usize],
-        uncached: bool,
-    ) -> anyhow::Result<Option<Reread>> {
+    /// The `doubted` rows that the reader reads differently, through the stage.
+    fn reread(&mut self, texts: &[&str], doubted: &[usize]) -> anyhow::Result<Option<Reread>> {
         let (Some(stage), Some(reader)) = (&mut self.stage, &mut self.reader) else {
             return Ok(None);
         };
@@ -226,15 +217,16 @@ impl TaskEncoder {
             return Ok(None);
         }
         let said: Vec<&str> = doubted.iter().map(|&i| texts[i]).collect();
-        let again =
-            if uncached { reader.encode_uncached(&said)? } else { reader.embed_checked(&said)? };
-        let d = stage.input_dim();
-        // A sentence with no such word reads the same: it keeps its first reading.
+        // Both afresh and in one batch each, so a sentence that loses no word gets the very
+        // same vector from both (a cached one may differ by rounding: other batches); it
+        // keeps its first reading. The first encoder runs layer 0 only: cheap.
+        let again = reader.encode_uncached(&said)?;
+        let plain = self.embedder.encode_uncached(&said)?;
         let (rows, vectors): (Vec<usize>, Vec<Vec<f32>>) = doubted
             .iter()
-            .zip(again)
-            .filter(|(&i, v)| v.as_slice() != &x[i * d..(i + 1) * d])
-            .map(|(&i, v)| (i, v))
+            .zip(again.into_iter().zip(plain))
+            .filter(|(_, (a, p))| a != p)
+            .map(|(&i, (a, _))| (i, a))
             .unzip();
         if rows.is_empty() {
             return Ok(None);

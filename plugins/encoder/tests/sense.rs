@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{encoder_on, json, model_dir};
+use common::{encoder_on, json, model_dir, places_in};
 
 const WORDS: [&str; 6] = ["top", "bottom", "left", "right", "corner", "edge"];
 
@@ -30,15 +30,7 @@ fn data() -> (Vec<String>, Vec<f32>) {
         "Agent, drive to the {} now",
         "Agent, {}",
     ];
-    let mut texts = Vec::new();
-    let mut goals = Vec::new();
-    for (p, g) in places {
-        for t in templates {
-            texts.push(t.replace("{}", p));
-            goals.extend(g);
-        }
-    }
-    (texts, goals)
+    places_in(&templates, &places)
 }
 
 fn pool_toml(sense: bool) -> String {

@@ -187,7 +187,6 @@ fn stage_call(stage: &mut TaskEncoder, s: &str, counts_unseen: bool) -> anyhow::
         Ok(())
     })?;
     let mut out = Vec::new();
-    let first = x.clone();
     let apply = seconds(|| {
         out = stage.apply_stage(x)?;
         Ok(())
@@ -205,7 +204,7 @@ fn stage_call(stage: &mut TaskEncoder, s: &str, counts_unseen: bool) -> anyhow::
     let mut again = 0;
     let reread = if doubted {
         seconds(|| {
-            again = stage.reread_uncached(&[s], &first, &out, shares.as_deref())?;
+            again = stage.reread_doubted(&[s], &out, shares.as_deref())?;
             Ok(())
         })?
     } else {

@@ -63,6 +63,12 @@ pub fn directions(templates: &[&str]) -> (Vec<String>, Vec<f32>) {
         ("east", [0.0, 1.1]),
         ("west", [0.0, -1.1]),
     ];
+    places_in(templates, &places)
+}
+
+/// Every template with each of `places` (phrase, goal `[north, east]`), and the goals
+/// flattened.
+pub fn places_in(templates: &[&str], places: &[(&str, [f32; 2])]) -> (Vec<String>, Vec<f32>) {
     let mut texts = Vec::new();
     let mut goals = Vec::new();
     for (p, g) in places {
