@@ -77,4 +77,20 @@ fn variant_benchmark_reports_every_split_per_variant() {
         !out.status.success() && stderr.contains("bad.toml") && stderr.contains("colour"),
         "{stderr}"
     );
+    // A variant with the sense check: its folds could not score it, so it is refused.
+    let sensing = "[[variant]]\nname = \"s\"\n[variant.representation]\noutput = \"goal\"\n\
+                   [variant.representation.encoder.attention]\n[variant.representation.flags]\n\
+                   [variant.representation.sense]\nlayer = 3\n";
+    std::fs::write(&bad, sensing).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_murmur"))
+        .args(["probe", "--variants", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && stderr.contains("variant s: [sense]")
+            && stderr.contains("murmur eval"),
+        "{stderr}"
+    );
 }

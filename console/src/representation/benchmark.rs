@@ -169,6 +169,15 @@ impl VariantsFile {
         }
         for v in &f.variants {
             v.representation.check().map_err(|e| bad(format!("variant {}: {e}", v.name)))?;
+            if v.representation.sense.is_some() {
+                // Its folds would score the first reading only: the numbers of no [sense].
+                return Err(bad(format!(
+                    "variant {}: [sense] re-reads the sentences the stage's flags doubt, which \
+                     the benchmark's folds do not do; drop it here, and measure it with \
+                     `murmur eval --tasks FILE` on a checkpoint trained with it",
+                    v.name
+                )));
+            }
         }
         if let Some(p) = &f.benchmark.paraphrases {
             let base = path.parent().unwrap_or(Path::new("."));
