@@ -339,6 +339,68 @@ fn with_a_pool_that_keeps_its_vocabulary_words_it_never_saw_are_asked_about() {
     assert!(v["understanding"][0]["unseen_share_limit"].is_null(), "no [flags], no limit");
 }
 
+#[test]
+fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    // As console/tests/representation.rs's stage with the check, so the same sentences.
+    let stage = "encoder = { layers = [0], attention = { epochs = 5, hidden = 16, gate = true, blocks = 0, unseen_weight = 0 } }\n\
+                 decoder = { lr = 3e-3, epochs = 40, seeds = 2, blocks = 0, bounded = true }\n\
+                 flags = { folds = 2 }\nsense = { layer = 3 }\n";
+    let run = goal_stage_run(dir.path(), stage);
+    let said = [
+        "Agent, stop right at the middle of the lower wall",
+        "Agent, right, off you trot to the upper left bit",
+        "Agent, make for the corner that is top right",
+        "Agent, right away, the west edge please",
+        "Agent, trundle over to the north edge",
+        "Agent, go to the upper left corner",
+    ];
+    let tsv = dir.path().join("mine.tsv");
+    let rows: Vec<String> = said.iter().map(|s| format!("{s}\t0\t0\n")).collect();
+    std::fs::write(&tsv, rows.concat()).unwrap();
+    let args = ["eval", "--checkpoint", s(&run), "--episodes", "2", "--json", "--tasks", s(&tsv)];
+    let v: serde_json::Value = serde_json::from_str(&ok(&args)).unwrap();
+    let read = v["understanding"][0]["sentences"].as_array().unwrap();
+    let again: Vec<&str> = read
+        .iter()
+        .filter(|r| r["reread"] == true)
+        .map(|r| r["command"].as_str().unwrap())
+        .collect();
+    assert!(!again.is_empty(), "none read again: {read:?}");
+    // The text line counts them.
+    let text = ok(&["eval", "--checkpoint", s(&run), "--episodes", "2", "--tasks", s(&tsv)]);
+    let counted = format!("; {} read again without a word used in another sense", again.len());
+    assert!(text.contains(&counted), "{text}");
+    // The bench times the second reading on the calls the flags doubt.
+    let b = ok(&[
+        "bench",
+        "representation",
+        "--checkpoint",
+        s(&run),
+        "--repeats",
+        "1",
+        "--json",
+        "--tasks",
+        s(&tsv),
+    ]);
+    let b: serde_json::Value = serde_json::from_str(&b).unwrap();
+    let r = &b["reread"];
+    let (doubted, differently) =
+        (r["doubted_calls"].as_u64().unwrap(), r["read_differently_calls"].as_u64().unwrap());
+    assert_eq!(differently, again.len() as u64, "{b}");
+    assert!(doubted >= differently && r["p50_ms"].as_f64().unwrap() > 0.0, "{b}");
+    // The console says so beside the goal it shows.
+    let instruction = again[0].strip_prefix("Agent, ").unwrap();
+    let script = format!("robot 1, {instruction}\nwait 1\n");
+    let (_, r, err) = console(&run, &script, &["--unsure", "go"]);
+    let shown = notes(&r, 0);
+    assert!(
+        shown.iter().any(|n| n.1.contains("read without a word used in another sense")),
+        "{shown:?} {err}"
+    );
+}
+
 /// A small run in `dir` trained with a goal stage (`[tasks.representation]` with
 /// `output = "goal"` and the keys in `stage`), on 5 minutes of collected driving.
 fn goal_stage_run(dir: &std::path::Path, stage: &str) -> std::path::PathBuf {

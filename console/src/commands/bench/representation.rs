@@ -65,8 +65,9 @@ struct Numbers {
 /// The `[sense]` second reading, on the calls that paid for it.
 #[derive(Serialize)]
 struct RereadCost {
-    p50_ms: f64,
-    p90_ms: f64,
+    /// `None` when no call was doubted.
+    p50_ms: Option<f64>,
+    p90_ms: Option<f64>,
     doubted_calls: usize,
     read_differently_calls: usize,
 }
@@ -155,8 +156,8 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         stage_apply_p50_ms: a.p(0.5),
         unseen_share_p50_ms: counts_unseen.then(|| u.p(0.5)),
         reread: sensing.then(|| RereadCost {
-            p50_ms: r.p(0.5),
-            p90_ms: r.p(0.9),
+            p50_ms: (!r.0.is_empty()).then(|| r.p(0.5)),
+            p90_ms: (!r.0.is_empty()).then(|| r.p(0.9)),
             doubted_calls: r.0.len(),
             read_differently_calls: read_again,
         }),
@@ -233,13 +234,15 @@ fn print(n: &Numbers, json: bool) -> anyhow::Result<()> {
         n.unseen_share_p50_ms.map_or(String::new(), |u| format!(" + unseen share {u:.2} ms")),
         n.stage_total_p50_ms
     )?;
-    if let Some(r) = &n.reread {
-        writeln!(
+    match n.reread.as_ref().map(|r| (r, r.p50_ms.zip(r.p90_ms))) {
+        Some((r, Some((p50, p90)))) => writeln!(
             out,
-            "read again ([sense]) on the {} calls the flags doubted: p50 {:.2} ms, p90 {:.2} ms \
-             ({} read differently)",
-            r.doubted_calls, r.p50_ms, r.p90_ms, r.read_differently_calls
-        )?;
+            "read again ([sense]) on the {} calls the flags doubted: p50 {p50:.2} ms, p90 \
+             {p90:.2} ms ({} read differently)",
+            r.doubted_calls, r.read_differently_calls
+        )?,
+        Some((_, None)) => writeln!(out, "read again ([sense]): the flags doubted no call")?,
+        None => {}
     }
     writeln!(
         out,
