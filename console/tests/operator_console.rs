@@ -348,14 +348,7 @@ fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
                  decoder = { lr = 3e-3, epochs = 40, seeds = 2, blocks = 0, bounded = true }\n\
                  flags = { folds = 2 }\nsense = { layer = 3 }\n";
     let run = goal_stage_run(dir.path(), stage);
-    let said = [
-        "Agent, stop right at the middle of the lower wall",
-        "Agent, right, off you trot to the upper left bit",
-        "Agent, make for the corner that is top right",
-        "Agent, right away, the west edge please",
-        "Agent, trundle over to the north edge",
-        "Agent, go to the upper left corner",
-    ];
+    let said = SENSE_SENTENCES;
     let tsv = dir.path().join("mine.tsv");
     let rows: Vec<String> = said.iter().map(|s| format!("{s}\t0\t0\n")).collect();
     std::fs::write(&tsv, rows.concat()).unwrap();

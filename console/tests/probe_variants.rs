@@ -54,43 +54,26 @@ fn variant_benchmark_reports_every_split_per_variant() {
         table.lines().filter(|l| l.starts_with("| ") && !l.contains("---")).collect();
     assert_eq!(rows.len(), 2, "header and the one variant: {table}");
     assert!(rows[1].starts_with("| plain |") && rows[1].matches('|').count() == 13, "{}", rows[1]);
-    let out = Command::new(env!("CARGO_BIN_EXE_murmur"))
-        .args(["probe", "--variants", file, "--only", "plain,nosuch"])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success()
-            && stderr.contains("--only nosuch")
-            && stderr.contains("layer0-aug-post"),
-        "{stderr}"
-    );
+    let stderr = refused(&["probe", "--variants", file, "--only", "plain,nosuch"]);
+    assert!(stderr.contains("--only nosuch") && stderr.contains("layer0-aug-post"), "{stderr}");
     // Bad file: a clear error naming it.
     let bad = tmp.path().join("bad.toml");
     std::fs::write(&bad, "[[variant]]\nname = \"x\"\ncolour = 1\n").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_murmur"))
-        .args(["probe", "--variants", bad.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success() && stderr.contains("bad.toml") && stderr.contains("colour"),
-        "{stderr}"
-    );
+    let stderr = refused(&["probe", "--variants", bad.to_str().unwrap()]);
+    assert!(stderr.contains("bad.toml") && stderr.contains("colour"), "{stderr}");
     // A variant with the sense check: its folds could not score it, so it is refused.
     let sensing = "[[variant]]\nname = \"s\"\n[variant.representation]\noutput = \"goal\"\n\
                    [variant.representation.encoder.attention]\n[variant.representation.flags]\n\
                    [variant.representation.sense]\nlayer = 3\n";
     std::fs::write(&bad, sensing).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_murmur"))
-        .args(["probe", "--variants", bad.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success()
-            && stderr.contains("variant s: [sense]")
-            && stderr.contains("murmur eval"),
-        "{stderr}"
-    );
+    let stderr = refused(&["probe", "--variants", bad.to_str().unwrap()]);
+    assert!(stderr.contains("variant s: [sense]") && stderr.contains("murmur eval"), "{stderr}");
+}
+
+/// Runs `murmur args`, which must fail; its stderr.
+fn refused(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_murmur")).args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!out.status.success(), "murmur {args:?} succeeded: {stderr}");
+    stderr
 }

@@ -2,7 +2,11 @@
 //! `bert` plugin: fit, apply, save/load round trips, the goal output, and bad input.
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
+mod common;
+
 use std::sync::Arc;
+
+use common::SENSE_SENTENCES;
 
 use murmur_console::embedding::TaskEmbedder;
 use murmur_console::plugins::Registry;
@@ -265,16 +269,7 @@ fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word
     let mut plain =
         TaskEmbedder::open_with(&registry, &cfg.embedder_options(None, Some(&pool))).unwrap();
     let mut reader = plain.reopen(&cfg.encoder.to_reader_toml(&pool)).unwrap();
-    // Sentences of no file: "right" as an intensifier or a discourse word, and as a
-    // direction; and unseen words, so that some are flagged.
-    let said = [
-        "Agent, stop right at the middle of the lower wall",
-        "Agent, right, off you trot to the upper left bit",
-        "Agent, make for the corner that is top right",
-        "Agent, right away, the west edge please",
-        "Agent, trundle over to the north edge",
-        "Agent, go to the upper left corner",
-    ];
+    let said = SENSE_SENTENCES;
     let tasks: Vec<Task> =
         said.iter().map(|s| Task { command: (*s).to_string(), goal: [0.0; 2] }).collect();
     let reading = enc.read(&tasks).unwrap();

@@ -7,6 +7,17 @@ use std::process::{Command, Output};
 
 pub const BIN: &str = env!("CARGO_BIN_EXE_murmur");
 
+/// Sentences of no paraphrase file for the sense check's tests: "right" as an intensifier or
+/// a discourse word, and as a direction; and unseen words, so that some are flagged.
+pub const SENSE_SENTENCES: [&str; 6] = [
+    "Agent, stop right at the middle of the lower wall",
+    "Agent, right, off you trot to the upper left bit",
+    "Agent, make for the corner that is top right",
+    "Agent, right away, the west edge please",
+    "Agent, trundle over to the north edge",
+    "Agent, go to the upper left corner",
+];
+
 pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }

@@ -48,8 +48,9 @@ struct Table {
     threshold: f32,
     /// The word whose leave-one-pattern-out cosine set the threshold.
     closest: String,
-    /// Fitted sentences and patterns it was learned from.
+    /// Fitted sentences it was learned from.
     sentences: usize,
+    /// Their patterns.
     patterns: usize,
     /// Word -> its unit centroid.
     centroids: BTreeMap<String, Vec<f32>>,
@@ -58,11 +59,13 @@ struct Table {
 /// What fitting found, for the pool's report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SenseReport {
-    /// The threshold and the word that set it.
+    /// Cosine below which a word is used in another sense.
     pub threshold: f32,
+    /// The word whose fitted occurrence set it.
     pub closest: String,
     /// Location words with a centroid.
     pub words: usize,
+    /// Patterns (templates) among the fitted sentences.
     pub patterns: usize,
 }
 
@@ -221,6 +224,7 @@ pub struct FitInput<'a> {
     pub pieces: &'a [bool],
     /// Token -> id.
     pub vocabulary: &'a HashMap<String, u32>,
+    /// The encoder's model id (a table is refused by another encoder).
     pub model_id: &'a str,
 }
 
