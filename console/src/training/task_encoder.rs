@@ -216,18 +216,19 @@ impl TaskEncoder {
         if doubted.is_empty() {
             return Ok(None);
         }
-        let said: Vec<&str> = doubted.iter().map(|&i| texts[i]).collect();
-        // Both afresh and in one batch each, so a sentence that loses no word gets the very
-        // same vector from both (a cached one may differ by rounding: other batches); it
-        // keeps its first reading. The first encoder runs layer 0 only: cheap.
-        let again = reader.encode_uncached(&said)?;
-        let plain = self.embedder.encode_uncached(&said)?;
-        let (rows, vectors): (Vec<usize>, Vec<Vec<f32>>) = doubted
-            .iter()
-            .zip(again.into_iter().zip(plain))
-            .filter(|(_, (a, p))| a != p)
-            .map(|(&i, (a, _))| (i, a))
-            .unzip();
+        // Each sentence alone and afresh through both, so one that loses no word gets the very
+        // same vector from both and keeps its first reading: in a batch, or from the cache,
+        // a vector can differ by rounding (other padding). The first encoder runs layer 0
+        // only: cheap.
+        let mut rows = Vec::new();
+        let mut vectors = Vec::new();
+        for &i in doubted {
+            let again = reader.encode_uncached(&[texts[i]])?;
+            if again != self.embedder.encode_uncached(&[texts[i]])? {
+                rows.push(i);
+                vectors.extend(again);
+            }
+        }
         if rows.is_empty() {
             return Ok(None);
         }
