@@ -70,7 +70,7 @@ fn is_abbreviation(w: &str) -> bool {
 
 /// Lower-case words, split at anything that is not a letter or digit (as the tokenizer's
 /// first split does).
-fn words(text: &str) -> Vec<String> {
+pub(super) fn words(text: &str) -> Vec<String> {
     text.split(|c: char| !c.is_alphanumeric())
         .filter(|w| !w.is_empty())
         .map(str::to_lowercase)

@@ -13,6 +13,7 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 
 use super::augment::Vocabulary;
+use super::initials;
 use super::RepresentationError;
 use crate::probe::Calibration;
 use crate::tasks::Catalogue;
@@ -77,13 +78,7 @@ pub fn location_words(cat: &Catalogue) -> Vec<String> {
         .locations
         .iter()
         .filter_map(|&i| cat.locations().get(i))
-        .flat_map(|l| {
-            l.phrase
-                .split(|c: char| !c.is_alphanumeric())
-                .filter(|w| !w.is_empty())
-                .map(str::to_lowercase)
-                .collect::<Vec<_>>()
-        })
+        .flat_map(|l| initials::words(&l.phrase))
         .collect();
     words.into_iter().collect()
 }

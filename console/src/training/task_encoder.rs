@@ -189,23 +189,20 @@ impl TaskEncoder {
         }
     }
 
-    /// Whether the stage would read some of these rows again (`[sense]`): its flags doubt
-    /// them.
-    pub fn doubts(&self, outputs: &[f32], shares: Option<&[f64]>) -> bool {
-        !self.doubted(outputs, shares).is_empty()
-    }
-
     /// The second reading (never cached) of the rows of `outputs` (the stage's, with
-    /// `shares`) that it doubts: how many were read differently (`murmur bench
-    /// representation` times it).
+    /// `shares`) that it doubts: how many were read differently, or `None` when it doubts
+    /// none (`murmur bench representation` times it).
     pub fn reread_doubted(
         &mut self,
         texts: &[&str],
         outputs: &[f32],
         shares: Option<&[f64]>,
-    ) -> anyhow::Result<usize> {
+    ) -> anyhow::Result<Option<usize>> {
         let doubted = self.doubted(outputs, shares);
-        Ok(self.reread(texts, &doubted)?.map_or(0, |r| r.rows.len()))
+        if doubted.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(self.reread(texts, &doubted)?.map_or(0, |r| r.rows.len())))
     }
 
     /// The `doubted` rows that the reader reads differently, through the stage.

@@ -137,7 +137,10 @@ impl BertSentenceEncoder {
         };
         let (want_stems, want_typos) = (cfg.stems == Some(true), cfg.typos == Some(true));
         let want_initials = cfg.initials == Some(true);
-        let words = (want_stems || want_typos || want_initials).then(|| tokenizer.get_vocab(true));
+        let want_sense = cfg.sense == Some(true) && cfg.attention_pool.is_some();
+        // Read once for every reading that needs it.
+        let words = (want_stems || want_typos || want_initials || want_sense)
+            .then(|| tokenizer.get_vocab(true));
         let stems = match &words {
             Some(w) if want_stems => Some(Stems::new(w, vocabulary("stems")?)),
             _ => None,
@@ -166,13 +169,12 @@ impl BertSentenceEncoder {
         if let Some(i) = &initials {
             representation["initials"] = serde_json::json!(i.digest());
         }
-        let sense = match &cfg.attention_pool {
-            Some(pool_dir) if cfg.sense == Some(true) => {
-                let vocab = tokenizer.get_vocab(true);
-                let table = Sense::load(Path::new(pool_dir), &vocab, &id)?;
+        let sense = match (&words, &cfg.attention_pool) {
+            (Some(vocab), Some(pool_dir)) if want_sense => {
+                let table = Sense::load(Path::new(pool_dir), vocab, &id)?;
                 check_sense_layer(table.layer(), files.bert.num_hidden_layers)?;
                 representation["sense"] = serde_json::json!(table.digest());
-                Some((table, pieces(&vocab)))
+                Some((table, pieces(vocab)))
             }
             _ => None,
         };

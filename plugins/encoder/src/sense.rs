@@ -138,13 +138,19 @@ impl Sense {
 
     /// Whether `ids` has a word this table checks (else no states are needed).
     pub fn concerns(&self, ids: &[u32], pieces: &[bool]) -> bool {
-        !whole_words(ids, pieces, |id| self.centroids.contains_key(&id)).is_empty()
+        !self.checked(ids, pieces).is_empty()
+    }
+
+    /// Positions of the words in `ids` this table checks.
+    fn checked(&self, ids: &[u32], pieces: &[bool]) -> Vec<usize> {
+        whole_words(ids, pieces, |id| self.centroids.contains_key(&id))
     }
 
     /// `ids` without the location words whose state in `states` (one row per token) is
     /// further from their centroid than the threshold.
     pub fn keep(&self, ids: &[u32], states: &[Vec<f32>], pieces: &[bool]) -> Vec<u32> {
-        let drift: HashSet<usize> = whole_words(ids, pieces, |id| self.centroids.contains_key(&id))
+        let drift: HashSet<usize> = self
+            .checked(ids, pieces)
             .into_iter()
             .filter(|&i| {
                 let c = &self.centroids[&ids[i]];

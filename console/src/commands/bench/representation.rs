@@ -175,7 +175,7 @@ struct StageCall {
     encoder: f64,
     apply: f64,
     share: f64,
-    /// The second reading (0 unless the flags doubted the sentence).
+    /// The flags' check and, when they doubt the sentence, the second reading.
     reread: f64,
     doubted: bool,
     read_again: bool,
@@ -201,17 +201,14 @@ fn stage_call(stage: &mut TaskEncoder, s: &str, counts_unseen: bool) -> anyhow::
     } else {
         0.0
     };
-    let doubted = stage.doubts(&out, shares.as_deref());
-    let mut again = 0;
-    let reread = if doubted {
-        seconds(|| {
-            again = stage.reread_doubted(&[s], &out, shares.as_deref())?;
-            Ok(())
-        })?
-    } else {
-        0.0
-    };
-    Ok(StageCall { encoder, apply, share, reread, doubted, read_again: again > 0 })
+    // The flags' check is timed with it: the console pays for both.
+    let mut again = None;
+    let reread = seconds(|| {
+        again = stage.reread_doubted(&[s], &out, shares.as_deref())?;
+        Ok(())
+    })?;
+    let (doubted, read_again) = (again.is_some(), again.is_some_and(|n| n > 0));
+    Ok(StageCall { encoder, apply, share, reread, doubted, read_again })
 }
 
 fn print(n: &Numbers, json: bool) -> anyhow::Result<()> {
