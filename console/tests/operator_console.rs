@@ -361,6 +361,11 @@ fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
         .map(|r| r["command"].as_str().unwrap())
         .collect();
     assert!(!again.is_empty(), "none read again: {read:?}");
+    // Each with the words it was read without, and only those.
+    for r in read {
+        let aside = r.get("set_aside").and_then(|w| w.as_array()).map_or(0, Vec::len);
+        assert_eq!(aside > 0, r["reread"] == true, "{r}");
+    }
     // The text line counts them.
     let text = ok(&["eval", "--checkpoint", s(&run), "--episodes", "2", "--tasks", s(&tsv)]);
     let counted = format!("; {} read again without a word used in another sense", again.len());
@@ -389,7 +394,9 @@ fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
     let (_, r, err) = console(&run, &script, &["--unsure", "go"]);
     let shown = notes(&r, 0);
     assert!(
-        shown.iter().any(|n| n.1.contains("read without a word used in another sense")),
+        shown
+            .iter()
+            .any(|n| n.1.contains("read without \"") && n.1.contains("(used in another sense)")),
         "{shown:?} {err}"
     );
 }

@@ -166,13 +166,15 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     let cfg = RepresentationConfig::parse(
         "output = \"goal\"\n[encoder]\nlayers = [0]\n\
          [encoder.attention]\nepochs = 5\nhidden = 16\ngate = true\nblocks = 0\nunseen_weight = 0\n\
-         stems = true\ntypos = true\ninitials = true\n\
+         stems = true\ntypos = true\ninitials = true\nwhole_words = true\n\
          [decoder]\nlr = 3e-3\nepochs = 40\nseeds = 2\nblocks = 0\nbounded = true\n",
     )
     .unwrap();
     let (mut emb, lib) = open(&cfg, tmp.path());
     let mut rep = Representation::fit(&cfg, &Catalogue::builtin(), &mut emb, &lib).unwrap();
     assert_eq!(rep.dim(), 3);
+    let described: serde_json::Value = serde_json::from_str(&emb.info().json).unwrap();
+    assert_eq!(described["whole_words"], 1, "the plugin reads with the key: {described}");
     let x = emb.embed(&SENTENCES[..2]).unwrap().concat();
     let norm: f32 = x[..384].iter().map(|v| v * v).sum::<f32>().sqrt();
     assert!((norm - 1.0).abs() > 0.05, "gated sums are not normalised: {norm}");
@@ -247,7 +249,7 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
 }
 
 #[test]
-fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word() {
+fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word_and_names_it() {
     use murmur_console::tasks::Task;
     use murmur_console::training::{TaskEncoder, TasksConfig};
     // The shipped stage's shape with CI-sized schedules, flags and the sense check.
@@ -285,7 +287,12 @@ fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word
         let got = reading.table.vector(i);
         let close = got.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-4);
         assert!(close, "{s:?} (doubted: {doubted}, read differently: {differs}): {got:?} {want:?}");
-        assert_eq!(reading.rereads[i], differs, "{s:?}");
+        // The plugin names what it left out; the vectors above are the independent check.
+        let aside = &reading.set_aside[i];
+        assert_eq!(!aside.is_empty(), differs, "{s:?}: {aside:?}");
+        let words: Vec<String> =
+            s.to_lowercase().split(|c: char| !c.is_alphanumeric()).map(str::to_string).collect();
+        assert!(aside.iter().all(|w| words.contains(w)), "{s:?}: {aside:?} are not its words");
         changed += usize::from(differs);
     }
     assert!(

@@ -66,6 +66,15 @@ pub trait Encoder: Sized + Send + 'static {
         let _ = (texts, out);
         Err(PluginError("this encoder reports no unseen share".into()))
     }
+
+    /// For each of `texts`, the words [`Encoder::encode`] leaves out of it before reading it
+    /// (for example a word used in a sense its fitted sentences never show), in sentence
+    /// order; each word one token of no whitespace. Lets a host say what was not read, and
+    /// know which sentences read differently, without comparing vectors. Encoders that read
+    /// every word keep this default.
+    fn set_aside(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, PluginError> {
+        Ok(vec![Vec::new(); texts.len()])
+    }
 }
 
 /// Training data for [`Probe::fit`]: `rows` inputs of width `in_dim` with targets of width
@@ -296,7 +305,20 @@ pub struct EncoderVTable {
     // ---- appended: the unseen share (hosts check the size before calling it) ----
     /// [`Encoder::unseen_share`]: `count` strings, `out_len` = `count` values.
     pub unseen_share: TextsEntry,
+    // ---- appended: the words set aside (hosts check the size before calling it) ----
+    /// [`Encoder::set_aside`]: `count` strings; into `out`, one line per text (joined by
+    /// `\n`), its words separated by single spaces (an empty line: none).
+    pub set_aside: WordsEntry,
 }
+
+/// An entry from `count` strings to lines of words ([`EncoderVTable::set_aside`]).
+pub type WordsEntry = unsafe extern "C" fn(
+    handle: *mut c_void,
+    texts: *const StrRef,
+    count: usize,
+    out: StrSink,
+    err: StrSink,
+) -> i32;
 
 /// An entry from `count` strings to `out_len` floats (`encode`'s signature).
 pub type TextsEntry = unsafe extern "C" fn(
@@ -341,6 +363,7 @@ pub const fn vtable<T: Encoder, P: Probe>() -> EncoderVTable {
         pool_fit: pool_fit::<T>,
         model_fit: model_fit::<T>,
         unseen_share: unseen_share::<T>,
+        set_aside: set_aside::<T>,
     }
 }
 
@@ -405,6 +428,63 @@ unsafe extern "C" fn unseen_share<T: Encoder>(
     let args = (handle, texts, count);
     // SAFETY: the host's guarantees for a TextsEntry hold for this call.
     unsafe { texts_entry("unseen_share", one, T::unseen_share, args, (out, out_len), err) }
+}
+
+unsafe extern "C" fn set_aside<T: Encoder>(
+    handle: *mut c_void,
+    texts: *const StrRef,
+    count: usize,
+    out: StrSink,
+    err: StrSink,
+) -> i32 {
+    // SAFETY: the host's guarantees for a WordsEntry (as for a TextsEntry, with a live
+    // `out` sink) hold for this call.
+    unsafe {
+        guard(err, || {
+            let e = handle_ref::<T>(handle)?;
+            let words = e.set_aside(&texts_of(texts, count)?)?;
+            let lines = words_lines(&words, count)?;
+            out.push(&lines);
+            Ok(())
+        })
+    }
+}
+
+/// `words` (one list per text, `count` of them) as [`EncoderVTable::set_aside`]'s lines.
+pub fn words_lines(words: &[Vec<String>], count: usize) -> Result<String, PluginError> {
+    if words.len() != count {
+        return Err(PluginError(format!(
+            "set_aside: {} word lists for {count} texts; give one per text",
+            words.len()
+        )));
+    }
+    if let Some(w) =
+        words.iter().flatten().find(|w| w.is_empty() || w.contains(char::is_whitespace))
+    {
+        return Err(PluginError(format!(
+            "set_aside: word {w:?} is empty or holds whitespace; give single tokens"
+        )));
+    }
+    Ok(words.iter().map(|w| w.join(" ")).collect::<Vec<_>>().join("\n"))
+}
+
+/// [`words_lines`]'s text read back: `count` lists of words.
+pub fn lines_words(lines: &str, count: usize) -> Result<Vec<Vec<String>>, PluginError> {
+    if count == 0 {
+        return if lines.is_empty() {
+            Ok(Vec::new())
+        } else {
+            Err(PluginError("set_aside: words for no texts".into()))
+        };
+    }
+    let words: Vec<Vec<String>> = lines
+        .split('\n')
+        .map(|l| l.split(' ').filter(|w| !w.is_empty()).map(str::to_string).collect())
+        .collect();
+    if words.len() != count {
+        return Err(PluginError(format!("set_aside: {} lines for {count} texts", words.len())));
+    }
+    Ok(words)
 }
 
 /// What a [`TextsEntry`] calls on the encoder.
@@ -648,4 +728,38 @@ macro_rules! export_encoder {
             $desc
         );
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn words(lists: &[&[&str]]) -> Vec<Vec<String>> {
+        lists.iter().map(|l| l.iter().map(|w| (*w).to_string()).collect()).collect()
+    }
+
+    #[test]
+    fn set_aside_lines_round_trip_with_empty_lists_anywhere() {
+        for lists in [
+            words(&[&["right"], &[], &["right", "left"]]),
+            words(&[&[], &[]]),
+            words(&[&[]]),
+            words(&[]),
+        ] {
+            let text = words_lines(&lists, lists.len()).unwrap();
+            assert_eq!(lines_words(&text, lists.len()).unwrap(), lists, "{text:?}");
+        }
+    }
+
+    #[test]
+    fn set_aside_lines_refuse_a_wrong_count_and_words_with_whitespace() {
+        let e = words_lines(&words(&[&["a"]]), 2).unwrap_err().0;
+        assert!(e.contains("1 word lists for 2 texts"), "{e}");
+        let e = words_lines(&words(&[&["a b"]]), 1).unwrap_err().0;
+        assert!(e.contains("\"a b\" is empty or holds whitespace"), "{e}");
+        assert!(words_lines(&words(&[&[""]]), 1).is_err());
+        let e = lines_words("a\nb", 3).unwrap_err().0;
+        assert!(e.contains("2 lines for 3 texts"), "{e}");
+        assert!(lines_words("a", 0).is_err());
+    }
 }

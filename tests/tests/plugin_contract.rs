@@ -95,6 +95,24 @@ fn a_panicking_plugin_returns_errors_and_the_host_keeps_running() {
 }
 
 #[test]
+fn an_encoder_built_before_an_entry_was_appended_keeps_the_older_entries_and_is_refused_the_new_by_name(
+) {
+    use murmur_policy_api::host::{EncoderInstance, InstanceError};
+    let lib = PluginLibrary::open(&plugin_lib("murmur_fixture_plugin_old_encoder")).unwrap();
+    let mut enc = EncoderInstance::create(&lib, "", "").unwrap();
+    assert_eq!(enc.encode(&["a", "b"]).unwrap(), [1.0; 8]);
+    assert_eq!(enc.unseen_share(&["a", "b"]).unwrap(), [0.25, 0.25]);
+    let e = enc.set_aside(&["a"]).unwrap_err();
+    let InstanceError::Load(LoadError::TableTooSmall { name, found, needed, .. }) = &e else {
+        panic!("{e}")
+    };
+    assert_eq!(name, "old-encoder");
+    assert!(found < needed, "{e}");
+    let msg = e.to_string();
+    assert!(msg.contains("plugin `old-encoder` has a") && msg.contains("rebuild it"), "{msg}");
+}
+
+#[test]
 fn things_that_are_not_plugins_give_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let text = dir.path().join("libnotes.so");

@@ -163,7 +163,7 @@ fn understand(encoder: &TaskEncoder, name: &str, reading: &Reading) -> Option<Un
     let calibration = encoder.stage().and_then(Representation::calibration);
     let shares = reading.shares.as_deref();
     Understanding::of(name, &reading.commands, &reading.table, calibration, shares)
-        .map(|u| u.with_rereads(&reading.rereads))
+        .map(|u| u.with_set_aside(&reading.set_aside))
 }
 
 impl Args {

@@ -144,6 +144,12 @@ impl TaskEmbedder {
         Ok(shares.into_iter().map(f64::from).collect())
     }
 
+    /// Per text, the words the encoder leaves out of it before reading it (see
+    /// [`EncoderInstance::set_aside`]); never cached.
+    pub fn set_aside(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, EmbedError> {
+        self.encoder.set_aside(texts).map_err(|e| EmbedError::Encode(e.to_string()))
+    }
+
     /// Where fine-tuned model directories are kept: `tuned/` beside the embedding cache.
     pub fn tuned_cache(&self) -> PathBuf {
         self.fitted_cache(TUNED_DIR)

@@ -50,6 +50,9 @@ pub struct SentenceRead {
     /// `spread_m` and `unseen_share` are the second reading's.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub reread: bool,
+    /// The words it was read again without.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub set_aside: Vec<String>,
 }
 
 impl Understanding {
@@ -86,6 +89,7 @@ impl Understanding {
                     error_m: distance(decoded, *g),
                     flagged: calibration.is_some_and(|c| c.flags(spread_m, unseen_share)),
                     reread: false,
+                    set_aside: Vec::new(),
                 }
             })
             .collect();
@@ -102,10 +106,12 @@ impl Understanding {
         })
     }
 
-    /// Mark the sentences the stage read again (`rereads[i]` for sentence `i`).
-    pub fn with_rereads(mut self, rereads: &[bool]) -> Self {
-        for (r, &again) in self.sentences.iter_mut().zip(rereads) {
-            r.reread = again;
+    /// Mark the sentences the stage read again: `set_aside[i]`, the words sentence `i` was
+    /// read without (empty: read once).
+    pub fn with_set_aside(mut self, set_aside: &[Vec<String>]) -> Self {
+        for (r, words) in self.sentences.iter_mut().zip(set_aside) {
+            r.reread = !words.is_empty();
+            r.set_aside.clone_from(words);
         }
         self
     }
@@ -180,16 +186,17 @@ mod tests {
         assert!(none.line().contains("no flag threshold"), "{}", none.line());
         // Sentences the stage read again are marked, counted on the line and in the JSON.
         assert!(!u.line().contains("read again"), "{}", u.line());
-        let again = u.clone().with_rereads(&[false, true, false]);
+        let right = vec!["right".to_string()];
+        let again = u.clone().with_set_aside(&[vec![], right.clone(), vec![]]);
         assert!(again.line().ends_with("; 1 read again without a word used in another sense"));
         let json = serde_json::to_value(&again).unwrap();
-        let marked: Vec<bool> = json["sentences"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| r.get("reread").is_some_and(|v| v == true))
-            .collect();
+        let sentences = json["sentences"].as_array().unwrap();
+        let marked: Vec<bool> =
+            sentences.iter().map(|r| r.get("reread").is_some_and(|v| v == true)).collect();
         assert_eq!(marked, [false, true, false]);
+        let words: Vec<Option<&serde_json::Value>> =
+            sentences.iter().map(|r| r.get("set_aside")).collect();
+        assert_eq!(words, [None, Some(&serde_json::json!(right)), None]);
         // Plain sentence vectors are not decodes.
         let plain = TaskTable::new(&[vec![0.0; 4]], vec![[0.0, 0.0]]).unwrap();
         assert!(Understanding::of("x", &said[..1], &plain, None, None).is_none());

@@ -100,16 +100,19 @@ pub struct Understood {
     pub basis: Basis,
     /// Why the console should ask before moving, if it should.
     pub unsure: Option<String>,
-    /// Read again without a location word used in a sense the catalogue never shows
-    /// (the stage's `[sense]`): the goal, spread and share are that reading's.
-    pub reread: bool,
+    /// The location words it was read again without, used in a sense the catalogue never
+    /// shows (the stage's `[sense]`): the goal, spread and share are that reading's.
+    pub set_aside: Vec<String>,
 }
 
 impl Understood {
     /// "(+1.10 N, -1.10 E) +- 0.04 m" or "(+1.10 N, -1.10 E) like \"...\"".
     pub fn describe(&self) -> String {
-        let again = if self.reread { ", read without a word used in another sense" } else { "" };
-        format!("{}{again}", self.how())
+        if self.set_aside.is_empty() {
+            return self.how();
+        }
+        let words: Vec<String> = self.set_aside.iter().map(|w| format!("\"{w}\"")).collect();
+        format!("{}, read without {} (used in another sense)", self.how(), words.join(", "))
     }
 
     fn how(&self) -> String {
@@ -200,7 +203,7 @@ impl Interpreter {
         let task = Task { command: sentence.clone(), goal: [0.0; 2] };
         let reading = self.encoder.read(std::slice::from_ref(&task))?;
         let raw = reading.table.vector(0).to_vec();
-        let reread = reading.rereads.contains(&true);
+        let set_aside = reading.set_aside.into_iter().next().unwrap_or_default();
         let mut vector = raw.clone();
         self.transform.apply(&mut vector);
         let (goal, basis) = if self.decodes && raw.len() >= 3 {
@@ -218,7 +221,7 @@ impl Interpreter {
             (goal, basis)
         };
         let unsure = self.doubt(goal, &basis);
-        Ok(Understood { sentence, vector, goal, basis, unsure, reread })
+        Ok(Understood { sentence, vector, goal, basis, unsure, set_aside })
     }
 
     fn doubt(&self, goal: [f64; 2], basis: &Basis) -> Option<String> {
@@ -319,15 +322,17 @@ mod tests {
             goal: [1.1, -1.1],
             basis: Basis::Decoded { spread: 0.04 },
             unsure: None,
-            reread: false,
+            set_aside: vec![],
         };
         assert_eq!(u.describe(), "(+1.10 N, -1.10 E) +- 0.04 m");
-        u.reread = true;
+        u.set_aside = vec!["right".into()];
         assert_eq!(
             u.describe(),
-            "(+1.10 N, -1.10 E) +- 0.04 m, read without a word used in another sense"
+            "(+1.10 N, -1.10 E) +- 0.04 m, read without \"right\" (used in another sense)"
         );
-        u.reread = false;
+        u.set_aside = vec!["right".into(), "left".into()];
+        assert!(u.describe().ends_with("without \"right\", \"left\" (used in another sense)"));
+        u.set_aside = vec![];
         u.basis = Basis::DecodedWithUnseen { spread: 0.04, unseen: 0.25 };
         assert_eq!(u.describe(), "(+1.10 N, -1.10 E) +- 0.04 m, 25 % unseen words");
         u.basis = Basis::Nearest { task: "reach the north edge".into(), cosine: 0.91 };

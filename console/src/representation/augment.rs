@@ -33,6 +33,13 @@ pub enum Augment {
     /// others. Only the phrase's spelling changes, never its words: nothing names a
     /// direction.
     Spellings,
+    /// A location phrase without its head noun (its last word), in each template:
+    /// `Agent, navigate to the west`, `Agent, navigate to the south west`. People name a
+    /// place by its modifiers alone ("head east"). Only the last word is dropped: nothing
+    /// names a direction. A probe variant only: it lost validation in session 22, and lone
+    /// modifiers already decode well without it (docs/generalisation.md, "Modifiers without
+    /// their head noun").
+    Modifiers,
 }
 
 /// The training templates and locations an augmentation may use (indices into the
@@ -71,18 +78,17 @@ pub fn augment(cat: &Catalogue, vocab: &Vocabulary, kinds: &[Augment], fraction:
     for kind in kinds {
         variants.extend(template_variants(*kind, &templates));
     }
-    // Respelled phrases go into the templates as they are.
-    let respell = kinds.contains(&Augment::Spellings);
+    // Respelled and shortened phrases go into the templates as they are.
     let plain: Vec<String> = templates.iter().map(|t| format!("{{prefix}}{t}")).collect();
     let mut seen = BTreeSet::new();
     let mut out = Vec::new();
     for &l in &vocab.locations {
         let loc = &cat.locations()[l];
         let goal = loc.direction.map(|d| d * cat.goal_offset());
+        let changed = phrase_variants(cat, kinds, l);
         let mut sentences: Vec<(&str, &str)> =
             variants.iter().map(|v| (v.as_str(), loc.phrase.as_str())).collect();
-        let spelled = if respell { respellings(&loc.phrase) } else { Vec::new() };
-        for phrase in &spelled {
+        for phrase in &changed {
             sentences.extend(plain.iter().map(|t| (t.as_str(), phrase.as_str())));
         }
         for (pattern, phrase) in sentences {
@@ -96,6 +102,34 @@ pub fn augment(cat: &Catalogue, vocab: &Vocabulary, kinds: &[Augment], fraction:
         }
     }
     out
+}
+
+/// The phrases of `kinds` that change location `l`'s phrase itself (each goes into the plain
+/// templates).
+fn phrase_variants(cat: &Catalogue, kinds: &[Augment], l: usize) -> Vec<String> {
+    let loc = &cat.locations()[l];
+    let mut out = Vec::new();
+    if kinds.contains(&Augment::Spellings) {
+        out.extend(respellings(&loc.phrase));
+    }
+    if kinds.contains(&Augment::Modifiers) {
+        // Modifiers that two places share ("north edge", "north corner" in a user's
+        // catalogue) name neither: such a sentence would teach two goals.
+        let same = |m: &str| {
+            cat.locations()
+                .iter()
+                .filter(|o| modifiers(&o.phrase).as_deref() == Some(m))
+                .all(|o| o.direction == loc.direction)
+        };
+        out.extend(modifiers(&loc.phrase).filter(|m| same(m)));
+    }
+    out
+}
+
+/// `phrase` without its head noun (the last word); a phrase of one word gives nothing.
+fn modifiers(phrase: &str) -> Option<String> {
+    let w: Vec<&str> = phrase.split_whitespace().collect();
+    (w.len() > 1).then(|| w[..w.len() - 1].join(" "))
 }
 
 /// `phrase` with each pair of neighbouring modifier words (every word but the last, the
@@ -118,8 +152,8 @@ fn template_variants(kind: Augment, templates: &[&str]) -> Vec<String> {
     let words = |t: &str| t.split_whitespace().map(str::to_string).collect::<Vec<_>>();
     let join = |w: &[String]| format!("{{prefix}}{}", w.join(" "));
     match kind {
-        // Its sentences are the templates with respelled phrases (`augment`).
-        Augment::Spellings => Vec::new(),
+        // Their sentences are the templates with changed phrases (`phrase_variants`).
+        Augment::Spellings | Augment::Modifiers => Vec::new(),
         Augment::Location => vec!["{}".into()],
         Augment::PrefixedLocation => vec!["{prefix}{}".into()],
         Augment::DropWord => templates
@@ -235,6 +269,47 @@ mod tests {
         assert!(fold.iter().all(|t| !t.command.contains("northwest")));
         assert!(fold.iter().all(|t| !t.command.contains("north-west")));
         assert_eq!(fold.len(), 20 * 2 * 11);
+    }
+
+    #[test]
+    fn modifiers_drop_the_head_noun_and_keep_the_phrases_goal() {
+        assert_eq!(modifiers("south west corner").as_deref(), Some("south west"));
+        assert_eq!(modifiers("SW corner").as_deref(), Some("SW"));
+        assert_eq!(modifiers("corner"), None);
+        let cat = Catalogue::builtin();
+        let tasks = augment(&cat, &Vocabulary::of_train(&cat), &[Augment::Modifiers], 1.0);
+        let east = cat.goal_of("Agent, navigate to the east edge").unwrap();
+        let se = cat.goal_of("Agent, navigate to the south east corner").unwrap();
+        let find = |c: &str| tasks.iter().find(|t| t.command == c).map(|t| t.goal);
+        assert_eq!(find("Agent, navigate to the east"), Some(east));
+        assert_eq!(find("Agent, reach the south east"), Some(se));
+        assert_eq!(find("Agent, the SE is your target"), Some(se));
+        // One sentence per training location and template; no head noun survives.
+        assert_eq!(tasks.len(), 36 * 11);
+        assert!(tasks.iter().all(|t| !t.command.contains("corner") && !t.command.contains("edge")));
+        let both = augment(
+            &cat,
+            &Vocabulary::of_train(&cat),
+            &[Augment::Modifiers, Augment::Spellings],
+            1.0,
+        );
+        assert!(both.iter().any(|t| t.command == "Agent, reach the south-west corner"));
+        assert!(both.iter().any(|t| t.command == "Agent, reach the south west"));
+    }
+
+    #[test]
+    fn modifiers_two_places_share_name_neither() {
+        let builtin = Catalogue::builtin();
+        let mut tsv = String::new();
+        for l in builtin.locations() {
+            tsv.push_str(&format!("{}\t{}\t{}\n", l.phrase, l.direction[0], l.direction[1]));
+        }
+        tsv.push_str("north corner\t1\t1\n");
+        let dir = crate::tasks::tests::catalogue_dir_with(&[("locations.tsv", &tsv)]);
+        let cat = Catalogue::from_dir(dir.path()).unwrap();
+        let tasks = augment(&cat, &Vocabulary::of_train(&cat), &[Augment::Modifiers], 1.0);
+        assert!(tasks.iter().all(|t| !t.command.ends_with("the north")), "north is two places");
+        assert!(tasks.iter().any(|t| t.command == "Agent, reach the south"));
     }
 
     #[test]

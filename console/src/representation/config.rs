@@ -175,6 +175,12 @@ pub struct AttentionSettings {
     /// the pool's fit: the table is written beside the pool.
     #[serde(default, skip_serializing_if = "is_false")]
     pub initials: bool,
+    /// `true` (with `unseen_weight` below 1): a word piece ("##r") counts as seen only inside
+    /// a word whose first token the pool saw, so a piece a fitted compound taught ("left
+    /// ##lowe ##r") casts no vote inside a word no fitted sentence has ("ctr" as "ct ##r";
+    /// `whole_words`; default false). It changes how sentences are read, not the pool's fit.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub whole_words: bool,
     /// Blocks of the decoder trained jointly with the pool (default: the probe's 3;
     /// 0 = a linear readout).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -288,8 +294,13 @@ impl AttentionSettings {
                     .into(),
             ));
         }
-        for (key, on) in [("stems", self.stems), ("typos", self.typos), ("initials", self.initials)]
-        {
+        let readings = [
+            ("stems", self.stems),
+            ("typos", self.typos),
+            ("initials", self.initials),
+            ("whole_words", self.whole_words),
+        ];
+        for (key, on) in readings {
             if on && self.unseen_weight >= 1.0 {
                 return Err(RepresentationError::Config(format!(
                     "encoder.attention.{key} = true reads unseen words through the pool's \
@@ -329,6 +340,8 @@ struct PluginSettings<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     initials: Option<bool>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    whole_words: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     sense: Option<bool>,
 }
 
@@ -355,6 +368,7 @@ impl EncoderSettings {
             stems: self.reads(pool, |a| a.stems),
             typos: self.reads(pool, |a| a.typos),
             initials: self.reads(pool, |a| a.initials),
+            whole_words: self.reads(pool, |a| a.whole_words),
             sense,
         };
         toml::to_string(&s).unwrap_or_default()
@@ -650,6 +664,7 @@ mod tests {
             "[encoder.attention]\nunseen_weight = 1\nstems = true",
             "[encoder.attention]\ntypos = true",
             "[encoder.attention]\ninitials = true",
+            "[encoder.attention]\nwhole_words = true",
             "[encoder.attention]\nplain_layers = [0]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [3]",
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [6, 0]",
@@ -702,11 +717,11 @@ mod tests {
     #[test]
     fn readings_go_to_the_encoder_with_the_fitted_pool_and_not_into_the_pools_fit() {
         let c = RepresentationConfig::parse(
-            "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\nstems = true\ntypos = true\ninitials = true\n",
+            "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\nstems = true\ntypos = true\ninitials = true\nwhole_words = true\n",
         )
         .unwrap();
         let a = c.encoder.attention.as_ref().unwrap();
-        assert!(a.stems && a.typos && a.initials);
+        assert!(a.stems && a.typos && a.initials && a.whole_words);
         // The same pool is fitted with or without stems: its fit (and cache key) omit them.
         let without = RepresentationConfig::parse(
             "[encoder]\nlayers = [0]\n[encoder.attention]\nunseen_weight = 0\n",
@@ -720,9 +735,14 @@ mod tests {
         let plain = c.encoder.to_plugin_toml(None);
         assert!(!plain.contains("stems") && !plain.contains("initials"), "{plain}");
         let pooled = c.encoder.to_plugin_toml(Some(Path::new("/x/pool")));
-        assert!(pooled.contains("stems = true\ntypos = true\ninitials = true"), "{pooled}");
+        assert!(
+            pooled.contains("stems = true\ntypos = true\ninitials = true\nwhole_words = true"),
+            "{pooled}"
+        );
+        assert!(!plain.contains("whole_words"), "{plain}");
         let bare = without.encoder.to_plugin_toml(Some(Path::new("/x/pool")));
         assert!(!bare.contains("stems") && !bare.contains("initials"), "{bare}");
+        assert!(!bare.contains("whole_words"), "{bare}");
         assert_ne!(c.key("e", "c"), without.key("e", "c"), "another stage: another key");
     }
 

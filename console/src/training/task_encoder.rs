@@ -37,15 +37,17 @@ pub struct Reading {
     pub commands: Vec<String>,
     /// Each sentence's unseen share, when the stage's pool reports one.
     pub shares: Option<Vec<f64>>,
-    /// Whether each was read again (`[sense]`): flagged as first read, and read differently
-    /// without a word used in another sense; its row and share are the second reading's.
-    pub rereads: Vec<bool>,
+    /// The words each was read again without (`[sense]`): flagged as first read, it holds
+    /// location words used in a sense the catalogue never shows, and its row and share are
+    /// the second reading's. Empty: read once.
+    pub set_aside: Vec<Vec<String>>,
 }
 
-/// Flagged rows the reader reads differently: their indices, the stage's outputs for them
-/// and their unseen shares as re-read.
+/// Flagged rows the reader leaves words out of: their indices, the words, the stage's
+/// outputs for them and their unseen shares as re-read.
 struct Reread {
     rows: Vec<usize>,
+    words: Vec<Vec<String>>,
     outputs: Vec<f32>,
     shares: Option<Vec<f64>>,
 }
@@ -143,18 +145,18 @@ impl TaskEncoder {
     pub fn read(&mut self, tasks: &[Task]) -> anyhow::Result<Reading> {
         let (table, commands) = table(&mut self.embedder, tasks)?;
         let Some(dim) = self.stage.as_ref().map(Representation::dim) else {
-            let rereads = vec![false; commands.len()];
-            return Ok(Reading { table, commands, shares: None, rereads });
+            let set_aside = vec![Vec::new(); commands.len()];
+            return Ok(Reading { table, commands, shares: None, set_aside });
         };
         let texts: Vec<&str> = commands.iter().map(String::as_str).collect();
         let mut shares = self.unseen_shares(&texts)?;
         let mut x = self.apply_stage(table.vectors)?;
-        let mut rereads = vec![false; texts.len()];
+        let mut set_aside = vec![Vec::new(); texts.len()];
         let doubted = self.doubted(&x, shares.as_deref());
         if let Some(r) = self.reread(&texts, &doubted)? {
             splice(&mut x, dim, &r.rows, &r.outputs);
-            for (k, &i) in r.rows.iter().enumerate() {
-                rereads[i] = true;
+            for (k, (&i, words)) in r.rows.iter().zip(r.words).enumerate() {
+                set_aside[i] = words;
                 if let (Some(all), Some(again)) = (&mut shares, &r.shares) {
                     all[i] = again[k];
                 }
@@ -162,7 +164,7 @@ impl TaskEncoder {
         }
         let vectors: Vec<Vec<f32>> = x.chunks(dim).map(<[f32]>::to_vec).collect();
         let table = TaskTable::new(&vectors, table.goals)?;
-        Ok(Reading { table, commands, shares, rereads })
+        Ok(Reading { table, commands, shares, set_aside })
     }
 
     /// Encode `tasks` into a table (and their sentences), as [`Self::read`] does.
@@ -205,7 +207,7 @@ impl TaskEncoder {
         Ok(Some(self.reread(texts, &doubted)?.map_or(0, |r| r.rows.len())))
     }
 
-    /// The `doubted` rows that the reader reads differently, through the stage.
+    /// The `doubted` rows the reader leaves words out of, read again through the stage.
     fn reread(&mut self, texts: &[&str], doubted: &[usize]) -> anyhow::Result<Option<Reread>> {
         let (Some(stage), Some(reader)) = (&mut self.stage, &mut self.reader) else {
             return Ok(None);
@@ -213,26 +215,20 @@ impl TaskEncoder {
         if doubted.is_empty() {
             return Ok(None);
         }
-        // Each sentence alone and afresh through both, so one that loses no word gets the very
-        // same vector from both and keeps its first reading: in a batch, or from the cache,
-        // a vector can differ by rounding (other padding). The first encoder runs layer 0
-        // only: cheap.
-        let mut rows = Vec::new();
-        let mut vectors = Vec::new();
-        for &i in doubted {
-            let again = reader.encode_uncached(&[texts[i]])?;
-            if again != self.embedder.encode_uncached(&[texts[i]])? {
-                rows.push(i);
-                vectors.extend(again);
-            }
-        }
+        // The plugin says what it leaves out, so a sentence that loses no word keeps its first
+        // reading exactly, and only those that lose one are encoded again.
+        let asked: Vec<&str> = doubted.iter().map(|&i| texts[i]).collect();
+        let aside = reader.set_aside(&asked).context("the words set aside ([sense])")?;
+        let (rows, words): (Vec<usize>, Vec<Vec<String>>) =
+            doubted.iter().copied().zip(aside).filter(|(_, w)| !w.is_empty()).unzip();
         if rows.is_empty() {
             return Ok(None);
         }
         let changed: Vec<&str> = rows.iter().map(|&i| texts[i]).collect();
-        let outputs = stage.apply(&vectors.concat()).context("the task representation, re-read")?;
+        let vectors = reader.encode_uncached(&changed)?.concat();
+        let outputs = stage.apply(&vectors).context("the task representation, re-read")?;
         let shares = stage.config().unseen_shares(reader, &changed).context("the unseen share")?;
-        Ok(Some(Reread { rows, outputs, shares }))
+        Ok(Some(Reread { rows, words, outputs, shares }))
     }
 
     /// Whether its stage's pool reports each sentence's unseen share.

@@ -138,8 +138,9 @@ impl BertSentenceEncoder {
         let (want_stems, want_typos) = (cfg.stems == Some(true), cfg.typos == Some(true));
         let want_initials = cfg.initials == Some(true);
         let want_sense = cfg.sense == Some(true) && cfg.attention_pool.is_some();
+        let want_whole = cfg.whole_words == Some(true);
         // Read once for every reading that needs it.
-        let words = (want_stems || want_typos || want_initials || want_sense)
+        let words = (want_stems || want_typos || want_initials || want_sense || want_whole)
             .then(|| tokenizer.get_vocab(true));
         let stems = match &words {
             Some(w) if want_stems => Some(Stems::new(w, vocabulary("stems")?)),
@@ -159,6 +160,18 @@ impl BertSentenceEncoder {
             }
             _ => None,
         };
+        if want_whole {
+            vocabulary("whole_words")?;
+        }
+        // Which token ids continue a word, for both readings that need it.
+        let word_pieces = words.as_ref().filter(|_| want_whole || want_sense).map(pieces);
+        let attention = match (&word_pieces, attention) {
+            (Some(p), Some(pool)) if want_whole => {
+                representation["whole_words"] = serde_json::json!(WHOLE_WORDS_RULE);
+                Some(pool.with_whole_words(p.clone()))
+            }
+            (_, pool) => pool,
+        };
         // Only when on, like `positions`: other readings make other vectors.
         if let Some(s) = &stems {
             representation["stems"] = serde_json::json!(s.digest());
@@ -169,12 +182,12 @@ impl BertSentenceEncoder {
         if let Some(i) = &initials {
             representation["initials"] = serde_json::json!(i.digest());
         }
-        let sense = match (&words, &cfg.attention_pool) {
-            (Some(vocab), Some(pool_dir)) if want_sense => {
+        let sense = match (&words, &cfg.attention_pool, word_pieces) {
+            (Some(vocab), Some(pool_dir), Some(p)) if want_sense => {
                 let table = Sense::load(Path::new(pool_dir), vocab, &id)?;
                 check_sense_layer(table.layer(), files.bert.num_hidden_layers)?;
                 representation["sense"] = serde_json::json!(table.digest());
-                Some((table, pieces(vocab)))
+                Some((table, p))
             }
             _ => None,
         };
@@ -196,6 +209,7 @@ impl BertSentenceEncoder {
             "typos": representation.get("typos"),
             "initials": initials.as_ref().map(Initials::len),
             "sense": representation.get("sense"),
+            "whole_words": representation.get("whole_words"),
         })
         .to_string();
         Ok(Self {
@@ -257,22 +271,50 @@ impl BertSentenceEncoder {
         Ok(encodings.into_iter().map(|e| e.get_ids().to_vec()).collect())
     }
 
-    /// `ids` with the location words `table` finds used in another sense left out; only
-    /// sequences holding a word it checks go through the layers.
+    /// `ids` with the location words `table` finds used in another sense left out.
     fn without_other_senses(
         &self,
-        mut ids: Vec<Vec<u32>>,
+        ids: Vec<Vec<u32>>,
         table: &Sense,
         pieces: &[bool],
     ) -> Result<Vec<Vec<u32>>, EncoderError> {
+        let drifted = self.drifted(&ids, table, pieces)?;
+        Ok(ids.iter().zip(&drifted).map(|(seq, d)| Sense::keep(seq, d)).collect())
+    }
+
+    /// For each of `ids`, the positions of the location words `table` finds used in another
+    /// sense; only sequences holding a word it checks go through the layers.
+    fn drifted(
+        &self,
+        ids: &[Vec<u32>],
+        table: &Sense,
+        pieces: &[bool],
+    ) -> Result<Vec<Vec<usize>>, EncoderError> {
         let checked: Vec<usize> =
             (0..ids.len()).filter(|&i| table.concerns(&ids[i], pieces)).collect();
         let seqs: Vec<Vec<u32>> = checked.iter().map(|&i| ids[i].clone()).collect();
         let states = self.context_states(&seqs, table.layer())?;
+        let mut out = vec![Vec::new(); ids.len()];
         for (&i, st) in checked.iter().zip(&states) {
-            ids[i] = table.keep(&ids[i], st, pieces);
+            out[i] = table.drifted(&ids[i], st, pieces);
         }
-        Ok(ids)
+        Ok(out)
+    }
+
+    /// [`Encoder::set_aside`]: the words of each text the sense check leaves out (none
+    /// without `sense = true`).
+    pub fn set_aside_words(&self, texts: &[&str]) -> Result<Vec<Vec<String>>, EncoderError> {
+        let Some((table, pieces)) = &self.sense else {
+            return Ok(vec![Vec::new(); texts.len()]);
+        };
+        let ids = self.raw_ids(texts)?;
+        let drifted = self.drifted(&ids, table, pieces)?;
+        let word = |id: u32| {
+            self.tokenizer.id_to_token(id).ok_or_else(|| {
+                EncoderError::Tokenize(format!("token id {id} is not in the vocabulary"))
+            })
+        };
+        ids.iter().zip(&drifted).map(|(seq, d)| d.iter().map(|&i| word(seq[i])).collect()).collect()
     }
 
     /// Each sequence's token states after encoder layer `layer` (with positions), one row
@@ -366,9 +408,9 @@ impl BertSentenceEncoder {
             return Ok((self.sentence(&states, &kept, Some(pool), scale.as_deref())?, None));
         }
         let scores = plain_scores(pool, &states)?;
-        let shares = pool.vocabulary().map(|seen| shares_of(pool, &scores, &mask, ids, seen));
+        let shares = shares_of(pool, &scores, &mask, ids)?;
         let v = self.sentence_plain(&states, &kept, pool, &scores, scale.as_deref())?;
-        Ok((v, shares.transpose()?))
+        Ok((v, shares))
     }
 
     /// The shares the last `encode` made for every one of `texts`, if it made them all.
@@ -384,7 +426,7 @@ impl BertSentenceEncoder {
         let pool = self.attention.as_ref().ok_or_else(|| {
             no("this encoder has no learned pool (set attention_pool to a fitted pool's directory)")
         })?;
-        let seen = pool.vocabulary().ok_or_else(|| {
+        pool.vocabulary().ok_or_else(|| {
             no("its pool keeps no vocabulary, as with unseen_weight = 1; fit one with \
                 unseen_weight below 1")
         })?;
@@ -402,7 +444,8 @@ impl BertSentenceEncoder {
             let (input, mask) = self.padded(&batch, len)?;
             let shares = self.one_thread.run(|| -> Result<Vec<f32>, EncoderError> {
                 let states = self.layer_states(&input, &mask)?;
-                shares_of(pool, &plain_scores(pool, &states)?, &mask, &batch, seen)
+                let shares = shares_of(pool, &plain_scores(pool, &states)?, &mask, &batch)?;
+                shares.ok_or_else(|| no("its pool keeps no vocabulary"))
             })?;
             o.copy_from_slice(&shares);
         }
@@ -641,6 +684,9 @@ fn check_sense_layer(layer: usize, depth: usize) -> Result<(), EncoderError> {
 }
 
 /// `pieces[id]`: token `id` continues a word (WordPiece's "##" tokens).
+/// The `whole_words` rule's version, in the embedding key.
+const WHOLE_WORDS_RULE: u32 = 1;
+
 fn pieces(vocabulary: &HashMap<String, u32>) -> Vec<bool> {
     let mut out = vec![false; vocabulary.values().max().map_or(0, |m| *m as usize + 1)];
     for (tok, &id) in vocabulary {
@@ -730,6 +776,10 @@ impl Encoder for BertSentenceEncoder {
     fn unseen_share(&mut self, texts: &[&str], out: &mut [f32]) -> Result<(), PluginError> {
         Ok(self.unseen_share_into(texts, out)?)
     }
+
+    fn set_aside(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, PluginError> {
+        Ok(self.set_aside_words(texts)?)
+    }
 }
 
 /// The pool's token scores `[b * len]` over the pooled layers' states.
@@ -738,19 +788,19 @@ fn plain_scores(pool: &AttentionPool, states: &[Tensor]) -> Result<Vec<f32>, Enc
 }
 
 /// Each sentence's unseen share: the pool's weights from `scores` with every token of `mask`
-/// counted fully, and the part of them on tokens outside `seen`.
+/// counted fully, and the part of them on tokens it counts as unseen; `None` when the pool
+/// keeps no vocabulary.
 fn shares_of(
     pool: &AttentionPool,
     scores: &[f32],
     mask: &Tensor,
     ids: &[&Vec<u32>],
-    seen: &[u32],
-) -> Result<Vec<f32>, EncoderError> {
+) -> Result<Option<Vec<f32>>, EncoderError> {
     let len = mask.dims2()?.1;
+    let Some(seen) = pool.seen_mask(ids, len) else { return Ok(None) };
     let keep: Vec<u32> = mask.flatten_all()?.to_vec1()?;
     let weights = pool.plain_weights(scores, &keep, len);
-    let seen = attention::plain::seen_mask(ids, len, seen);
-    Ok(attention::plain::unseen_shares(&weights, &seen, len))
+    Ok(Some(attention::plain::unseen_shares(&weights, &seen, len)))
 }
 
 impl BertSentenceEncoder {

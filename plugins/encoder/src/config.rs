@@ -55,6 +55,11 @@ pub struct EncoderConfig {
     /// wall"), unless it follows an apostrophe (`initials`). Needs an `attention_pool` that
     /// keeps its vocabulary and has the table. Default false.
     pub initials: Option<bool>,
+    /// `true`: a word piece ("##r") counts as one the pool saw only inside a word whose
+    /// first token it saw, so a piece a fitted compound taught ("left ##lowe ##r") casts no
+    /// vote inside a word the pool never saw ("ct ##r", "ctr"). Needs an `attention_pool`
+    /// that keeps its vocabulary. Default false.
+    pub whole_words: Option<bool>,
     /// `true`: a location word whose contextual state is further from its centroid over
     /// the pool's fitted sentences than any of them (the table fitted with the pool,
     /// `sense.json`) is left out before anything else reads the sentence ("right in the
@@ -104,6 +109,7 @@ impl EncoderConfig {
             ("stems", cfg.stems),
             ("typos", cfg.typos),
             ("initials", cfg.initials),
+            ("whole_words", cfg.whole_words),
             ("sense", cfg.sense),
         ];
         for (key, on) in readings {

@@ -146,17 +146,21 @@ impl Sense {
         whole_words(ids, pieces, |id| self.centroids.contains_key(&id))
     }
 
-    /// `ids` without the location words whose state in `states` (one row per token) is
-    /// further from their centroid than the threshold.
-    pub fn keep(&self, ids: &[u32], states: &[Vec<f32>], pieces: &[bool]) -> Vec<u32> {
-        let drift: HashSet<usize> = self
-            .checked(ids, pieces)
+    /// Positions of the location words in `ids` whose state in `states` (one row per
+    /// token) is further from their centroid than the threshold: the words set aside.
+    pub fn drifted(&self, ids: &[u32], states: &[Vec<f32>], pieces: &[bool]) -> Vec<usize> {
+        self.checked(ids, pieces)
             .into_iter()
             .filter(|&i| {
                 let c = &self.centroids[&ids[i]];
                 states.get(i).is_some_and(|s| dot(&unit(s), c) < self.threshold)
             })
-            .collect();
+            .collect()
+    }
+
+    /// `ids` without the words at `drifted` positions.
+    pub fn keep(ids: &[u32], drifted: &[usize]) -> Vec<u32> {
+        let drift: HashSet<&usize> = drifted.iter().collect();
         ids.iter().enumerate().filter(|(i, _)| !drift.contains(i)).map(|(_, &id)| id).collect()
     }
 }
@@ -363,7 +367,7 @@ mod tests {
     }
 
     #[test]
-    fn keep_drops_only_checked_words_further_than_the_threshold() {
+    fn only_checked_words_further_than_the_threshold_drift_and_are_dropped() {
         let mut centroids = HashMap::new();
         centroids.insert(1, vec![1.0, 0.0]);
         let s = Sense { layer: 3, threshold: 0.8, centroids, digest: String::new() };
@@ -373,7 +377,9 @@ mod tests {
         let states =
             [vec![0.0, 1.0], vec![0.9, 0.1], vec![0.0, 1.0], vec![0.5, 0.5], vec![0.0, 1.0]];
         assert!(s.concerns(&ids, &pieces));
-        assert_eq!(s.keep(&ids, &states, &pieces), [0, 1, 2, 3]);
+        let drifted = s.drifted(&ids, &states, &pieces);
+        assert_eq!(drifted, [3]);
+        assert_eq!(Sense::keep(&ids, &drifted), [0, 1, 2, 3]);
         assert!(!s.concerns(&[0, 2, 3], &pieces));
     }
 }

@@ -494,3 +494,41 @@ fn with_initials_a_lone_letter_is_read_as_the_word_the_table_beside_the_pool_giv
     let e = encoder_on(&dir, &format!("{LAYER0}initials = true")).unwrap_err();
     assert!(e.contains("initials") && e.contains("attention_pool"), "{e}");
 }
+
+#[test]
+fn with_whole_words_a_fitted_piece_inside_a_word_the_pool_never_saw_casts_no_vote() {
+    let dir = model_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let mut base = encoder_on(&dir, LAYER0).unwrap();
+    // "leftlower" is "left ##lowe ##r": its pieces are fitted. "ctr" is "ct ##r": "ct" is not.
+    let (texts, goals) =
+        directions(&["Agent, go to the {} edge", "robot, head {} leftlower", "{}"]);
+    let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
+    let cfg = "hidden = 16\ngate = true\nunseen_weight = 0\n[train]\nblocks = 0\nepochs = 20\nlr = 3e-3\nbatch_size = 8\n";
+    let pool = tmp.path().join("w");
+    base.fit_pool(cfg, &refs, &goals, pool.to_str().unwrap()).unwrap();
+    let mut plain = opened(&dir, &pool, "").unwrap();
+    let mut whole = opened(&dir, &pool, "whole_words = true\n").unwrap();
+    let said = [
+        "Agent, go to the north edge",
+        "Agent, go to the north edge ctr",
+        "robot, head west leftlower",
+        "Agent, go to the zzz edge",
+    ];
+    let (p, w) = (plain.encode(&said).unwrap(), whole.encode(&said).unwrap());
+    assert!(gap(&row(&w, 1), &row(&w, 0)) < 1e-5, "\"ctr\" casts no vote");
+    assert!(gap(&row(&p, 1), &row(&p, 0)) > 1e-3, "without the rule its \"##r\" votes");
+    assert!(gap(&row(&w, 2), &row(&p, 2)) < 1e-5, "a fitted compound reads the same");
+    assert!(gap(&row(&w, 3), &row(&p, 3)) < 1e-5, "an unseen whole word was left out anyway");
+    let (sp, sw) = (plain.unseen_share(&said).unwrap(), whole.unseen_share(&said).unwrap());
+    assert_eq!((sw[0], sw[2]), (0.0, 0.0), "{sw:?}");
+    assert!(sw[1] > sp[1], "the piece now counts as unseen: {sp:?} {sw:?}");
+    let many: Vec<&str> = said.iter().cycle().take(40).copied().collect();
+    let all = whole.encode(&many).unwrap();
+    assert!(gap(&all[..said.len() * 384], &w) < 1e-5, "the batched path reads it the same");
+    let d: serde_json::Value = serde_json::from_str(&whole.describe().unwrap()).unwrap();
+    assert_eq!(d["whole_words"], 1, "the rule's version: {d}");
+    assert_ne!(key(&plain), key(&whole), "other vectors: another key");
+    let e = encoder_on(&dir, &format!("{LAYER0}whole_words = true")).unwrap_err();
+    assert!(e.contains("whole_words") && e.contains("attention_pool"), "{e}");
+}

@@ -99,6 +99,12 @@ fn a_word_in_a_sense_the_fitted_sentences_never_show_is_left_out() {
         plain.encode(&[cases[0].0]).unwrap() != plain.encode(&[cases[0].1]).unwrap(),
         "the plain encoder reads the word"
     );
+    // The words it leaves out, named by the plugin itself: the same sentences, in one batch.
+    let said: Vec<&str> = cases.iter().map(|c| c.0).collect();
+    let right = vec!["right".to_string()];
+    assert_eq!(reader.set_aside(&said).unwrap(), [right.clone(), right, vec![], vec![]]);
+    assert!(plain.set_aside(&said).unwrap().iter().all(Vec::is_empty), "plain reads all");
+    assert!(reader.set_aside(&refs).unwrap().iter().all(Vec::is_empty), "fitted keep all");
     // Its own embedding key: its vectors differ from the plain encoder's.
     let key = |e: &murmur_policy_api::host::EncoderInstance| {
         json(&e.describe().unwrap())["embedding_key"].as_str().unwrap().to_string()

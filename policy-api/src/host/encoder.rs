@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use super::{call, CallError, InstanceError, PluginLibrary};
 use crate::abi::{PluginKind, StrRef, StrSink};
-use crate::encoder::{EncoderVTable, FitEntry, ProbeDataView, TextsEntry};
+use crate::encoder::{lines_words, EncoderVTable, FitEntry, ProbeDataView, TextsEntry};
 
 /// The size of the encoder table before the probe entries were appended: an encoder-only
 /// host accepts plugins built before them.
@@ -16,6 +16,8 @@ const PROBE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, pool_fit);
 const POOL_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, model_fit);
 /// The size with fine-tuning, before the unseen share was appended.
 const MODEL_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, unseen_share);
+/// The size with the unseen share, before the words set aside were appended.
+const SHARE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, set_aside);
 
 /// An encoder loaded from a model directory; destroyed (on its side) when dropped.
 #[derive(Debug)]
@@ -125,10 +127,30 @@ impl EncoderInstance {
     /// pooling never saw ([`crate::Encoder::unseen_share`]). A plugin built before this entry
     /// existed is refused by name, without calling it.
     pub fn unseen_share(&mut self, texts: &[&str]) -> Result<Vec<f32>, InstanceError> {
-        self.lib.table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?;
-        // SAFETY: the table was checked for its full size just now.
+        self.lib.table(PluginKind::Encoder, SHARE_TABLE_SIZE)?;
+        // SAFETY: the table was checked to hold `unseen_share` just now.
         let entry = unsafe { (*self.vtable).unseen_share };
         Ok(self.texts_call(entry, texts, 1)?)
+    }
+
+    /// For each of `texts`, the words the encoder leaves out of it before reading it
+    /// ([`crate::Encoder::set_aside`]). A plugin built before this entry existed is refused
+    /// by name, without calling it.
+    pub fn set_aside(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, InstanceError> {
+        self.lib.table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?;
+        // SAFETY: the table was checked for its full size just now.
+        let entry = unsafe { (*self.vtable).set_aside };
+        let refs: Vec<StrRef> = texts.iter().map(|t| StrRef::new(t)).collect();
+        let mut lines = String::new();
+        let sink = StrSink::collect(&mut lines);
+        // SAFETY: live handle; `refs` borrow `texts` for the call; the sinks outlive it.
+        call(&self.lib.info().name, |err| unsafe {
+            entry(self.handle, refs.as_ptr(), refs.len(), sink, err)
+        })?;
+        let plugin = &self.lib.info().name;
+        let words = lines_words(&lines, texts.len())
+            .map_err(|e| CallError { plugin: plugin.clone(), message: e.0 })?;
+        Ok(words)
     }
 
     /// Call a fitting entry the table was checked to hold.

@@ -41,7 +41,7 @@ pub enum LoadError {
     #[error("{path}: plugin `{name}` is a {found} plugin, expected a {expected} plugin")]
     WrongKind { path: PathBuf, name: String, expected: &'static str, found: String },
     /// The plugin's table is shorter than this host needs.
-    #[error("{path}: plugin `{name}` has a {found}-byte table, this host needs {needed}")]
+    #[error("{path}: plugin `{name}` has a {found}-byte table, this host needs {needed}: it was built against an older murmur-policy-api; rebuild it against this one")]
     TableTooSmall { path: PathBuf, name: String, found: usize, needed: usize },
     /// Looked for a plugin by name and found none.
     #[error("no {kind} plugin named `{name}` in the plugin path ({searched}); `murmur plugins` lists what is there")]

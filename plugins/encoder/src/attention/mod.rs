@@ -39,6 +39,9 @@ pub struct AttentionPool {
     /// With `unseen_weight` below 1: the token ids of the sentences it was fitted on
     /// (sorted, each once); every other token's weight is scaled by `unseen_weight`.
     seen: Option<Vec<u32>>,
+    /// With `whole_words`: which token ids continue a word ("##…"); such a piece counts as
+    /// seen only after a seen word start.
+    pieces: Option<std::sync::Arc<[bool]>>,
     /// Weight of a token outside `seen` (0 leaves it out).
     unseen_weight: f32,
 }
@@ -59,6 +62,7 @@ impl AttentionPool {
             plain_layers: Vec::new(),
             gate: false,
             seen: None,
+            pieces: None,
             unseen_weight: 1.0,
         })
     }
@@ -93,6 +97,18 @@ impl AttentionPool {
         Self { seen: Some(seen), ..self }
     }
 
+    /// The same pool counting a word piece as seen only after a seen word start
+    /// (`whole_words`); `pieces[id]`: the token continues a word.
+    pub fn with_whole_words(self, pieces: Vec<bool>) -> Self {
+        Self { pieces: Some(pieces.into()), ..self }
+    }
+
+    /// [`plain::seen_mask`] of `ids` padded to `len` by its vocabulary, when it keeps one.
+    pub fn seen_mask(&self, ids: &[&Vec<u32>], len: usize) -> Option<Vec<u32>> {
+        let seen = self.seen.as_deref()?;
+        Some(plain::seen_mask(ids, len, seen, self.pieces.as_deref()))
+    }
+
     /// The token ids it was fitted on, when it weighs the others apart.
     pub fn vocabulary(&self) -> Option<&[u32]> {
         self.seen.as_deref()
@@ -102,28 +118,24 @@ impl AttentionPool {
     /// when it leaves them out (`unseen_weight = 0`; else unchanged). [CLS] and [SEP] are
     /// in every fitted sentence, so no sentence is left empty.
     pub fn keep_seen(&self, ids: &[&Vec<u32>], mask: &Tensor) -> Result<Tensor, EncoderError> {
-        match &self.seen {
-            Some(seen) if self.unseen_weight == 0.0 => {
-                let (b, s) = mask.dims2()?;
-                let kept = plain::seen_mask(ids, s, seen);
-                Ok(Tensor::from_vec(kept, (b, s), mask.device())?)
+        if self.unseen_weight == 0.0 {
+            let (b, s) = mask.dims2()?;
+            if let Some(kept) = self.seen_mask(ids, s) {
+                return Ok(Tensor::from_vec(kept, (b, s), mask.device())?);
             }
-            _ => Ok(mask.clone()),
         }
+        Ok(mask.clone())
     }
 
     /// Per-token factors `[b * len]` for a gated pool's weights: `unseen_weight` for a token
     /// this pool never saw, 1 for the others; `None` unless the weight is strictly between
     /// 0 and 1 (0 is [`Self::keep_seen`]'s).
     pub fn unseen_scale(&self, ids: &[&Vec<u32>], len: usize) -> Option<Vec<f32>> {
-        let seen = self.seen.as_ref().filter(|_| self.unseen_weight > 0.0)?;
+        if self.unseen_weight <= 0.0 {
+            return None;
+        }
         let w = self.unseen_weight;
-        Some(
-            plain::seen_mask(ids, len, seen)
-                .iter()
-                .map(|&k| if k == 1 { 1.0 } else { w })
-                .collect(),
-        )
+        Some(self.seen_mask(ids, len)?.iter().map(|&k| if k == 1 { 1.0 } else { w }).collect())
     }
 
     /// Whether tokens are gated one by one and summed (so sentence vectors stay unnormalised).

@@ -80,12 +80,32 @@ pub(crate) fn mean_rows(layers: &[Vec<f32>]) -> Vec<f32> {
 }
 
 /// Mask `[b * len]` of the sequences `ids` padded to `len`: 1 where a token's id is in
-/// `seen` (sorted), 0 for an unseen token and for padding. (Both paths use it, not only
-/// the few-sentence one.)
-pub(crate) fn seen_mask(ids: &[&Vec<u32>], len: usize, seen: &[u32]) -> Vec<u32> {
+/// `seen` (sorted), 0 for an unseen token and for padding. With `pieces` (`pieces[id]`: the
+/// token continues a word, "##…"), a piece also counts as unseen when the token that starts
+/// its word is unseen: a piece means something only as part of a word the pool knows the
+/// start of (`whole_words`). (Both paths use it, not only the few-sentence one.)
+pub(crate) fn seen_mask(
+    ids: &[&Vec<u32>],
+    len: usize,
+    seen: &[u32],
+    pieces: Option<&[bool]>,
+) -> Vec<u32> {
+    let known = |id: &u32| seen.binary_search(id).is_ok();
+    let piece = |id: &u32| pieces.is_some_and(|p| p.get(*id as usize).copied().unwrap_or(false));
     ids.iter()
         .flat_map(|seq| {
-            (0..len).map(|i| seq.get(i).map_or(0, |id| u32::from(seen.binary_search(id).is_ok())))
+            let mut head = true;
+            (0..len).map(move |i| {
+                seq.get(i).map_or(0, |id| {
+                    let own = known(id);
+                    if piece(id) {
+                        u32::from(own && head)
+                    } else {
+                        head = own;
+                        u32::from(own)
+                    }
+                })
+            })
         })
         .collect()
 }
@@ -205,6 +225,25 @@ mod tests {
     fn the_seen_mask_keeps_seen_ids_and_drops_unseen_ones_and_padding() {
         let (a, b) = (vec![101u32, 7, 9, 102], vec![101u32, 8, 102]);
         let seen = [7u32, 9, 101, 102];
-        assert_eq!(seen_mask(&[&a, &b], 4, &seen), [1, 1, 1, 1, 1, 0, 1, 0]);
+        assert_eq!(seen_mask(&[&a, &b], 4, &seen, None), [1, 1, 1, 1, 1, 0, 1, 0]);
+    }
+
+    #[test]
+    fn with_pieces_a_seen_piece_of_a_word_whose_start_is_unseen_is_unseen() {
+        // 5 and 6 are pieces ("##r", "##lowe"); 7 and 5 are seen, 8 is not.
+        let mut pieces = vec![false; 10];
+        pieces[5] = true;
+        pieces[6] = true;
+        let seen = [5u32, 7, 101, 102];
+        // [CLS] ct ##r [SEP]: "ct" unseen, so its "##r" too.
+        let ctr = vec![101u32, 8, 5, 102];
+        // [CLS] left ##lowe ##r [SEP]: "left" seen, its unseen piece stays unseen, "##r" seen.
+        let lower = vec![101u32, 7, 6, 5, 102];
+        assert_eq!(seen_mask(&[&ctr], 4, &seen, None), [1, 0, 1, 1]);
+        assert_eq!(seen_mask(&[&ctr], 4, &seen, Some(&pieces)), [1, 0, 0, 1]);
+        assert_eq!(seen_mask(&[&lower], 5, &seen, Some(&pieces)), [1, 1, 0, 1, 1]);
+        // A new word restarts: an unseen word does not reach the next word's pieces.
+        let two = vec![101u32, 8, 7, 5, 102];
+        assert_eq!(seen_mask(&[&two], 5, &seen, Some(&pieces)), [1, 0, 1, 1, 1]);
     }
 }
