@@ -282,7 +282,11 @@ fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word
         let row = &first[i * 3..i * 3 + 3];
         let doubted = calibration.flags(f64::from(row[2]), Some(shares[i]));
         let again = reader.embed(&[s]).unwrap().concat();
-        let differs = doubted && again != plain.embed(&[s]).unwrap().concat();
+        // Read differently = moved past float noise: one sentence alone and in a batch (or
+        // from the cache) differ by ~1e-7 on some CPUs; a word left out moves it by ~1.
+        let single = plain.embed(&[s]).unwrap().concat();
+        let gap = again.iter().zip(&single).map(|(a, b)| (a - b).abs()).fold(0f32, f32::max);
+        let differs = doubted && gap > 1e-4;
         let want = if differs { enc.apply_stage(again).unwrap() } else { row.to_vec() };
         let got = reading.table.vector(i);
         let close = got.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-4);
