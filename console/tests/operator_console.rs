@@ -366,10 +366,13 @@ fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
         let aside = r.get("set_aside").and_then(|w| w.as_array()).map_or(0, Vec::len);
         assert_eq!(aside > 0, r["reread"] == true, "{r}");
     }
-    // The text line counts them.
+    // The text line counts them and names the words, as the JSON does.
     let text = ok(&["eval", "--checkpoint", s(&run), "--episodes", "2", "--tasks", s(&tsv)]);
-    let counted = format!("; {} read again without a word used in another sense", again.len());
+    let counted = format!("; {} read again without a word used in another sense: ", again.len());
     assert!(text.contains(&counted), "{text}");
+    for w in read.iter().filter_map(|r| r.get("set_aside")).flat_map(|w| w.as_array().unwrap()) {
+        assert!(text.contains(&format!("{w} (")), "{w} not named: {text}");
+    }
     // The bench times the second reading on the calls the flags doubt.
     let b = ok(&[
         "bench",

@@ -116,6 +116,20 @@ impl Understanding {
         self
     }
 
+    /// The words set aside over every sentence, most often first: `"right" (3), "east" (1)`.
+    fn set_aside_words(&self) -> String {
+        let mut counts: Vec<(&str, usize)> = Vec::new();
+        for w in self.sentences.iter().flat_map(|r| &r.set_aside) {
+            match counts.iter_mut().find(|(c, _)| *c == w.as_str()) {
+                Some((_, n)) => *n += 1,
+                None => counts.push((w.as_str(), 1)),
+            }
+        }
+        counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));
+        let named: Vec<String> = counts.iter().map(|(w, n)| format!("{w:?} ({n})")).collect();
+        named.join(", ")
+    }
+
     /// "test   decoded 0.019 m off on average; flagged 0 / 0 decoding > 0.5 m off, 0 / 8 within (threshold 0.133 m)".
     pub fn line(&self) -> String {
         let f = &self.flags;
@@ -129,7 +143,10 @@ impl Understanding {
         let again = if again == 0 {
             String::new()
         } else {
-            format!("; {again} read again without a word used in another sense")
+            format!(
+                "; {again} read again without a word used in another sense: {}",
+                self.set_aside_words()
+            )
         };
         format!(
             "{:<6} decoded {:.3} m off on average; {f} ({threshold}){again}",
@@ -188,7 +205,21 @@ mod tests {
         assert!(!u.line().contains("read again"), "{}", u.line());
         let right = vec!["right".to_string()];
         let again = u.clone().with_set_aside(&[vec![], right.clone(), vec![]]);
-        assert!(again.line().ends_with("; 1 read again without a word used in another sense"));
+        let line = again.line();
+        assert!(
+            line.ends_with("; 1 read again without a word used in another sense: \"right\" (1)"),
+            "{line}"
+        );
+        let words = |w: &[&str]| w.iter().map(|s| (*s).to_string()).collect::<Vec<_>>();
+        let three =
+            u.clone().with_set_aside(&[words(&["right"]), words(&["east", "right"]), vec![]]);
+        let line = three.line();
+        assert!(
+            line.ends_with(
+                "; 2 read again without a word used in another sense: \"right\" (2), \"east\" (1)"
+            ),
+            "{line}"
+        );
         let json = serde_json::to_value(&again).unwrap();
         let sentences = json["sentences"].as_array().unwrap();
         let marked: Vec<bool> =
