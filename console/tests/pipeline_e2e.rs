@@ -102,7 +102,8 @@ fn collect_train_eval_learns_the_ci_target() {
 /// reach their goals, simulated and over Zenoh (murmur-bridge's simulated Freyja robots on
 /// real DDS, murmur-bridge between DDS and Zenoh, the console on a Zenoh session).
 fn console_drives_the_fleet(dir: &Path, run: &Path) {
-    // The demo's script (scripts/demo runs it): three training sentences, distinct goals.
+    // The plain policy's script (scripts/demo runs demo-language.txt on its stage policy):
+    // three training sentences, distinct goals.
     let script = std::fs::read_to_string(repo().join("configs/console/demo.txt")).unwrap();
     let (success, r, err) = console(run, &script, &[]);
     assert!(success, "{err}\n{r}");
