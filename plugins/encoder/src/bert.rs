@@ -683,10 +683,10 @@ fn check_sense_layer(layer: usize, depth: usize) -> Result<(), EncoderError> {
     Ok(())
 }
 
-/// `pieces[id]`: token `id` continues a word (WordPiece's "##" tokens).
 /// The `whole_words` rule's version, in the embedding key.
 const WHOLE_WORDS_RULE: u32 = 1;
 
+/// `pieces[id]`: token `id` continues a word (WordPiece's "##" tokens).
 fn pieces(vocabulary: &HashMap<String, u32>) -> Vec<bool> {
     let mut out = vec![false; vocabulary.values().max().map_or(0, |m| *m as usize + 1)];
     for (tok, &id) in vocabulary {
