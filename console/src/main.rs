@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 use murmur_console::commands;
-use murmur_console::plugins::Registry;
+use murmur_policy_api::host::Registry;
 
 /// murmur: language-conditioned multi-robot navigation, from a terminal.
 #[derive(Debug, Parser)]

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, SystemTime};
 
-use murmur_console::embedding::{default_model_dir, CACHE_ENV, MODEL_DIR_ENV};
+use murmur_language::embedding::{default_model_dir, CACHE_ENV, MODEL_DIR_ENV};
 
 fn murmur(cache: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_murmur"))

@@ -25,7 +25,7 @@ fn shipped_configs_parse_with_paths_relative_to_the_file() {
     // ci-language.toml is ci.toml plus the representation stage, with the policy told its width.
     let lang = TrainConfig::load(&shipped("ci-language.toml")).unwrap();
     let rep = lang.tasks.representation.as_ref().expect("a representation stage");
-    assert_eq!(rep.output, murmur_console::representation::Output::Goal);
+    assert_eq!(rep.output, murmur_language::representation::Output::Goal);
     assert_eq!(lang.model["task_dim"].as_integer(), Some(3));
     assert_eq!((lang.batch.clone(), lang.objective.clone()), (ci.batch, ci.objective));
     assert_eq!(lang.model["gamma"], ci.model["gamma"], "the same discount as ci.toml");

@@ -3,7 +3,7 @@
 
 use std::io::Write;
 
-use murmur_console::collect::{drive, DriveOptions, LinkState, RobotLink, SimLink};
+use murmur_console::collect::{drive, CollectLink, DriveOptions, LinkState, SimLink};
 use murmur_console::dataset::{load, DatasetError, DatasetWriter, Meta, Session};
 use murmur_console::evaluation::LinearDynamics;
 use murmur_robot_model::RobotConfig;
@@ -115,7 +115,7 @@ fn create_refuses_to_overwrite_and_append_refuses_other_settings() {
 /// A link whose safety layer refuses every command: what was executed is "stop".
 struct Refusing(SimLink);
 
-impl RobotLink for Refusing {
+impl CollectLink for Refusing {
     fn source(&self) -> String {
         "refusing".into()
     }

@@ -8,23 +8,23 @@ use std::sync::Arc;
 
 use common::SENSE_SENTENCES;
 
-use murmur_console::embedding::TaskEmbedder;
-use murmur_console::plugins::Registry;
-use murmur_console::representation::{
+use murmur_language::catalogue::Catalogue;
+use murmur_language::embedding::Embedder;
+use murmur_language::representation::{
     Representation, RepresentationConfig, DECODER_DIR, POOL_DIR, STAGE_FILE,
 };
-use murmur_console::tasks::Catalogue;
 use murmur_policy_api::host::PluginLibrary;
+use murmur_policy_api::host::Registry;
 use murmur_policy_api::PluginKind;
 
 const SENTENCES: [&str; 3] =
     ["Agent, navigate to the west edge", "Agent, go to the upper left corner", "hello"];
 
-fn open(cfg: &RepresentationConfig, cache: &std::path::Path) -> (TaskEmbedder, Arc<PluginLibrary>) {
+fn open(cfg: &RepresentationConfig, cache: &std::path::Path) -> (Embedder, Arc<PluginLibrary>) {
     let registry = Registry::scan(&[]);
     let mut opts = cfg.embedder_options(None, None);
     opts.cache_dir = Some(cache.to_path_buf());
-    let embedder = TaskEmbedder::open_with(&registry, &opts).unwrap_or_else(|e| {
+    let embedder = Embedder::open_with(&registry, &opts).unwrap_or_else(|e| {
         panic!("{e} (needs `scripts/setup` and `cargo build -p murmur-encoder`)")
     });
     (embedder, registry.load(PluginKind::Encoder, "bert").unwrap())
@@ -122,7 +122,7 @@ fn attention_stage_fits_its_pool_saves_it_and_needs_it_to_load() {
     let registry = Registry::scan(&[]);
     let mut opts = cfg.embedder_options(None, back.pool());
     opts.no_cache = true;
-    let mut again = TaskEmbedder::open_with(&registry, &opts).unwrap();
+    let mut again = Embedder::open_with(&registry, &opts).unwrap();
     assert_eq!(again.info().cache_key, rep.embedding_key());
     let worst = again
         .embed(&SENTENCES)
@@ -229,7 +229,7 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     let registry = Registry::scan(&[]);
     let mut opts = cfg.embedder_options(None, back.pool());
     opts.no_cache = true;
-    let mut saved = TaskEmbedder::open_with(&registry, &opts).unwrap();
+    let mut saved = Embedder::open_with(&registry, &opts).unwrap();
     assert_eq!(saved.info().cache_key, rep.embedding_key());
     let v = saved.embed(&[pairs[3].0]).unwrap().concat();
     let (a, b) =
@@ -250,8 +250,8 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
 
 #[test]
 fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word_and_names_it() {
-    use murmur_console::tasks::Task;
-    use murmur_console::training::{TaskEncoder, TasksConfig};
+    use murmur_language::catalogue::Task;
+    use murmur_language::{SentenceReader, TasksConfig};
     // The shipped stage's shape with CI-sized schedules, flags and the sense check.
     let cfg = RepresentationConfig::parse(
         "output = \"goal\"\n[encoder]\nlayers = [0]\n\
@@ -263,13 +263,13 @@ fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word
     let tasks_cfg = TasksConfig { representation: Some(cfg.clone()), ..Default::default() };
     let registry = Registry::scan(&[]);
     let cat = Catalogue::builtin();
-    let mut enc = TaskEncoder::open(&registry, &tasks_cfg, &cat, None).unwrap();
+    let mut enc = SentenceReader::open(&registry, &tasks_cfg, &cat, None).unwrap();
     let stage = enc.stage().unwrap();
     let pool = stage.pool().unwrap().to_path_buf();
     let calibration = stage.calibration().unwrap().clone();
     assert!(pool.join("sense.json").is_file(), "the table is fitted with the pool");
     let mut plain =
-        TaskEmbedder::open_with(&registry, &cfg.embedder_options(None, Some(&pool))).unwrap();
+        Embedder::open_with(&registry, &cfg.embedder_options(None, Some(&pool))).unwrap();
     let mut reader = plain.reopen(&cfg.encoder.to_reader_toml(&pool)).unwrap();
     let said = SENSE_SENTENCES;
     let tasks: Vec<Task> =

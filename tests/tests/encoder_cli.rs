@@ -16,7 +16,7 @@ fn murmur() -> PathBuf {
 }
 
 fn run(cache: &std::path::Path, args: &[&str]) -> Output {
-    let model = murmur_console::embedding::default_model_dir();
+    let model = murmur_language::embedding::default_model_dir();
     Command::new(murmur())
         .args(args)
         .env("MURMUR_CACHE", cache)

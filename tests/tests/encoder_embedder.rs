@@ -1,14 +1,12 @@
-//! TaskEmbedder end to end: the real `bert` plugin found through the registry, the real
+//! Embedder end to end: the real `bert` plugin found through the registry, the real
 //! model, and the on-disk cache (identical vectors back, keyed by model and representation,
 //! corrupt files only warned about).
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use std::path::{Path, PathBuf};
 
-use murmur_console::embedding::{
-    default_model_dir, resolve_model_dir, EmbedderOptions, TaskEmbedder,
-};
-use murmur_console::plugins::Registry;
+use murmur_language::embedding::{default_model_dir, resolve_model_dir, Embedder, EmbedderOptions};
+use murmur_policy_api::host::Registry;
 
 fn registry() -> Registry {
     let dir = murmur_e2e::plugin_dir();
@@ -30,14 +28,14 @@ fn model() -> PathBuf {
     d
 }
 
-fn open(cache: &Path, model_dir: &Path, encoder_config: &str) -> TaskEmbedder {
+fn open(cache: &Path, model_dir: &Path, encoder_config: &str) -> Embedder {
     let opts = EmbedderOptions {
         model_dir: Some(model_dir.to_path_buf()),
         cache_dir: Some(cache.to_path_buf()),
         encoder_config: encoder_config.into(),
         ..Default::default()
     };
-    TaskEmbedder::open_with(&registry(), &opts).unwrap()
+    Embedder::open_with(&registry(), &opts).unwrap()
 }
 
 const TEXTS: [&str; 3] = ["Agent, go to the west edge", "Agent, reach the SW corner", ""];
@@ -132,10 +130,10 @@ fn a_missing_model_directory_is_named() {
     assert!(e.contains("/nonexistent/minilm") && e.contains("no such directory"), "{e}");
     let opts =
         EmbedderOptions { model_dir: Some("/nonexistent/minilm".into()), ..Default::default() };
-    let e = TaskEmbedder::open_with(&registry(), &opts).unwrap_err().to_string();
+    let e = Embedder::open_with(&registry(), &opts).unwrap_err().to_string();
     assert!(e.contains("/nonexistent/minilm"), "{e}");
     let opts = EmbedderOptions { plugin: Some("no-such-encoder".into()), ..Default::default() };
-    let e = TaskEmbedder::open_with(&registry(), &opts).unwrap_err().to_string();
+    let e = Embedder::open_with(&registry(), &opts).unwrap_err().to_string();
     assert!(e.contains("no-such-encoder") && e.contains("murmur plugins"), "{e}");
 }
 

@@ -5,12 +5,12 @@
 
 use std::path::Path;
 
-use murmur_console::embedding::{EmbedderOptions, TaskEmbedder};
-use murmur_console::plugins::Registry;
-use murmur_console::probe::{
+use murmur_language::catalogue::{Catalogue, Task};
+use murmur_language::embedding::{Embedder, EmbedderOptions};
+use murmur_language::probe::{
     score, GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings, SentenceLocator,
 };
-use murmur_console::tasks::{Catalogue, Task};
+use murmur_policy_api::host::Registry;
 use murmur_policy_api::PluginKind;
 
 fn registry() -> Registry {
@@ -19,16 +19,16 @@ fn registry() -> Registry {
     Registry::scan(&[dir])
 }
 
-fn embedder(reg: &Registry, cache: &Path, config: &str) -> TaskEmbedder {
+fn embedder(reg: &Registry, cache: &Path, config: &str) -> Embedder {
     let opts = EmbedderOptions {
         cache_dir: Some(cache.into()),
         encoder_config: config.into(),
         ..Default::default()
     };
-    TaskEmbedder::open_with(reg, &opts).unwrap()
+    Embedder::open_with(reg, &opts).unwrap()
 }
 
-fn manifest(e: &TaskEmbedder, cat: &Catalogue) -> Manifest {
+fn manifest(e: &Embedder, cat: &Catalogue) -> Manifest {
     Manifest {
         format: 1,
         embedding_key: e.info().cache_key.clone(),

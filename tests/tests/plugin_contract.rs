@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use murmur_e2e::{plugin_dir, plugin_lib};
+use murmur_e2e::{fixture_dir, fixture_lib, plugin_dir, plugin_lib};
 use murmur_policy_api::host::{LoadError, ObjectiveInstance, PluginLibrary};
 use murmur_policy_api::PluginKind;
 
@@ -70,7 +70,7 @@ fn bad_config_is_an_error_not_a_crash() {
 
 #[test]
 fn a_plugin_for_another_contract_is_refused_naming_each_mismatch() {
-    let e = PluginLibrary::open(&plugin_lib("murmur_fixture_plugin_bad_contract")).unwrap_err();
+    let e = PluginLibrary::open(&fixture_lib("murmur_fixture_plugin_bad_contract")).unwrap_err();
     let LoadError::Incompatible { name, mismatches, .. } = &e else { panic!("{e}") };
     assert_eq!(name, "bad-contract");
     let fields: Vec<_> = mismatches.iter().map(|m| m.field).collect();
@@ -82,7 +82,7 @@ fn a_plugin_for_another_contract_is_refused_naming_each_mismatch() {
 
 #[test]
 fn a_panicking_plugin_returns_errors_and_the_host_keeps_running() {
-    let lib = PluginLibrary::open(&plugin_lib("murmur_fixture_plugin_panics")).unwrap();
+    let lib = PluginLibrary::open(&fixture_lib("murmur_fixture_plugin_panics")).unwrap();
     let e = ObjectiveInstance::create(&lib, "panic").unwrap_err().to_string();
     assert!(e.contains("plugin panicked: asked to panic in new"), "{e}");
     let obj = ObjectiveInstance::create(&lib, "").unwrap();
@@ -98,7 +98,7 @@ fn a_panicking_plugin_returns_errors_and_the_host_keeps_running() {
 fn an_encoder_built_before_an_entry_was_appended_keeps_the_older_entries_and_is_refused_the_new_by_name(
 ) {
     use murmur_policy_api::host::{EncoderInstance, InstanceError};
-    let lib = PluginLibrary::open(&plugin_lib("murmur_fixture_plugin_old_encoder")).unwrap();
+    let lib = PluginLibrary::open(&fixture_lib("murmur_fixture_plugin_old_encoder")).unwrap();
     let mut enc = EncoderInstance::create(&lib, "", "").unwrap();
     assert_eq!(enc.encode(&["a", "b"]).unwrap(), [1.0; 8]);
     assert_eq!(enc.unseen_share(&["a", "b"]).unwrap(), [0.25, 0.25]);
@@ -121,7 +121,7 @@ fn things_that_are_not_plugins_give_clear_errors() {
     assert!(matches!(e, LoadError::NotALibrary { .. }), "{e}");
     let e = PluginLibrary::open(&dir.path().join("libmissing.so")).unwrap_err();
     assert!(e.to_string().ends_with("libmissing.so: no such file"), "{e}");
-    let e = PluginLibrary::open(&plugin_lib("murmur_fixture_plugin_no_entry")).unwrap_err();
+    let e = PluginLibrary::open(&fixture_lib("murmur_fixture_plugin_no_entry")).unwrap_err();
     assert!(e.to_string().contains("no `murmur_plugin_entry` symbol"), "{e}");
 }
 
@@ -141,7 +141,8 @@ fn murmur(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn murmur_plugins_lists_names_kinds_versions_paths_and_refusals() {
-    let out = murmur(&["plugins", "--json"]);
+    let fixtures = fixture_dir().to_str().unwrap();
+    let out = murmur(&["plugins", "--json", "--plugin-path", fixtures]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let rows: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
     let find = |name: &str| rows.iter().find(|r| r["name"] == name).cloned();

@@ -4,10 +4,6 @@
 
 mod reward;
 mod sampler;
-mod tasks;
-mod transform;
 
 pub use reward::{colliding_pairs, collisions, reward_row, RewardSettings};
 pub use sampler::{Batch, Sampler, OBS_DIM};
-pub use tasks::TaskTable;
-pub use transform::TaskTransform;

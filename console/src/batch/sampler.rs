@@ -5,7 +5,9 @@ use rand::seq::index::sample;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{reward_row, RewardSettings, TaskTable};
+use murmur_language::TaskTable;
+
+use super::{reward_row, RewardSettings};
 use crate::dataset::Transition;
 
 /// Observation width: `[p_north, p_east, v_north, v_east]`.

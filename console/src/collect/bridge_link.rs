@@ -9,7 +9,7 @@ use anyhow::Context;
 use murmur_bridge::fleet::FleetRobot;
 use murmur_bridge::{Fleet, FleetConfig, RobotId, RobotLink as _};
 
-use super::{LinkState, RobotLink};
+use super::{CollectLink, LinkState};
 
 /// How to reach the robot.
 #[derive(Debug, Clone)]
@@ -106,7 +106,7 @@ impl BridgeLink {
     }
 }
 
-impl RobotLink for BridgeLink {
+impl CollectLink for BridgeLink {
     fn source(&self) -> String {
         format!("bridge:{}", self.opts.robot)
     }

@@ -5,7 +5,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::RobotLink;
+use super::CollectLink;
 use crate::actions;
 use crate::dataset::{DatasetWriter, Transition};
 
@@ -21,7 +21,7 @@ pub struct DriveOptions {
 /// Drive `link` randomly and append every transition to `out`; `tick` is called after each
 /// row (for a progress bar). The robot is stopped at the end, also on error.
 pub fn drive(
-    link: &mut dyn RobotLink,
+    link: &mut dyn CollectLink,
     out: &mut DatasetWriter,
     opts: DriveOptions,
     rng: &mut ChaCha8Rng,
@@ -35,7 +35,7 @@ pub fn drive(
 }
 
 fn drive_inner(
-    link: &mut dyn RobotLink,
+    link: &mut dyn CollectLink,
     out: &mut DatasetWriter,
     opts: DriveOptions,
     rng: &mut ChaCha8Rng,

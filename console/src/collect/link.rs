@@ -4,7 +4,7 @@
 pub type LinkState = [f64; 4];
 
 /// A robot as collection sees it: read its state, send it a velocity, let time pass.
-pub trait RobotLink {
+pub trait CollectLink {
     /// A short name recorded in the dataset's session line (`sim`, `bridge:robomaster_1`).
     fn source(&self) -> String;
     /// The robot's description for the dataset (its config, namespace, ...).

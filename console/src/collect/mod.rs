@@ -1,5 +1,5 @@
 //! `murmur collect`'s machinery: a robot is a source of state and a sink of velocity
-//! ([`RobotLink`]); the driver picks uniformly random actions at a fixed rate and records what
+//! ([`CollectLink`]); the driver picks uniformly random actions at a fixed rate and records what
 //! was really executed. The simulated robot is one link; a robot behind murmur-bridge (over
 //! Zenoh) is the other.
 
@@ -11,6 +11,6 @@ mod sim;
 
 pub use bridge_link::{BridgeLink, BridgeOptions};
 pub use drive::{drive, DriveOptions};
-pub use link::{LinkState, RobotLink};
+pub use link::{CollectLink, LinkState};
 pub use robot_config::load_robot_config;
 pub use sim::SimLink;

@@ -2,9 +2,9 @@
 
 use murmur_robot_model::{Robot, RobotConfig};
 
-use super::{LinkState, RobotLink};
+use super::{CollectLink, LinkState};
 
-/// A `murmur-robot-model` robot behind the [`RobotLink`] interface.
+/// A `murmur-robot-model` robot behind the [`CollectLink`] interface.
 #[derive(Debug)]
 pub struct SimLink {
     robot: Robot,
@@ -17,7 +17,7 @@ impl SimLink {
     }
 }
 
-impl RobotLink for SimLink {
+impl CollectLink for SimLink {
     fn source(&self) -> String {
         "sim".into()
     }

@@ -10,8 +10,8 @@ use std::time::Duration;
 use serde::Serialize;
 
 use super::print_report;
-use crate::embedding::cache_root;
-use crate::embedding::store::{self, Entry, PruneRule, KINDS};
+use murmur_language::embedding::cache_root;
+use murmur_language::embedding::store::{self, Entry, PruneRule, KINDS};
 
 /// Which cache action.
 #[derive(Debug, clap::Subcommand)]

@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::collect::{
-    drive, load_robot_config, BridgeLink, BridgeOptions, DriveOptions, RobotLink, SimLink,
+    drive, load_robot_config, BridgeLink, BridgeOptions, CollectLink, DriveOptions, SimLink,
 };
 use crate::dataset::{DatasetWriter, Meta, Session};
 
@@ -62,7 +62,7 @@ pub enum Source {
 }
 
 /// Run the command.
-pub fn run(args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<()> {
+pub fn run(args: &Args, _registry: &murmur_policy_api::host::Registry) -> anyhow::Result<()> {
     if !(args.rate.is_finite() && args.rate > 0.0) {
         anyhow::bail!(
             "--rate must be a positive number of transitions per second, got {}",
@@ -73,7 +73,7 @@ pub fn run(args: &Args, _registry: &crate::plugins::Registry) -> anyhow::Result<
         anyhow::bail!("--minutes must be positive, got {}", args.minutes);
     }
     let cfg = load_robot_config(args.robot_config.as_deref())?;
-    let mut link: Box<dyn RobotLink> = match args.source {
+    let mut link: Box<dyn CollectLink> = match args.source {
         Source::Sim => Box::new(SimLink::new(cfg.clone(), args.seed)?),
         Source::Bridge => {
             let mut opts = BridgeOptions::new(

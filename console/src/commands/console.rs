@@ -12,7 +12,7 @@ use crate::operator::journal::Journal;
 use crate::operator::launch::{self, Loaded};
 use crate::operator::script;
 use crate::operator::ui::{self, App, LoopSettings};
-use crate::operator::{Fleet, Session, SessionSettings, SimFleet, Unsure, ZenohFleet};
+use crate::operator::{FleetBackend, Session, SessionSettings, SimFleet, Unsure, ZenohFleet};
 
 /// Options of `murmur console`.
 #[derive(Debug, clap::Args)]
@@ -83,7 +83,7 @@ pub enum FleetKind {
 const TICK: f64 = 0.1;
 
 /// Run the command.
-pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<()> {
+pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow::Result<()> {
     let script_text = match &args.script {
         Some(path) => {
             let text = std::fs::read_to_string(path)
@@ -153,7 +153,7 @@ fn unsure_policy(args: &Args, scripted: bool) -> anyhow::Result<Unsure> {
     }
 }
 
-async fn open_fleet(args: &Args, loaded: &Loaded) -> anyhow::Result<Box<dyn Fleet>> {
+async fn open_fleet(args: &Args, loaded: &Loaded) -> anyhow::Result<Box<dyn FleetBackend>> {
     Ok(match args.fleet {
         FleetKind::Sim => {
             Box::new(SimFleet::new(&loaded.robot, args.robots.unwrap_or(3), args.seed)?)
@@ -166,7 +166,7 @@ async fn open_fleet(args: &Args, loaded: &Loaded) -> anyhow::Result<Box<dyn Flee
     })
 }
 
-fn session(fleet: Box<dyn Fleet>, loaded: Loaded, unsure: Unsure, seed: u64) -> Session {
+fn session(fleet: Box<dyn FleetBackend>, loaded: Loaded, unsure: Unsure, seed: u64) -> Session {
     let n = fleet.names().len();
     let set = SessionSettings {
         period: loaded.period,

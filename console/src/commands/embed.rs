@@ -3,8 +3,8 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::embedding::{EmbedderOptions, TaskEmbedder};
-use crate::plugins::Registry;
+use murmur_language::embedding::{Embedder, EmbedderOptions};
+use murmur_policy_api::host::Registry;
 
 /// Options of `murmur embed`.
 #[derive(Debug, clap::Args)]
@@ -37,7 +37,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         no_cache: args.no_cache,
         ..Default::default()
     };
-    let mut embedder = TaskEmbedder::open_with(registry, &opts)?;
+    let mut embedder = Embedder::open_with(registry, &opts)?;
     let texts: Vec<&str> = args.texts.iter().map(String::as_str).collect();
     let vectors = embedder.embed(&texts)?;
     for w in embedder.take_warnings() {

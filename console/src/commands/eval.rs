@@ -7,14 +7,15 @@ use anyhow::Context;
 
 use crate::evaluation::{
     evaluate, plot_trajectories, GoalDraw, LearnedSim, RobotSim, SimKind, Simulator, SplitReport,
-    Understanding,
 };
-use crate::representation::Representation;
-use crate::tasks::Task;
 use crate::training::{
     checkpoint_tasks, eval_settings, load_policy, load_transition, resolve_checkpoint,
-    robot_config_for, Reading, TaskEncoder, TrainState,
+    robot_config_for, TrainState,
 };
+use murmur_language::catalogue::Task;
+use murmur_language::representation::Representation;
+use murmur_language::understanding::SplitUnderstanding;
+use murmur_language::{Reading, SentenceReader};
 
 /// Options of `murmur eval`.
 #[derive(Debug, clap::Args)]
@@ -56,7 +57,7 @@ pub struct Args {
 }
 
 /// Run the command.
-pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<()> {
+pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow::Result<()> {
     let dir = resolve_checkpoint(&args.checkpoint)?;
     let state = TrainState::load(&dir)?;
     let cfg = state.config()?;
@@ -95,22 +96,22 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
     gate(args.min_success, &reports)
 }
 
-type Split = (String, crate::batch::TaskTable, Vec<String>);
+type Split = (String, murmur_language::TaskTable, Vec<String>);
 
 /// The splits to run, and (with a stage that decodes goals) how its decoders read each.
 fn splits(
     args: &Args,
-    registry: &crate::plugins::Registry,
+    registry: &murmur_policy_api::host::Registry,
     cfg: &crate::training::TrainConfig,
     state: &TrainState,
-) -> anyhow::Result<(Vec<Split>, Vec<Understanding>)> {
+) -> anyhow::Result<(Vec<Split>, Vec<SplitUnderstanding>)> {
     let dir = args.checkpoint_dir()?;
     let t = checkpoint_tasks(registry, cfg, state, &dir)?;
     let mut encoder = t.encoder;
     let mut understood = Vec::new();
     let splits = match &args.tasks {
         Some(file) => {
-            let tasks = crate::tasks::load_tsv(file)?;
+            let tasks = murmur_language::catalogue::load_tsv(file)?;
             let reading = encoder.read(&tasks)?;
             let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
             // Read before standardising: the file goes through the encoder once.
@@ -133,18 +134,18 @@ fn splits(
     Ok((splits, understood))
 }
 
-fn decodes(encoder: &TaskEncoder) -> bool {
+fn decodes(encoder: &SentenceReader) -> bool {
     encoder.stage().is_some_and(Representation::decodes)
 }
 
 /// [`understand`] for a table `checkpoint_tasks` standardised in place: its sentences go
 /// through the encoder again, and only when the stage decodes goals.
 fn understand_again(
-    encoder: &mut TaskEncoder,
+    encoder: &mut SentenceReader,
     name: &str,
     commands: &[String],
     goals: &[[f64; 2]],
-) -> anyhow::Result<Option<Understanding>> {
+) -> anyhow::Result<Option<SplitUnderstanding>> {
     if !decodes(encoder) {
         return Ok(None);
     }
@@ -156,13 +157,17 @@ fn understand_again(
 
 /// How the stage's decoders read the sentences (`reading`, unstandardised); `None` without a
 /// stage that decodes goals.
-fn understand(encoder: &TaskEncoder, name: &str, reading: &Reading) -> Option<Understanding> {
+fn understand(
+    encoder: &SentenceReader,
+    name: &str,
+    reading: &Reading,
+) -> Option<SplitUnderstanding> {
     if !decodes(encoder) {
         return None;
     }
     let calibration = encoder.stage().and_then(Representation::calibration);
     let shares = reading.shares.as_deref();
-    Understanding::of(name, &reading.commands, &reading.table, calibration, shares)
+    SplitUnderstanding::of(name, &reading.commands, &reading.table, calibration, shares)
         .map(|u| u.with_set_aside(&reading.set_aside))
 }
 
@@ -177,7 +182,7 @@ fn print(
     dir: &std::path::Path,
     sim: SimKind,
     reports: &[SplitReport],
-    understood: &[Understanding],
+    understood: &[SplitUnderstanding],
     details: &[serde_json::Value],
 ) -> anyhow::Result<()> {
     if args.json {

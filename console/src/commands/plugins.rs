@@ -4,7 +4,7 @@ use std::io::Write;
 
 use serde::Serialize;
 
-use crate::plugins::Registry;
+use murmur_policy_api::host::Registry;
 
 /// Options of `murmur plugins`.
 #[derive(Debug, clap::Args)]

@@ -9,15 +9,15 @@ use anyhow::Context;
 use murmur_policy_api::PluginKind;
 use serde::Serialize;
 
-use crate::embedding::{EmbedderOptions, TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
-use crate::plugins::Registry;
-use crate::probe::{
+use murmur_language::catalogue::{load_tsv, Catalogue, Task};
+use murmur_language::embedding::{Embedder, EmbedderOptions, DEFAULT_ENCODER_PLUGIN};
+use murmur_language::probe::{
     calibrate, default_probe_dir, describe_repeats, family, fold_families, plain_fold_data, score,
     validate_families, Calibration, FamilyKind, FlagCounts, FoldFamily, GoalData, GoalDecoder,
     Manifest, ProbeSettings, SplitScore, Validation, CONFIDENCE_FILE, DEFAULT_EPOCHS, DEFAULT_LR,
     DEFAULT_SEEDS, MIN_CROSS_FOLDS,
 };
-use crate::tasks::{load_tsv, Catalogue, Task};
+use murmur_policy_api::host::Registry;
 
 /// Options of `murmur probe`.
 #[derive(Debug, clap::Args)]
@@ -111,7 +111,7 @@ struct Embedded {
     x: Vec<f32>,
 }
 
-fn embed(embedder: &mut TaskEmbedder, name: &str, tasks: &[Task]) -> anyhow::Result<Embedded> {
+fn embed(embedder: &mut Embedder, name: &str, tasks: &[Task]) -> anyhow::Result<Embedded> {
     let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
     let x = embedder.embed(&texts)?.concat();
     Ok(Embedded { name: name.to_string(), tasks: tasks.to_vec(), x })
@@ -142,7 +142,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         return super::probe_variants::run(file, args, &cat, registry);
     }
     let opts = EmbedderOptions { model_dir: args.model.clone(), ..Default::default() };
-    let mut embedder = TaskEmbedder::open_with(registry, &opts)?;
+    let mut embedder = Embedder::open_with(registry, &opts)?;
     let lib = registry.load(PluginKind::Encoder, DEFAULT_ENCODER_PLUGIN)?;
     let mut splits = vec![
         embed(&mut embedder, "train", cat.train())?,
@@ -207,7 +207,10 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
             .with_context(|| format!("saving the goal probe to {}", dir.display()))?;
         if let Some(c) = &calibration {
             let path = dir.join(CONFIDENCE_FILE);
-            crate::files::replace_named(&path, serde_json::to_string_pretty(c)?.as_bytes())?;
+            murmur_language::files::replace_named(
+                &path,
+                serde_json::to_string_pretty(c)?.as_bytes(),
+            )?;
         }
         Some(dir.display().to_string())
     };

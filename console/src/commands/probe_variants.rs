@@ -8,16 +8,16 @@ use std::path::Path;
 use murmur_policy_api::PluginKind;
 use serde::Serialize;
 
-use crate::embedding::{TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
-use crate::plugins::Registry;
-use crate::probe::describe_repeats;
-use crate::representation::{run_variant, Split, VariantResult, VariantsFile};
-use crate::tasks::{load_tsv, Catalogue};
+use murmur_language::catalogue::{load_tsv, Catalogue};
+use murmur_language::embedding::{Embedder, DEFAULT_ENCODER_PLUGIN};
+use murmur_language::probe::describe_repeats;
+use murmur_language::representation::{run_variant, Split, VariantResult, VariantsFile};
+use murmur_policy_api::host::Registry;
 
 #[derive(Serialize)]
 struct Report<'a> {
     variants_file: String,
-    benchmark: &'a crate::representation::BenchmarkConfig,
+    benchmark: &'a murmur_language::representation::BenchmarkConfig,
     results: Vec<VariantResult>,
 }
 
@@ -49,7 +49,7 @@ pub fn run(
     let mut results = Vec::new();
     for v in &vf.variants {
         let opts = v.representation.embedder_options(args.model.clone(), None);
-        let mut embedder = TaskEmbedder::open_with(registry, &opts)?;
+        let mut embedder = Embedder::open_with(registry, &opts)?;
         eprintln!("murmur: variant {} ...", v.name);
         let r = run_variant(&lib, cat, &vf.benchmark, v, &mut embedder, &extra)?;
         for w in embedder.take_warnings() {

@@ -25,7 +25,7 @@ pub struct Args {
 }
 
 /// Run the command.
-pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<()> {
+pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow::Result<()> {
     let opts = TrainOptions {
         config: args.config.clone(),
         out: args.out.clone(),

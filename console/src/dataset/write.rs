@@ -24,7 +24,7 @@ impl DatasetWriter {
             return Err(DatasetError::Exists { path: path.to_path_buf() });
         }
         let header = format!("{MAGIC}\n{META_PREFIX}{}\n{COLUMNS}\n", json(meta));
-        crate::files::replace(path, header.as_bytes()).map_err(DatasetError::io(path))?;
+        murmur_language::files::replace(path, header.as_bytes()).map_err(DatasetError::io(path))?;
         Self::open_for_rows(path, session, 0)
     }
 

@@ -10,9 +10,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{boltzmann, QPolicy, Simulator, SplitReport};
+use super::{Simulator, SplitReport};
 use crate::actions;
-use crate::batch::{colliding_pairs, TaskTable};
+use murmur_language::TaskTable;
+
+use crate::batch::colliding_pairs;
+use crate::policy::{boltzmann, QPolicy};
 
 /// How to evaluate (the paper: 5 episodes of 50 steps, tau 0.01, radius 0.4 m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -4,17 +4,13 @@
 
 mod episode;
 mod plots;
-mod policy;
 mod report;
 mod sim;
 mod solve;
 mod transition;
-mod understanding;
 
 pub use episode::{evaluate, run_episode, EpisodeResult, EvalSettings, GoalDraw};
 pub use plots::{plot_learning_curves, plot_trajectories};
-pub use policy::{boltzmann, QPolicy};
 pub use report::SplitReport;
 pub use sim::{LearnedSim, RobotSim, SimKind, Simulator};
 pub use transition::LinearDynamics;
-pub use understanding::Understanding;

@@ -84,7 +84,7 @@ fn line_chart(path: &Path, title: &str, x_desc: &str, series: &[Series]) -> anyh
         }
         finish(&mut chart, &root)?;
     }
-    crate::files::replace_named(path, svg.as_bytes())
+    murmur_language::files::replace_named(path, svg.as_bytes())
 }
 
 /// Plot one episode's trajectories in the arena (goals as circles of the success radius).
@@ -138,7 +138,7 @@ pub fn plot_trajectories(
         }
         finish(&mut chart, &root)?;
     }
-    crate::files::replace_named(path, svg.as_bytes())
+    murmur_language::files::replace_named(path, svg.as_bytes())
 }
 
 /// Draw the legend and render.

@@ -6,9 +6,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::fleet::State;
-use super::understanding::Understood;
 use crate::actions;
-use crate::evaluation::{boltzmann, QPolicy};
+use crate::policy::{boltzmann, QPolicy};
+use murmur_language::understanding::Understood;
 
 /// A robot's task.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,7 +123,7 @@ impl Controller {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::operator::understanding::Basis;
+    use murmur_language::understanding::Basis;
 
     /// Prefers the action towards the goal written in the task vector (for the mechanics
     /// only: the real policy is tested end to end).

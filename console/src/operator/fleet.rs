@@ -7,7 +7,7 @@ use murmur_robot_model::{Robot, RobotConfig};
 pub type State = [f64; 4];
 
 /// The robots the console commands, in a fixed order (robot `i + 1` on screen is index `i`).
-pub trait Fleet {
+pub trait FleetBackend {
     /// What this fleet is, for the status line (`sim`, `zenoh tcp/127.0.0.1:7447`).
     fn describe(&self) -> String;
     /// Each robot's name (`robomaster_1`, `sim_1`).
@@ -67,7 +67,7 @@ fn starts(cfg: &RobotConfig, n: usize) -> Vec<[f64; 2]> {
         .collect()
 }
 
-impl Fleet for SimFleet {
+impl FleetBackend for SimFleet {
     fn describe(&self) -> String {
         "sim".into()
     }

@@ -6,11 +6,11 @@ use std::path::Path;
 use murmur_policy_api::host::ModelInstance;
 use murmur_robot_model::RobotConfig;
 
-use super::understanding::{Interpreter, InterpreterParts};
-use crate::plugins::Registry;
 use crate::training::{
-    catalogue, checkpoint_tasks, load_policy, resolve_checkpoint, robot_config_for, TrainState,
+    checkpoint_tasks, load_policy, resolve_checkpoint, robot_config_for, TrainState,
 };
+use murmur_language::understanding::{Interpreter, InterpreterParts};
+use murmur_policy_api::host::Registry;
 
 /// A checkpoint, loaded for the console.
 #[derive(Debug)]
@@ -53,7 +53,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
     let dataset = crate::dataset::load(&state.dataset).ok();
     let robot = robot_config_for(&cfg.eval, dataset.as_ref())?;
     let period = dataset.as_ref().map_or(1.0, |d| 1.0 / d.meta.rate_hz);
-    let cat = catalogue(&cfg.tasks)?;
+    let cat = cfg.tasks.load_catalogue()?;
     if flags.unseen.is_some() && !t.encoder.reports_unseen() {
         anyhow::bail!(
             "--flag-unseen needs a stage whose pool keeps its vocabulary \

@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! typed line -> command::parse -> Interpreter (encoder, stage, standardisation) -> Understood
-//!            -> Controller (tasks, e-stop) -> policy (Boltzmann) -> Fleet::send, every tick
+//!            -> Controller (tasks, e-stop) -> policy (Boltzmann) -> FleetBackend::send, every tick
 //! ```
 
 pub mod command;
@@ -15,10 +15,9 @@ pub mod launch;
 pub mod script;
 pub mod session;
 pub mod ui;
-pub mod understanding;
 pub mod zenoh_fleet;
 
-pub use fleet::{Fleet, SimFleet};
+pub use fleet::{FleetBackend, SimFleet};
+pub use murmur_language::understanding::{FlagThreshold, Interpreter, Understood};
 pub use session::{FleetView, Flow, Level, Note, Session, SessionSettings, Unsure};
-pub use understanding::{FlagThreshold, Interpreter, Understood};
 pub use zenoh_fleet::ZenohFleet;

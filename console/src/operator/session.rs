@@ -4,10 +4,10 @@
 
 use super::command::{self, Command, Targets};
 use super::control::{Assignment, Controller};
-use super::fleet::{Fleet, State};
+use super::fleet::{FleetBackend, State};
 use super::journal::Journal;
-use super::understanding::Interpreter;
-use crate::evaluation::QPolicy;
+use crate::policy::QPolicy;
+use murmur_language::understanding::Interpreter;
 
 /// How important a note is (the TUI colours it; a script prints it with this tag).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -131,7 +131,7 @@ struct Pending {
 
 /// A running session.
 pub struct Session {
-    fleet: Box<dyn Fleet>,
+    fleet: Box<dyn FleetBackend>,
     interpreter: Interpreter,
     policy: Box<dyn QPolicy>,
     controller: Controller,
@@ -161,7 +161,7 @@ impl std::fmt::Debug for Session {
 impl Session {
     /// A session over `fleet`; `controller` holds the acting temperature and seed.
     pub fn new(
-        mut fleet: Box<dyn Fleet>,
+        mut fleet: Box<dyn FleetBackend>,
         interpreter: Interpreter,
         policy: Box<dyn QPolicy>,
         controller: Controller,

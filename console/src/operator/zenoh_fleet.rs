@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use murmur_bridge::{FleetConfig, RobotId};
 
-use super::fleet::{Fleet, State};
+use super::fleet::{FleetBackend, State};
 
 /// The console's Zenoh fleet.
 pub struct ZenohFleet {
@@ -81,7 +81,7 @@ fn natural_key(name: &str) -> (String, u64) {
     (stem.to_string(), num.parse().unwrap_or(0))
 }
 
-impl Fleet for ZenohFleet {
+impl FleetBackend for ZenohFleet {
     fn describe(&self) -> String {
         format!("zenoh {}", self.endpoint)
     }

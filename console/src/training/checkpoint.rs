@@ -10,9 +10,9 @@ use anyhow::Context;
 use murmur_policy_api::host::ModelInstance;
 use serde::{Deserialize, Serialize};
 
-use super::TaskEncoder;
-use crate::batch::TaskTransform;
 use crate::evaluation::LinearDynamics;
+use murmur_language::SentenceReader;
+use murmur_language::TaskTransform;
 
 /// The pipeline's part of a checkpoint.
 pub const TRAIN_STATE_FILE: &str = "train.json";
@@ -50,7 +50,7 @@ pub fn save_checkpoint(
     state: &TrainState,
     transition: &LinearDynamics,
     transform: &TaskTransform,
-    tasks: &TaskEncoder,
+    tasks: &SentenceReader,
     keep: usize,
 ) -> anyhow::Result<PathBuf> {
     let root = out.join("checkpoints");
@@ -61,12 +61,18 @@ pub fn save_checkpoint(
     std::fs::create_dir_all(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
     let tmp_str = tmp.to_str().ok_or_else(|| anyhow::anyhow!("{} is not UTF-8", tmp.display()))?;
     model.save(tmp_str).with_context(|| format!("saving the model into {}", tmp.display()))?;
-    crate::files::replace_named(&tmp.join(TRAIN_STATE_FILE), &serde_json::to_vec_pretty(state)?)?;
-    crate::files::replace_named(
+    murmur_language::files::replace_named(
+        &tmp.join(TRAIN_STATE_FILE),
+        &serde_json::to_vec_pretty(state)?,
+    )?;
+    murmur_language::files::replace_named(
         &tmp.join(TRANSITION_FILE),
         &serde_json::to_vec_pretty(transition)?,
     )?;
-    crate::files::replace_named(&tmp.join(TASK_TRANSFORM_FILE), &serde_json::to_vec(transform)?)?;
+    murmur_language::files::replace_named(
+        &tmp.join(TASK_TRANSFORM_FILE),
+        &serde_json::to_vec(transform)?,
+    )?;
     tasks.save(&tmp)?;
     let dir = root.join(&name);
     if dir.exists() {
@@ -74,7 +80,7 @@ pub fn save_checkpoint(
     }
     std::fs::rename(&tmp, &dir)
         .with_context(|| format!("renaming {} into place", tmp.display()))?;
-    crate::files::replace_named(&out.join(LATEST), format!("{name}\n").as_bytes())?;
+    murmur_language::files::replace_named(&out.join(LATEST), format!("{name}\n").as_bytes())?;
     prune(&root, keep);
     Ok(dir)
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::{GoalDraw, SimKind};
-use crate::representation::RepresentationConfig;
+use murmur_language::TasksConfig;
 
 /// A whole training config.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -43,26 +43,6 @@ fn default_model_plugin() -> String {
 pub struct DataConfig {
     /// Dataset file (relative paths are relative to the config file; `--dataset` overrides).
     pub dataset: PathBuf,
-}
-
-/// `[tasks]`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TasksConfig {
-    /// A task catalogue directory (default: the built-in one from configs/tasks).
-    pub catalogue: Option<PathBuf>,
-    /// Goal offset k in metres (default: the catalogue's, 1.1).
-    pub goal_offset: Option<f64>,
-    /// Sentence-encoder model directory (default: $MURMUR_MODEL_DIR or the setup's MiniLM).
-    pub model_dir: Option<PathBuf>,
-    /// Centre and scale task vectors by the training tasks' statistics (see
-    /// `batch::TaskTransform`); default true.
-    pub standardize: Option<bool>,
-    /// The task-representation stage between encoder and policy (encoder settings,
-    /// catalogue augmentation, post-processing, vector or decoded-goal output; see
-    /// `representation::RepresentationConfig` and docs/generalisation.md). Unset: the
-    /// encoder's sentence vector as it is.
-    pub representation: Option<RepresentationConfig>,
 }
 
 /// `[batch]`.

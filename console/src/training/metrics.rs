@@ -24,7 +24,7 @@ impl MetricsLog {
                 .filter(|r| r["step"].as_u64().is_some_and(|s| s <= keep_through))
                 .map(|r| format!("{r}\n"))
                 .collect();
-            crate::files::replace_named(path, kept.as_bytes())?;
+            murmur_language::files::replace_named(path, kept.as_bytes())?;
         }
         let file = OpenOptions::new()
             .create(true)

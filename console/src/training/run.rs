@@ -21,7 +21,7 @@ use crate::dataset::{self, Dataset};
 use crate::evaluation::{
     evaluate, LearnedSim, LinearDynamics, RobotSim, SimKind, Simulator, SplitReport,
 };
-use crate::plugins::Registry;
+use murmur_policy_api::host::Registry;
 
 /// What `murmur train` was asked to do.
 #[derive(Debug, Clone)]
@@ -70,8 +70,11 @@ pub fn train(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<TrainSu
     let mut p = prepare(opts, registry)?;
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("creating {}", opts.out.display()))?;
-    crate::files::replace_named(&opts.out.join("config.toml"), p.cfg.to_toml()?.as_bytes())?;
-    crate::files::replace_named(
+    murmur_language::files::replace_named(
+        &opts.out.join("config.toml"),
+        p.cfg.to_toml()?.as_bytes(),
+    )?;
+    murmur_language::files::replace_named(
         &opts.out.join(super::TRANSITION_FILE),
         &serde_json::to_vec_pretty(&p.transition)?,
     )?;

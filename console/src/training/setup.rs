@@ -1,5 +1,5 @@
 //! What training, evaluation and the console share: task tables (sentences through the
-//! [`TaskEncoder`]), a checkpoint's policy, the robot model for evaluation and the evaluation settings.
+//! [`SentenceReader`]), a checkpoint's policy, the robot model for evaluation and the evaluation settings.
 
 use std::path::Path;
 
@@ -8,17 +8,13 @@ use murmur_policy_api::host::ModelInstance;
 use murmur_policy_api::PluginKind;
 use murmur_robot_model::RobotConfig;
 
-use super::{
-    load_task_transform, EvalConfig, TasksConfig, TrainConfig, TrainState, TASK_TRANSFORM_FILE,
-};
-use crate::batch::{TaskTable, TaskTransform};
+use super::{load_task_transform, EvalConfig, TrainConfig, TrainState, TASK_TRANSFORM_FILE};
 use crate::collect::load_robot_config;
 use crate::dataset::Dataset;
-use crate::embedding::TaskEmbedder;
 use crate::evaluation::EvalSettings;
-use crate::plugins::Registry;
-use crate::tasks::{Catalogue, Task};
-use crate::training::{TaskEncoder, REPRESENTATION_DIR};
+use murmur_language::{SentenceReader, TasksConfig, REPRESENTATION_DIR};
+use murmur_language::{TaskTable, TaskTransform};
+use murmur_policy_api::host::Registry;
 
 /// Train and test tasks with their vectors.
 #[derive(Debug)]
@@ -36,19 +32,7 @@ pub struct TaskTables {
     /// The standardisation applied to both tables (saved with checkpoints).
     pub transform: TaskTransform,
     /// What turns any further sentence into a task vector the same way.
-    pub encoder: TaskEncoder,
-}
-
-/// The catalogue `cfg` names.
-pub fn catalogue(cfg: &TasksConfig) -> anyhow::Result<Catalogue> {
-    let mut cat = match &cfg.catalogue {
-        Some(dir) => Catalogue::from_dir(dir)?,
-        None => Catalogue::builtin(),
-    };
-    if let Some(k) = cfg.goal_offset {
-        cat = cat.with_goal_offset(k)?;
-    }
-    Ok(cat)
+    pub encoder: SentenceReader,
 }
 
 /// Encode the catalogue's train and test tasks; a representation stage is loaded from
@@ -58,9 +42,9 @@ pub fn task_tables(
     cfg: &TasksConfig,
     saved: Option<&Path>,
 ) -> anyhow::Result<TaskTables> {
-    let cat = catalogue(cfg)?;
+    let cat = cfg.load_catalogue()?;
     let stage_dir = saved.map(|d| d.join(REPRESENTATION_DIR));
-    let mut encoder = TaskEncoder::open(registry, cfg, &cat, stage_dir.as_deref())?;
+    let mut encoder = SentenceReader::open(registry, cfg, &cat, stage_dir.as_deref())?;
     let (mut train, train_commands) = encoder.table(cat.train())?;
     let (mut test, test_commands) = encoder.table(cat.test())?;
     // A checkpoint's own standardisation, else one fitted on the training tasks.
@@ -107,17 +91,6 @@ pub fn checkpoint_tasks(
         );
     }
     Ok(t)
-}
-
-/// Embed `tasks` into a table (and their sentences).
-pub fn table(
-    embedder: &mut TaskEmbedder,
-    tasks: &[Task],
-) -> anyhow::Result<(TaskTable, Vec<String>)> {
-    let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
-    let vectors = embedder.embed(&texts).context("embedding the tasks")?;
-    let goals = tasks.iter().map(|t| t.goal).collect();
-    Ok((TaskTable::new(&vectors, goals)?, texts.iter().map(|s| s.to_string()).collect()))
 }
 
 /// The robot model evaluation uses: the config file given, else the robot recorded in the

@@ -8,8 +8,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::error::EncoderError;
-use crate::probe::train::mean_dist;
-use crate::probe::ProbeConfig;
+use crate::probe_net::train::mean_dist;
+use crate::probe_net::ProbeConfig;
 
 /// What a joint training run reports.
 #[derive(Debug, Default, Serialize)]

@@ -14,7 +14,7 @@ pub mod joint;
 pub mod layered;
 pub mod model_id;
 pub mod pooling;
-pub mod probe;
+pub mod probe_net;
 pub mod sense;
 pub mod stems;
 pub mod threads;
@@ -22,7 +22,7 @@ pub mod tune;
 pub mod typos;
 
 pub use bert::BertSentenceEncoder;
-pub use probe::MlpProbe;
+pub use probe_net::MlpProbe;
 
 murmur_policy_api::export_encoder!(
     BertSentenceEncoder,

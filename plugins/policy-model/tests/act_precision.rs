@@ -8,7 +8,7 @@ mod common;
 use common::{random, small_config, Batch};
 use murmur_objectives::MeanQ;
 use murmur_policy_model::objective::Native;
-use murmur_policy_model::{GraphQModel, ModelConfig};
+use murmur_policy_model::GraphQModel;
 
 fn pair(cfg: &str) -> (GraphQModel, GraphQModel) {
     let f32_model =
@@ -94,32 +94,4 @@ fn bf16_greedy_action_agrees_on_a_trained_net() {
     eprintln!("greedy agreement {same}/{total}, f32 greedy = best action {right}/{total}");
     assert!(right * 10 >= total * 8, "the net must have learned the bandit: {right}/{total}");
     assert!(same * 100 >= total * 98, "bf16 and f32 disagree too often: {same}/{total}");
-}
-
-/// Per-call time of both precisions at the paper's width, 5 agents (not a pass/fail test).
-#[test]
-#[ignore = "timing; run in release with --ignored --nocapture"]
-fn time_both_precisions() {
-    for precision in ["f32", "bf16", "f32", "bf16"] {
-        let cfg = ModelConfig::parse(&format!("act_precision = \"{precision}\"")).expect("cfg");
-        let (td, agents) = (cfg.task_dim, 5);
-        let mut m = GraphQModel::new(cfg).expect("model");
-        let tasks = random(agents * td, 0.1, 1);
-        let mut obs = random(agents * 4, 1.5, 2);
-        let mut samples = Vec::new();
-        for i in 0..1050 {
-            obs[i % (agents * 4)] += 1e-3;
-            let t = std::time::Instant::now();
-            q(&mut m, &obs, &tasks, agents);
-            if i >= 50 {
-                samples.push(t.elapsed().as_secs_f64() * 1e3);
-            }
-        }
-        samples.sort_by(f64::total_cmp);
-        eprintln!(
-            "{precision}: p50 {:.3} ms, p99 {:.3} ms",
-            samples[samples.len() / 2],
-            samples[samples.len() * 99 / 100]
-        );
-    }
 }

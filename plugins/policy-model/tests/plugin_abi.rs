@@ -1,32 +1,20 @@
 //! The built plugin, loaded with libloading through the host API: create, describe, train
 //! with the real soft-q objective plugin, act, save and load.
 
-use std::path::PathBuf;
-
-use murmur_policy_api::host::{ModelInstance, ObjectiveInstance, PluginLibrary};
+use murmur_policy_api::host::{built_library, ModelInstance, ObjectiveInstance, PluginLibrary};
 use murmur_policy_api::TrainBatchView;
 
-/// `target/<profile>`, where cargo puts the cdylibs (the test binary is in its `deps/`).
-fn target_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("test exe");
-    exe.parent().and_then(|d| d.parent()).expect("target dir").to_path_buf()
-}
-
-fn library(file: &str, package: &str) -> std::sync::Arc<PluginLibrary> {
-    let path = target_dir().join(file);
-    assert!(path.is_file(), "{} is missing: run `cargo build -p {package}` first", path.display());
+fn library(crate_name: &str) -> std::sync::Arc<PluginLibrary> {
+    let path = built_library(crate_name).unwrap_or_else(|e| panic!("{e}"));
     PluginLibrary::open(&path).unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display()))
 }
 
 #[test]
 fn plugin_trains_acts_saves_and_loads_through_the_host() {
-    let model_lib = library("libmurmur_policy_model.so", "murmur-policy-model");
+    let model_lib = library("murmur_policy_model");
     assert_eq!(model_lib.info().name, "graph-q");
-    let objective = ObjectiveInstance::create(
-        &library("libmurmur_objective_soft_q.so", "murmur-objective-soft-q"),
-        "tau = 1.0",
-    )
-    .expect("soft-q");
+    let objective = ObjectiveInstance::create(&library("murmur_objective_soft_q"), "tau = 1.0")
+        .expect("soft-q");
     let cfg = "obs_dim = 4\ntask_dim = 3\nactions = 9\nhidden = 8\nlr = 0.01\nwarmup = 0";
     let mut m = ModelInstance::create(&model_lib, cfg).expect("create");
     let described: serde_json::Value =

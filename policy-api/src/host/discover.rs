@@ -50,6 +50,28 @@ pub fn search_path(extra: &[PathBuf]) -> Vec<PathBuf> {
     dirs
 }
 
+/// Where this build put the plugin library of crate `crate_name` (e.g. `murmur_encoder`):
+/// beside the running executable, or one level up from a test binary in
+/// `target/<profile>/deps` (`cargo test` leaves a freshly built cdylib in `deps/`, `cargo build`
+/// copies it up). For tests and benchmarks of this workspace; the error says how to build it.
+pub fn built_library(crate_name: &str) -> Result<PathBuf, String> {
+    let file =
+        format!("{}{crate_name}{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
+    let exe = std::env::current_exe().map_err(|e| format!("the running executable: {e}"))?;
+    let dir = exe.parent().ok_or("the running executable has no directory")?;
+    let mut candidates = vec![dir.join(&file)];
+    if let Some(up) = dir.parent().filter(|_| dir.ends_with("deps")) {
+        candidates.push(up.join(&file));
+    }
+    candidates.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
+        let package = crate_name.replace('_', "-");
+        format!(
+            "{} is missing: build the plugin first (`cargo build -p {package}`)",
+            candidates.last().unwrap_or(&candidates[0]).display()
+        )
+    })
+}
+
 /// Every shared library in `dirs` (not recursive), opened and checked.
 pub fn discover(dirs: &[PathBuf]) -> Vec<Discovered> {
     let mut found = Vec::new();

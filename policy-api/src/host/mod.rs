@@ -7,14 +7,16 @@ mod error;
 mod library;
 mod model;
 mod objective;
+mod registry;
 
-pub use discover::{discover, search_path, Discovered, PLUGIN_PATH_ENV};
+pub use discover::{built_library, discover, search_path, Discovered, PLUGIN_PATH_ENV};
 pub use encoder::{EncoderInstance, ProbeInstance};
 pub use error::{CallError, LoadError, Mismatch};
 pub use library::{PluginInfo, PluginLibrary};
 pub use model::ModelInstance;
 pub use objective::InstanceError;
 pub use objective::ObjectiveInstance;
+pub use registry::Registry;
 
 use crate::abi::{status_result, StrSink};
 

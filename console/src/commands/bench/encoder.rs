@@ -8,9 +8,9 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::{quantile, seconds};
-use crate::embedding::{EmbedderOptions, TaskEmbedder};
-use crate::plugins::Registry;
-use crate::tasks::Catalogue;
+use murmur_language::catalogue::Catalogue;
+use murmur_language::embedding::{Embedder, EmbedderOptions};
+use murmur_policy_api::host::Registry;
 
 /// Target latency for one sentence, ms.
 const SINGLE_TARGET_MS: f64 = 10.0;
@@ -60,7 +60,7 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
         EmbedderOptions { model_dir: args.model.clone(), no_cache: true, ..Default::default() };
     let mut embedder = None;
     let load_s = seconds(|| {
-        embedder = Some(TaskEmbedder::open_with(registry, &opts)?);
+        embedder = Some(Embedder::open_with(registry, &opts)?);
         Ok(())
     })?;
     let mut enc = embedder.ok_or_else(|| anyhow::anyhow!("the encoder did not open"))?;

@@ -10,8 +10,9 @@ use murmur_policy_api::PluginKind;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::quantile;
 use super::train::{cpu_seconds, load_average};
-use crate::evaluation::boltzmann;
+use crate::policy::boltzmann;
 
 /// Deployment temperature of the Boltzmann policy.
 const TAU: f64 = 0.01;
@@ -36,18 +37,13 @@ pub struct Args {
     /// The policy-model plugin.
     #[arg(long, default_value = "graph-q")]
     pub model: String,
+    /// Acting precisions to measure, alternated in one run so each is a baseline for the
+    /// others (`bf16`, the default acting path, and `f32`); without it, the model's default.
+    #[arg(long, value_delimiter = ',')]
+    pub precision: Vec<String>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
-}
-
-/// The value at quantile `q` of sorted samples (nearest rank).
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
-    sorted[rank - 1]
 }
 
 /// Time `iters` observation-to-action calls for `agents` agents, each with its own task.
@@ -101,7 +97,7 @@ fn measure(
 }
 
 /// Run the benchmark and print its numbers.
-pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<()> {
+pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow::Result<()> {
     anyhow::ensure!(args.iters > 0, "--iters must be at least 1");
     let counts: Vec<usize> = match args.agents {
         Some(0) => anyhow::bail!("--agents must be at least 1"),
@@ -109,31 +105,34 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
         None => (1..=5).collect(),
     };
     let lib = registry.load(PluginKind::PolicyModel, &args.model)?;
-    let config = format!(
-        "obs_dim = 4\ntask_dim = {}\nactions = {}\nhidden = {}\nensemble = 2",
-        args.task_dim,
-        crate::actions::COUNT,
-        args.hidden
-    );
-    let mut model = ModelInstance::create(&lib, &config)
-        .context("creating the model for the latency benchmark")?;
+    let precisions: Vec<Option<&str>> = match args.precision.as_slice() {
+        [] => vec![None],
+        given => given.iter().map(|p| Some(p.as_str())).collect(),
+    };
+    let mut models = Vec::new();
+    for precision in &precisions {
+        let mut config = format!(
+            "obs_dim = 4\ntask_dim = {}\nactions = {}\nhidden = {}\nensemble = 2",
+            args.task_dim,
+            crate::actions::COUNT,
+            args.hidden
+        );
+        if let Some(p) = precision {
+            config.push_str(&format!("\nact_precision = {}", toml::Value::from(*p)));
+        }
+        let model = ModelInstance::create(&lib, &config)
+            .context("creating the model for the latency benchmark (--precision: f32 or bf16)")?;
+        models.push(model);
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut runs = Vec::new();
     for n in counts {
-        let r = measure(&mut model, n, args, &mut rng)?;
-        if !args.json {
-            println!(
-                "{n} agent(s), hidden {}: p50 {:.3} ms, p99 {:.3} ms, mean {:.3} ms, {:.3} CPU-ms per call ({} calls, load {:.1})",
-                args.hidden,
-                r["p50_ms"].as_f64().unwrap_or(f64::NAN),
-                r["p99_ms"].as_f64().unwrap_or(f64::NAN),
-                r["mean_ms"].as_f64().unwrap_or(f64::NAN),
-                r["cpu_ms_per_call"].as_f64().unwrap_or(f64::NAN),
-                r["iters"],
-                r["load_average"].as_f64().unwrap_or(f64::NAN)
-            );
+        for (model, precision) in models.iter_mut().zip(&precisions) {
+            let mut r = measure(model, n, args, &mut rng)?;
+            r["precision"] = serde_json::json!(precision.unwrap_or("default"));
+            print_run(args, n, &r);
+            runs.push(r);
         }
-        runs.push(r);
     }
     if args.json {
         // The headline fields are the last (largest) agent count's.
@@ -142,15 +141,18 @@ pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<(
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::quantile;
-
-    #[test]
-    fn nearest_rank_quantiles() {
-        let s: Vec<f64> = (1..=100).map(f64::from).collect();
-        assert_eq!(quantile(&s, 0.5), 50.0);
-        assert_eq!(quantile(&s, 0.99), 99.0);
-        assert_eq!(quantile(&[3.0], 0.99), 3.0);
+fn print_run(args: &Args, n: usize, r: &serde_json::Value) {
+    if !args.json {
+        println!(
+                "{n} agent(s), hidden {}, {} acting: p50 {:.3} ms, p99 {:.3} ms, mean {:.3} ms, {:.3} CPU-ms per call ({} calls, load {:.1})",
+                args.hidden,
+                r["precision"].as_str().unwrap_or("default"),
+                r["p50_ms"].as_f64().unwrap_or(f64::NAN),
+                r["p99_ms"].as_f64().unwrap_or(f64::NAN),
+                r["mean_ms"].as_f64().unwrap_or(f64::NAN),
+                r["cpu_ms_per_call"].as_f64().unwrap_or(f64::NAN),
+                r["iters"],
+                r["load_average"].as_f64().unwrap_or(f64::NAN)
+        );
     }
 }

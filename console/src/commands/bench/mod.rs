@@ -21,7 +21,7 @@ pub enum Bench {
 }
 
 /// Run the chosen benchmark.
-pub fn run(bench: &Bench, registry: &crate::plugins::Registry) -> anyhow::Result<()> {
+pub fn run(bench: &Bench, registry: &murmur_policy_api::host::Registry) -> anyhow::Result<()> {
     match bench {
         Bench::Train(a) => train::run(a, registry),
         Bench::Latency(a) => latency::run(a, registry),
@@ -30,13 +30,15 @@ pub fn run(bench: &Bench, registry: &crate::plugins::Registry) -> anyhow::Result
     }
 }
 
-/// The `q` quantile of `sorted` (nearest rank; NaN when empty).
+/// The value at quantile `q` of sorted samples (nearest rank: the smallest sample with at
+/// least a share `q` of the samples at or below it; NaN when empty). Every benchmark's p50,
+/// p90 and p99 come from here.
 fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
-    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted[i.min(sorted.len() - 1)]
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    sorted[rank - 1]
 }
 
 /// Wall time of `f`, seconds.
@@ -44,4 +46,19 @@ fn seconds(f: impl FnOnce() -> anyhow::Result<()>) -> anyhow::Result<f64> {
     let t = Instant::now();
     f()?;
     Ok(t.elapsed().as_secs_f64())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::quantile;
+
+    #[test]
+    fn nearest_rank_quantiles() {
+        let s: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(quantile(&s, 0.5), 50.0);
+        assert_eq!(quantile(&s, 0.9), 90.0);
+        assert_eq!(quantile(&s, 0.99), 99.0);
+        assert_eq!(quantile(&[3.0], 0.99), 3.0);
+        assert!(quantile(&[], 0.5).is_nan());
+    }
 }

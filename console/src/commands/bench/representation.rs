@@ -14,10 +14,12 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::{quantile, seconds};
-use crate::embedding::{EmbedderOptions, TaskEmbedder};
-use crate::plugins::Registry;
-use crate::tasks::{load_tsv, Catalogue};
-use crate::training::{catalogue, resolve_checkpoint, TaskEncoder, TrainState, REPRESENTATION_DIR};
+use murmur_language::catalogue::{load_tsv, Catalogue};
+use murmur_language::embedding::{Embedder, EmbedderOptions};
+use murmur_language::{SentenceReader, REPRESENTATION_DIR};
+use murmur_policy_api::host::Registry;
+
+use crate::training::{resolve_checkpoint, TrainState};
 
 /// Target for the stage's added cost per new sentence, ms.
 const ADDED_TARGET_MS: f64 = 1.0;
@@ -108,17 +110,17 @@ pub fn run(args: &Args, registry: &Registry) -> anyhow::Result<()> {
          so there is no stage to time (`murmur bench encoder` times the encoder)",
         dir.display()
     );
-    let cat = catalogue(&cfg.tasks)?;
+    let cat = cfg.tasks.load_catalogue()?;
     let texts = sentences(args, &cat)?;
     anyhow::ensure!(!texts.is_empty(), "no sentences to time");
     let mut stage =
-        TaskEncoder::open(registry, &cfg.tasks, &cat, Some(&dir.join(REPRESENTATION_DIR)))?;
+        SentenceReader::open(registry, &cfg.tasks, &cat, Some(&dir.join(REPRESENTATION_DIR)))?;
     let opts = EmbedderOptions {
         model_dir: cfg.tasks.model_dir.clone(),
         no_cache: true,
         ..Default::default()
     };
-    let mut plain = TaskEmbedder::open_with(registry, &opts)?;
+    let mut plain = Embedder::open_with(registry, &opts)?;
     // Warm-up: first-call allocations and page faults on both paths.
     let all: Vec<&str> = texts.iter().map(String::as_str).collect();
     plain.encode_uncached(&all)?;
@@ -181,7 +183,11 @@ struct StageCall {
     read_again: bool,
 }
 
-fn stage_call(stage: &mut TaskEncoder, s: &str, counts_unseen: bool) -> anyhow::Result<StageCall> {
+fn stage_call(
+    stage: &mut SentenceReader,
+    s: &str,
+    counts_unseen: bool,
+) -> anyhow::Result<StageCall> {
     let mut x = Vec::new();
     let encoder = seconds(|| {
         x = stage.embed_uncached(&[s])?;

@@ -143,7 +143,7 @@ fn measure(
     name: &str,
     cfg: &TrainConfig,
     seconds: f64,
-    registry: &crate::plugins::Registry,
+    registry: &murmur_policy_api::host::Registry,
 ) -> anyhow::Result<serde_json::Value> {
     reset_peak_rss();
     let model_lib = registry.load(PluginKind::PolicyModel, &cfg.model_plugin)?;
@@ -211,7 +211,7 @@ fn measure(
 }
 
 /// Run the benchmark and print its numbers.
-pub fn run(args: &Args, registry: &crate::plugins::Registry) -> anyhow::Result<()> {
+pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow::Result<()> {
     let mut runs = Vec::new();
     for (name, cfg) in configs(&args.config)? {
         let r = measure(&name, &cfg, args.seconds, registry)

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::is_false;
 use crate::error::EncoderError;
-use crate::probe::ProbeConfig;
+use crate::probe_net::ProbeConfig;
 use crate::sense::SenseConfig;
 
 /// Attention pooling settings.

@@ -1,6 +1,6 @@
 //! A pool directory: `pool.safetensors` (weights) and `pool.json` (widths, the token
 //! features it was trained on, its config and training report), written like the probe's
-//! pair (`probe::io::save_weights_and_meta`).
+//! pair (`probe_net::io::save_weights_and_meta`).
 
 use std::path::Path;
 
@@ -13,7 +13,7 @@ use super::{AttentionPool, PoolConfig};
 use crate::config::LayerMix;
 use crate::error::EncoderError;
 use crate::model_id::hex;
-use crate::probe::io::{io_err, save_weights_and_meta};
+use crate::probe_net::io::{io_err, save_weights_and_meta};
 
 /// Weights file.
 pub const WEIGHTS: &str = "pool.safetensors";

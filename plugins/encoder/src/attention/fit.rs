@@ -13,7 +13,7 @@ use serde::Serialize;
 use super::{AttentionPool, PoolConfig};
 use crate::error::EncoderError;
 use crate::joint::{self, JointCurve};
-use crate::probe::net::Mlp;
+use crate::probe_net::net::Mlp;
 
 /// Offset of the token-dropout random stream from the training seed.
 const DROPOUT_STREAM: u64 = 0x5eed_d40f;

@@ -19,7 +19,7 @@ use candle_core::{DType, Device, Tensor, Var, D};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::EncoderError;
-use crate::probe::net::Linear;
+use crate::probe_net::net::Linear;
 
 pub use config::PoolConfig;
 pub use file::{load, save, PoolFeatures, META, WEIGHTS};

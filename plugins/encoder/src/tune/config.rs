@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::EncoderError;
-use crate::probe::ProbeConfig;
+use crate::probe_net::ProbeConfig;
 
 /// Fine-tuning settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

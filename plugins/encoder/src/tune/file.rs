@@ -13,7 +13,7 @@ use serde::Serialize;
 use super::TuneConfig;
 use crate::error::EncoderError;
 use crate::files::{self, ModelFiles};
-use crate::probe::io::{io_err, save_weights_and_meta};
+use crate::probe_net::io::{io_err, save_weights_and_meta};
 
 /// What the tuning was (not part of the model's identity).
 pub const TUNING: &str = "tuning.json";

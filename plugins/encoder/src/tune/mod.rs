@@ -20,7 +20,7 @@ use serde::Serialize;
 use crate::error::EncoderError;
 use crate::joint::{self, JointCurve};
 use crate::layered::LayeredBert;
-use crate::probe::net::Mlp;
+use crate::probe_net::net::Mlp;
 
 pub use config::TuneConfig;
 pub use file::{save, TUNING};

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use murmur_policy_api::host::{EncoderInstance, PluginLibrary};
+use murmur_policy_api::host::{built_library, EncoderInstance, PluginLibrary};
 
 /// `$MURMUR_MODEL_DIR`, else `$MURMUR_CACHE/models/all-MiniLM-L6-v2` (default cache
 /// `~/.cache/murmur`); fails, never skips, when it is not there.
@@ -31,13 +31,8 @@ pub fn model_dir() -> PathBuf {
 /// binary in `target/<profile>/deps` (only `cargo build` copies it up a level), so look there
 /// first.
 pub fn library() -> Arc<PluginLibrary> {
-    let exe = std::env::current_exe().expect("test binary path");
-    let deps = exe.parent().expect("target/<profile>/deps");
-    let candidates = [deps.join("libmurmur_encoder.so"), deps.join("../libmurmur_encoder.so")];
-    let path = candidates.iter().find(|p| p.is_file()).unwrap_or_else(|| {
-        panic!("{} is missing: `cargo build -p murmur-encoder`", candidates[1].display())
-    });
-    PluginLibrary::open(path).expect("the encoder plugin loads")
+    let path = built_library("murmur_encoder").unwrap_or_else(|e| panic!("{e}"));
+    PluginLibrary::open(&path).expect("the encoder plugin loads")
 }
 
 /// An encoder on `dir` with `config`, or the plugin's error message.

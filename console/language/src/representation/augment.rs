@@ -9,7 +9,7 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::tasks::{Catalogue, Task};
+use crate::catalogue::{Catalogue, Task};
 
 /// One kind of augmented sentence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
@@ -305,7 +305,7 @@ mod tests {
             tsv.push_str(&format!("{}\t{}\t{}\n", l.phrase, l.direction[0], l.direction[1]));
         }
         tsv.push_str("north corner\t1\t1\n");
-        let dir = crate::tasks::tests::catalogue_dir_with(&[("locations.tsv", &tsv)]);
+        let dir = crate::catalogue::tests::catalogue_dir_with(&[("locations.tsv", &tsv)]);
         let cat = Catalogue::from_dir(dir.path()).unwrap();
         let tasks = augment(&cat, &Vocabulary::of_train(&cat), &[Augment::Modifiers], 1.0);
         assert!(tasks.iter().all(|t| !t.command.ends_with("the north")), "north is two places");

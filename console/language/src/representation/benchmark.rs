@@ -16,13 +16,13 @@ use super::pool;
 use super::post::Affine;
 use super::tuned::tuned_embedder;
 use super::RepresentationError;
-use crate::embedding::TaskEmbedder;
+use crate::catalogue::{Catalogue, Task};
+use crate::embedding::Embedder;
 use crate::probe::{
     calibrate, family, score, validate_families, Calibration, FamilyKind, FlagCounts, Fold,
     FoldData, FoldFamily, GoalData, GoalDecoder, Manifest, ProbeError, ProbeSettings, SplitScore,
     Validation, MIN_CROSS_FOLDS,
 };
-use crate::tasks::{Catalogue, Task};
 
 /// The `[benchmark]` table: how much work each variant gets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -216,14 +216,14 @@ pub struct Split {
     pub tasks: Vec<Task>,
 }
 
-fn embed_tasks(embedder: &mut TaskEmbedder, tasks: &[Task]) -> Result<Vec<f32>, ProbeError> {
+fn embed_tasks(embedder: &mut Embedder, tasks: &[Task]) -> Result<Vec<f32>, ProbeError> {
     let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
     Ok(embedder.embed_checked(&texts)?.concat())
 }
 
 /// Each task's unseen share when `rep`'s pool reports one.
 fn unseen_shares(
-    embedder: &mut TaskEmbedder,
+    embedder: &mut Embedder,
     rep: &RepresentationConfig,
     tasks: &[Task],
 ) -> Result<Option<Vec<f64>>, ProbeError> {
@@ -246,10 +246,10 @@ fn training_tasks(cat: &Catalogue, rep: &RepresentationConfig, rows: &[usize]) -
 /// pool were fitted on `tasks` alone (so a fold's held-out rows never shape them). Without:
 /// `None`, the plain embedder serves.
 fn rows_embedder(
-    embedder: &mut TaskEmbedder,
+    embedder: &mut Embedder,
     rep: &RepresentationConfig,
     tasks: &[Task],
-) -> Result<Option<TaskEmbedder>, ProbeError> {
+) -> Result<Option<Embedder>, ProbeError> {
     let mut tuned = match &rep.encoder.tune {
         None => None,
         Some(t) => Some(tuned_embedder(embedder, &rep.encoder, t, tasks).map_err(rep_err)?.0),
@@ -266,7 +266,7 @@ fn rows_embedder(
 pub(super) fn fold_data(
     cat: &Catalogue,
     rep: &RepresentationConfig,
-    embedder: &mut TaskEmbedder,
+    embedder: &mut Embedder,
     fold: &Fold,
 ) -> Result<FoldData, ProbeError> {
     let tasks = training_tasks(cat, rep, &fold.train);
@@ -294,7 +294,7 @@ pub fn run_variant(
     cat: &Catalogue,
     bench: &BenchmarkConfig,
     variant: &Variant,
-    embedder: &mut TaskEmbedder,
+    embedder: &mut Embedder,
     extra: &[Split],
 ) -> Result<VariantResult, ProbeError> {
     let started = std::time::Instant::now();
@@ -377,7 +377,7 @@ mod tests {
     #[test]
     fn the_shipped_variant_files_load_with_unique_names() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        for file in ["../configs/probe-variants.toml", "tests/data/probe-variants-ci.toml"] {
+        for file in ["../../configs/probe-variants.toml", "../tests/data/probe-variants-ci.toml"] {
             let f = VariantsFile::load(&root.join(file)).unwrap();
             let mut names: Vec<&str> = f.variants.iter().map(|v| v.name.as_str()).collect();
             let n = names.len();

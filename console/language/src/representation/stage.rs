@@ -14,9 +14,9 @@ use super::flags::calibrate_stage;
 use super::pool::{copy_pool, pooled_embedder, saved_pool, POOL_DIR};
 use super::post::Affine;
 use super::RepresentationError;
-use crate::embedding::TaskEmbedder;
+use crate::catalogue::{Catalogue, Task};
+use crate::embedding::Embedder;
 use crate::probe::{Calibration, GoalData, GoalDecoder, Manifest};
-use crate::tasks::{Catalogue, Task};
 
 /// File holding the fitted parameters in a stage directory.
 pub const STAGE_FILE: &str = "representation.json";
@@ -66,7 +66,7 @@ impl Representation {
     pub fn fit(
         config: &RepresentationConfig,
         cat: &Catalogue,
-        embedder: &mut TaskEmbedder,
+        embedder: &mut Embedder,
         lib: &Arc<PluginLibrary>,
     ) -> Result<Self, RepresentationError> {
         config.check()?;

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use super::config::{AttentionSettings, EncoderSettings};
 use super::fitted::{file_err, CachedFit};
 use super::RepresentationError;
-use super::{initials, sense};
-use crate::embedding::TaskEmbedder;
-use crate::tasks::Task;
+use super::{abbreviations, second_reading};
+use crate::catalogue::Task;
+use crate::embedding::Embedder;
 
 /// Sub-directory of a stage directory holding its pool.
 pub const POOL_DIR: &str = "pool";
@@ -19,7 +19,7 @@ pub const POOL_FILES: [&str; 2] = ["pool.safetensors", "pool.json"];
 /// The pool `attention` fits on `tasks` with `embedder` (opened without a pool), from the
 /// cache when it was fitted before; returns its directory.
 pub fn fit_pool(
-    embedder: &mut TaskEmbedder,
+    embedder: &mut Embedder,
     attention: &AttentionSettings,
     tasks: &[Task],
 ) -> Result<PathBuf, RepresentationError> {
@@ -31,18 +31,18 @@ pub fn fit_pool(
 /// `tasks`, and that pool's directory. `also` is appended to the pool's TOML (the sense
 /// table's `[sense]`, fitted with it; empty for none).
 pub fn pooled_embedder(
-    embedder: &mut TaskEmbedder,
+    embedder: &mut Embedder,
     settings: &EncoderSettings,
     attention: &AttentionSettings,
     tasks: &[Task],
     also: &str,
-) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
+) -> Result<(Embedder, PathBuf), RepresentationError> {
     let config = attention.to_plugin_toml() + also;
     // Learned from the same sentences as the pool, so it is kept in the pool's directory
     // (whose cache key already names them) and travels with it.
     let table = |dir: &Path| {
         if attention.initials {
-            initials::write_beside_pool(dir, tasks)
+            abbreviations::write_beside_pool(dir, tasks)
         } else {
             Ok(())
         }
@@ -52,19 +52,19 @@ pub fn pooled_embedder(
     })
 }
 
-fn pool_fit<'a>(config: &'a str, embedder: &TaskEmbedder) -> CachedFit<'a> {
+fn pool_fit<'a>(config: &'a str, embedder: &Embedder) -> CachedFit<'a> {
     CachedFit {
         root: embedder.pool_cache(),
         config,
         done_file: POOL_FILES[1],
         what: "attention pool",
-        fit: TaskEmbedder::fit_pool,
+        fit: Embedder::fit_pool,
     }
 }
 
 /// Tables kept beside a pool when it has them: the initials the host learns, the sense
 /// table the plugin fits with it.
-const TABLES: [&str; 2] = [initials::FILE, sense::FILE];
+const TABLES: [&str; 2] = [abbreviations::FILE, second_reading::FILE];
 
 /// Copy the pool in `from` into `to` (created), each file atomically, with the tables it
 /// has.
@@ -96,7 +96,7 @@ pub fn copy_pool(from: &Path, to: &Path) -> Result<(), RepresentationError> {
 /// with `sense`).
 pub fn saved_pool(stage_dir: &Path, sense: bool) -> Result<PathBuf, RepresentationError> {
     let dir = stage_dir.join(POOL_DIR);
-    let needed = POOL_FILES.iter().chain(sense.then_some(&sense::FILE));
+    let needed = POOL_FILES.iter().chain(sense.then_some(&second_reading::FILE));
     match needed.into_iter().find(|f| !dir.join(f).is_file()) {
         None => Ok(dir),
         Some(f) => Err(file_err(
@@ -122,23 +122,26 @@ mod tests {
         }
         // Saved over a stage whose pool had a table: the old table must not stay.
         std::fs::create_dir_all(&to).unwrap();
-        std::fs::write(to.join(initials::FILE), "old").unwrap();
+        std::fs::write(to.join(abbreviations::FILE), "old").unwrap();
         copy_pool(&from, &to).unwrap();
-        assert!(!to.join(initials::FILE).exists(), "a stale table stays beside the pool");
+        assert!(!to.join(abbreviations::FILE).exists(), "a stale table stays beside the pool");
         assert_eq!(std::fs::read_to_string(to.join(POOL_FILES[1])).unwrap(), POOL_FILES[1]);
-        std::fs::write(from.join(initials::FILE), "table").unwrap();
-        std::fs::write(from.join(sense::FILE), "senses").unwrap();
+        std::fs::write(from.join(abbreviations::FILE), "table").unwrap();
+        std::fs::write(from.join(second_reading::FILE), "senses").unwrap();
         copy_pool(&from, &to).unwrap();
-        assert_eq!(std::fs::read_to_string(to.join(initials::FILE)).unwrap(), "table");
-        assert_eq!(std::fs::read_to_string(to.join(sense::FILE)).unwrap(), "senses");
+        assert_eq!(std::fs::read_to_string(to.join(abbreviations::FILE)).unwrap(), "table");
+        assert_eq!(std::fs::read_to_string(to.join(second_reading::FILE)).unwrap(), "senses");
         // A stage without the sense table saved over one with it.
-        std::fs::remove_file(from.join(sense::FILE)).unwrap();
+        std::fs::remove_file(from.join(second_reading::FILE)).unwrap();
         copy_pool(&from, &to).unwrap();
-        assert!(!to.join(sense::FILE).exists(), "a stale sense table stays beside the pool");
+        assert!(
+            !to.join(second_reading::FILE).exists(),
+            "a stale sense table stays beside the pool"
+        );
         let stage = tmp.path();
         std::fs::rename(&to, stage.join(POOL_DIR)).unwrap();
         assert!(saved_pool(stage, false).is_ok());
         let e = saved_pool(stage, true).unwrap_err().to_string();
-        assert!(e.contains(sense::FILE), "{e}");
+        assert!(e.contains(second_reading::FILE), "{e}");
     }
 }

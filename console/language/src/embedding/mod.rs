@@ -1,6 +1,6 @@
 //! Sentences to vectors, through the encoder plugin (`bert` by default) and an on-disk cache
 //! keyed by the encoder's content hash and the sentence, so each sentence is encoded once
-//! across runs. [`TaskEmbedder`] is what training, evaluation, the probe and the console use.
+//! across runs. [`Embedder`] is what training, evaluation, the probe and the console use.
 
 mod cache;
 mod error;
@@ -15,7 +15,7 @@ use std::sync::Arc;
 use murmur_policy_api::host::{EncoderInstance, PluginLibrary};
 use murmur_policy_api::PluginKind;
 
-use crate::plugins::Registry;
+use murmur_policy_api::host::Registry;
 
 pub use cache::EmbeddingCache;
 pub use error::EmbedError;
@@ -30,7 +30,7 @@ pub const DEFAULT_ENCODER_PLUGIN: &str = "bert";
 /// Sentences per call into the plugin (bounds padding waste and peak memory).
 const BATCH: usize = 64;
 
-/// How to open a [`TaskEmbedder`]; `Default` = the default model, plugin and cache.
+/// How to open a [`Embedder`]; `Default` = the default model, plugin and cache.
 #[derive(Debug, Clone, Default)]
 pub struct EmbedderOptions {
     /// Model directory (`None`: `$MURMUR_MODEL_DIR` or the one `scripts/setup` installs).
@@ -56,7 +56,7 @@ pub struct CacheStats {
 
 /// A sentence encoder with a cache in front of it.
 #[derive(Debug)]
-pub struct TaskEmbedder {
+pub struct Embedder {
     encoder: EncoderInstance,
     lib: Arc<PluginLibrary>,
     opts: EmbedderOptions,
@@ -75,7 +75,7 @@ fn utf8(dir: &Path) -> Result<&str, EmbedError> {
     })
 }
 
-impl TaskEmbedder {
+impl Embedder {
     /// The `bert` encoder on `model_dir` (or the default model) with the default cache.
     pub fn open(registry: &Registry, model_dir: Option<&Path>) -> anyhow::Result<Self> {
         let opts =
@@ -228,7 +228,7 @@ impl TaskEmbedder {
         Ok(self.embed_checked(texts)?)
     }
 
-    /// [`TaskEmbedder::embed`] with the library's own error type.
+    /// [`Embedder::embed`] with the library's own error type.
     pub fn embed_checked(&mut self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
         let mut missing: Vec<&str> = Vec::new();
         for t in texts {

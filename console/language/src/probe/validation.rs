@@ -22,7 +22,7 @@ use super::decoder::{GoalData, GoalDecoder, Manifest};
 use super::repeats::{distinct_folds, RepeatedFold};
 use super::scoring::mean;
 use super::{ProbeError, ProbeSettings};
-use crate::tasks::{Catalogue, Origin};
+use crate::catalogue::{Catalogue, Origin};
 
 /// Train rows and held-out rows (indices into the catalogue's training tasks).
 #[derive(Debug, Clone, PartialEq)]
@@ -100,7 +100,7 @@ pub fn leave_one_location_out(cat: &Catalogue) -> Vec<Fold> {
 pub fn leave_one_word_out(cat: &Catalogue) -> Vec<Fold> {
     let origins = cat.train_origins();
     let phrase_words: Vec<Vec<String>> =
-        cat.locations().iter().map(|l| location_words(&l.phrase)).collect();
+        cat.locations().iter().map(|l| phrase_words(&l.phrase)).collect();
     let words: std::collections::BTreeSet<&String> =
         origins.iter().flat_map(|o| &phrase_words[o.location]).collect();
     words
@@ -115,7 +115,7 @@ pub fn leave_one_word_out(cat: &Catalogue) -> Vec<Fold> {
 }
 
 /// A location phrase's words, lowercased, sorted.
-fn location_words(phrase: &str) -> Vec<String> {
+fn phrase_words(phrase: &str) -> Vec<String> {
     let mut w: Vec<String> = phrase.split_whitespace().map(str::to_lowercase).collect();
     w.sort_unstable();
     w
@@ -124,8 +124,7 @@ fn location_words(phrase: &str) -> Vec<String> {
 /// For each location phrase, the index of the first phrase made of the same words (in any
 /// order, any case).
 fn word_sets(cat: &Catalogue) -> Vec<usize> {
-    let keys: Vec<Vec<String>> =
-        cat.locations().iter().map(|l| location_words(&l.phrase)).collect();
+    let keys: Vec<Vec<String>> = cat.locations().iter().map(|l| phrase_words(&l.phrase)).collect();
     keys.iter().enumerate().map(|(i, k)| keys.iter().position(|o| o == k).unwrap_or(i)).collect()
 }
 
@@ -542,7 +541,7 @@ mod tests {
 
     #[test]
     fn a_word_in_every_phrase_gets_no_fold() {
-        let dir = crate::tasks::tests::catalogue_dir_with(&[
+        let dir = crate::catalogue::tests::catalogue_dir_with(&[
             ("locations.tsv", "north west corner\t1\t-1\nsouth east corner\t-1\t1\n"),
             (
                 "train.txt",

@@ -12,9 +12,9 @@ use serde::Serialize;
 
 use super::fitted::file_err;
 use super::RepresentationError;
-use crate::tasks::Task;
+use crate::catalogue::Task;
 
-/// The table's file beside a pool (the encoder plugin's `initials::FILE`).
+/// The table's file beside a pool (the encoder plugin's `abbreviations::FILE`).
 pub const FILE: &str = "initials.json";
 /// The learning rule's version, written in the table (and so in the embedding key).
 pub const RULE: u32 = 1;
@@ -139,7 +139,7 @@ mod tests {
     #[test]
     fn the_builtin_training_split_teaches_its_four_compass_letters_and_nothing_else() {
         // Its "NE corner" / "north east corner" pairs (and so on) are all it has to learn from.
-        let t = learn(crate::tasks::Catalogue::builtin().train());
+        let t = learn(crate::catalogue::Catalogue::builtin().train());
         let got: Vec<(&str, &str)> = t.iter().map(|(l, w)| (l.as_str(), w.as_str())).collect();
         assert_eq!(got, [("e", "east"), ("n", "north"), ("s", "south"), ("w", "west")]);
     }

@@ -72,8 +72,8 @@ fn sorted(rows: &[usize]) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::catalogue::Catalogue;
     use crate::probe::{family, FamilyKind};
-    use crate::tasks::Catalogue;
 
     fn fold(name: &str, train: &[usize], val: &[usize]) -> Fold {
         Fold { name: name.into(), train: train.to_vec(), val: val.to_vec() }

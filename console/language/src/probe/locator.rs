@@ -7,8 +7,8 @@ use murmur_policy_api::PluginKind;
 
 use super::decoder::{GoalDecoder, GoalEstimate};
 use super::ProbeError;
-use crate::embedding::{cache_root, EmbedderOptions, TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
-use crate::plugins::Registry;
+use crate::embedding::{cache_root, Embedder, EmbedderOptions, DEFAULT_ENCODER_PLUGIN};
+use murmur_policy_api::host::Registry;
 
 /// Where `murmur probe` saves the decoder for an encoder key, unless told otherwise:
 /// `$MURMUR_CACHE/probes/<first 16 hex digits of the key>`.
@@ -20,7 +20,7 @@ pub fn default_probe_dir(embedding_key: &str) -> PathBuf {
 /// An embedder and the decoder trained on its vectors.
 #[derive(Debug)]
 pub struct SentenceLocator {
-    embedder: TaskEmbedder,
+    embedder: Embedder,
     decoder: GoalDecoder,
     probe_dir: PathBuf,
 }
@@ -35,14 +35,14 @@ impl SentenceLocator {
     ) -> Result<Self, ProbeError> {
         let opts =
             EmbedderOptions { model_dir: model_dir.map(Path::to_path_buf), ..Default::default() };
-        let embedder = TaskEmbedder::open_with(registry, &opts)?;
+        let embedder = Embedder::open_with(registry, &opts)?;
         Self::with_embedder(registry, embedder, probe_dir)
     }
 
     /// Use an already open embedder.
     pub fn with_embedder(
         registry: &Registry,
-        embedder: TaskEmbedder,
+        embedder: Embedder,
         probe_dir: Option<&Path>,
     ) -> Result<Self, ProbeError> {
         let key = embedder.info().cache_key.clone();
@@ -67,7 +67,7 @@ impl SentenceLocator {
     }
 
     /// The embedder (e.g. to embed tasks for the policy with the same cache).
-    pub fn embedder(&mut self) -> &mut TaskEmbedder {
+    pub fn embedder(&mut self) -> &mut Embedder {
         &mut self.embedder
     }
 

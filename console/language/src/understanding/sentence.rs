@@ -6,10 +6,10 @@
 //! training task, which is shown, and a sentence that is not itself a training task is asked
 //! about first.
 
-use crate::batch::{TaskTable, TaskTransform};
+use crate::catalogue::Task;
 use crate::representation::Representation;
-use crate::tasks::Task;
-use crate::training::TaskEncoder;
+use crate::SentenceReader;
+use crate::{TaskTable, TaskTransform};
 
 /// A sentence this close (cosine of task vectors) to a training task is that task.
 const SAME_TASK_COSINE: f64 = 0.9999;
@@ -132,7 +132,7 @@ impl Understood {
 /// Turns sentences into [`Understood`] the way the checkpoint was trained.
 #[derive(Debug)]
 pub struct Interpreter {
-    encoder: TaskEncoder,
+    encoder: SentenceReader,
     transform: TaskTransform,
     prefix: String,
     train: TaskTable,
@@ -149,7 +149,7 @@ pub struct Interpreter {
 #[derive(Debug)]
 pub struct InterpreterParts {
     /// The checkpoint's encoder (and stage).
-    pub encoder: TaskEncoder,
+    pub encoder: SentenceReader,
     /// Its standardisation.
     pub transform: TaskTransform,
     /// The catalogue's sentence prefix ("Agent, ").

@@ -6,11 +6,11 @@ use super::parse::NamedText;
 use super::{Catalogue, CatalogueError};
 
 const FILES: [(&str, &str); 5] = [
-    (CATALOGUE_FILE, include_str!("../../../configs/tasks/catalogue.toml")),
-    ("templates.txt", include_str!("../../../configs/tasks/templates.txt")),
-    ("locations.tsv", include_str!("../../../configs/tasks/locations.tsv")),
-    ("train.txt", include_str!("../../../configs/tasks/train.txt")),
-    ("test.txt", include_str!("../../../configs/tasks/test.txt")),
+    (CATALOGUE_FILE, include_str!("../../../../configs/tasks/catalogue.toml")),
+    ("templates.txt", include_str!("../../../../configs/tasks/templates.txt")),
+    ("locations.tsv", include_str!("../../../../configs/tasks/locations.tsv")),
+    ("train.txt", include_str!("../../../../configs/tasks/train.txt")),
+    ("test.txt", include_str!("../../../../configs/tasks/test.txt")),
 ];
 
 fn file(name: &str) -> Result<NamedText, CatalogueError> {

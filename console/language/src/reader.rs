@@ -1,4 +1,4 @@
-//! Sentences to policy task vectors ([`TaskEncoder`]): the sentence encoder, then the
+//! Sentences to policy task vectors ([`SentenceReader`]): the sentence encoder, then the
 //! representation stage when the config has one, and with the stage's `[sense]` a second
 //! reading of the sentences its flags doubt, without the location words used in a sense the
 //! catalogue never shows (`representation::sense`). Training, evaluation and the console
@@ -9,26 +9,25 @@ use std::path::Path;
 use anyhow::Context;
 use murmur_policy_api::PluginKind;
 
-use super::setup::table;
-use super::TasksConfig;
-use crate::batch::TaskTable;
-use crate::embedding::{TaskEmbedder, DEFAULT_ENCODER_PLUGIN};
-use crate::plugins::Registry;
+use crate::catalogue::{Catalogue, Task};
+use crate::embedding::{Embedder, DEFAULT_ENCODER_PLUGIN};
 use crate::probe::Calibration;
 use crate::representation::{flagged_rows, splice, Representation, STAGE_FILE};
-use crate::tasks::{Catalogue, Task};
+use crate::tasks_config::{table, TasksConfig};
+use crate::TaskTable;
+use murmur_policy_api::host::Registry;
 
 /// Sentences to policy task vectors, the same way everywhere.
 #[derive(Debug)]
-pub struct TaskEncoder {
-    embedder: TaskEmbedder,
+pub struct SentenceReader {
+    embedder: Embedder,
     stage: Option<Representation>,
     /// With `[sense]`: the encoder that re-reads the sentences the stage's flags doubt,
     /// without the location words used in a sense the catalogue never shows.
-    reader: Option<TaskEmbedder>,
+    reader: Option<Embedder>,
 }
 
-/// How [`TaskEncoder::read`] read some sentences.
+/// How [`SentenceReader::read`] read some sentences.
 #[derive(Debug)]
 pub struct Reading {
     /// The policy's task vectors (the stage's output, unstandardised) and the goals.
@@ -55,7 +54,7 @@ struct Reread {
 /// Sub-directory of a checkpoint holding the fitted representation stage.
 pub const REPRESENTATION_DIR: &str = "representation";
 
-impl TaskEncoder {
+impl SentenceReader {
     /// Open the encoder `cfg` names. With a representation stage: load it from `saved` (a
     /// checkpoint's `representation/`) when that exists, else fit it on `cat`'s training split.
     pub fn open(
@@ -65,7 +64,7 @@ impl TaskEncoder {
         saved: Option<&Path>,
     ) -> anyhow::Result<Self> {
         let Some(rep) = &cfg.representation else {
-            let embedder = TaskEmbedder::open(registry, cfg.model_dir.as_deref())?;
+            let embedder = Embedder::open(registry, cfg.model_dir.as_deref())?;
             return Ok(Self { embedder, stage: None, reader: None });
         };
         let lib = registry.load(PluginKind::Encoder, DEFAULT_ENCODER_PLUGIN)?;
@@ -79,7 +78,7 @@ impl TaskEncoder {
                     );
                 }
                 let opts = rep.embedder_options(cfg.model_dir.clone(), stage.pool());
-                let embedder = TaskEmbedder::open_with(registry, &opts)?;
+                let embedder = Embedder::open_with(registry, &opts)?;
                 if embedder.info().cache_key != stage.embedding_key() {
                     anyhow::bail!(
                         "{} was fitted on vectors of another encoder (key {:.12}, this one gives {:.12}): \
@@ -92,7 +91,7 @@ impl TaskEncoder {
                 (embedder, stage)
             }
             None => {
-                let mut embedder = TaskEmbedder::open_with(
+                let mut embedder = Embedder::open_with(
                     registry,
                     &rep.embedder_options(cfg.model_dir.clone(), None),
                 )?;

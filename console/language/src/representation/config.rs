@@ -9,9 +9,9 @@ use sha2::{Digest, Sha256};
 
 use super::augment::Augment;
 use super::post::PostConfig;
-use super::sense::SenseSettings;
+use super::second_reading::SenseSettings;
 use super::RepresentationError;
-use crate::embedding::{EmbedError, EmbedderOptions, TaskEmbedder};
+use crate::embedding::{EmbedError, Embedder, EmbedderOptions};
 use crate::probe::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 
 /// The encoder plugin settings that change the vectors (passed to the `bert` plugin).
@@ -551,7 +551,7 @@ impl RepresentationConfig {
     /// pool [reports one](Self::reports_unseen); `None` otherwise.
     pub fn unseen_shares(
         &self,
-        embedder: &mut TaskEmbedder,
+        embedder: &mut Embedder,
         texts: &[&str],
     ) -> Result<Option<Vec<f64>>, EmbedError> {
         if !self.reports_unseen() {

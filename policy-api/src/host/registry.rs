@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use murmur_policy_api::host::{discover, search_path, Discovered, LoadError, PluginLibrary};
-use murmur_policy_api::PluginKind;
+use super::{discover, search_path, Discovered, LoadError, PluginLibrary};
+use crate::PluginKind;
 
 /// Every plugin library found on the search path, checked.
 #[derive(Debug)]

@@ -5,16 +5,16 @@
 //! all use the same fitted stage: it is described by a [`RepresentationConfig`], fitted on
 //! the training catalogue, saved beside what uses it and keyed by [`Representation::key`].
 
+mod abbreviations;
 mod augment;
 mod benchmark;
 mod config;
 mod error;
 mod fitted;
 mod flags;
-mod initials;
 mod pool;
 mod post;
-mod sense;
+mod second_reading;
 mod stage;
 mod tuned;
 
@@ -27,6 +27,6 @@ pub use config::{
 pub use error::RepresentationError;
 pub use pool::{fit_pool, POOL_DIR};
 pub use post::{Affine, PostConfig};
-pub use sense::{flagged_rows, location_words, splice, SenseSettings};
+pub use second_reading::{flagged_rows, location_words, splice, SenseSettings};
 pub use stage::{FitInput, Representation, DECODER_DIR, STAGE_FILE};
 pub use tuned::tuned_embedder;

@@ -5,12 +5,12 @@
 
 use serde::Serialize;
 
-use crate::batch::TaskTable;
 use crate::probe::{distance, Calibration, FlagCounts};
+use crate::TaskTable;
 
 /// One split, as the stage's decoders read it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Understanding {
+pub struct SplitUnderstanding {
     /// `train`, `test` or the task file's name.
     pub split: String,
     /// Mean distance of the decoded goal from the sentence's goal, metres.
@@ -55,7 +55,7 @@ pub struct SentenceRead {
     pub set_aside: Vec<String>,
 }
 
-impl Understanding {
+impl SplitUnderstanding {
     /// From the stage's raw output rows `[north, east, spread]` (before standardisation),
     /// their goals and sentences, the stage's calibration and each sentence's unseen share
     /// (when its pool reports one); `None` when the rows are not a decoder's (another width)
@@ -173,7 +173,7 @@ mod tests {
             unseen_share: None,
             validation: FlagCounts::default(),
         };
-        let u = Understanding::of("para", &said, &raw, Some(&spread_only(0.2)), None).unwrap();
+        let u = SplitUnderstanding::of("para", &said, &raw, Some(&spread_only(0.2)), None).unwrap();
         assert!((u.mean_error_m - (0.1 + 1.0 + 0.6) / 3.0).abs() < 1e-6, "{u:?}");
         assert_eq!(u.flags, FlagCounts { bad: 2, bad_flagged: 1, good: 1, good_flagged: 0 });
         let flagged: Vec<&str> =
@@ -190,7 +190,8 @@ mod tests {
         // A share limit flags what the spread does not ("c"), and the line says so.
         let both = Calibration { unseen_share: Some(0.5), ..spread_only(0.2) };
         let shared =
-            Understanding::of("para", &said, &raw, Some(&both), Some(&[0.0, 0.1, 0.7])).unwrap();
+            SplitUnderstanding::of("para", &said, &raw, Some(&both), Some(&[0.0, 0.1, 0.7]))
+                .unwrap();
         assert_eq!(shared.flags, FlagCounts { bad: 2, bad_flagged: 2, good: 1, good_flagged: 0 });
         assert_eq!(shared.sentences[2].unseen_share, Some(0.7));
         assert!(
@@ -198,7 +199,7 @@ mod tests {
             "{}",
             shared.line()
         );
-        let none = Understanding::of("para", &said, &raw, None, None).unwrap();
+        let none = SplitUnderstanding::of("para", &said, &raw, None, None).unwrap();
         assert_eq!((none.flags.bad_flagged, none.flags.good_flagged), (0, 0));
         assert!(none.line().contains("no flag threshold"), "{}", none.line());
         // Sentences the stage read again are marked, counted on the line and in the JSON.
@@ -230,9 +231,9 @@ mod tests {
         assert_eq!(words, [None, Some(&serde_json::json!(right)), None]);
         // Plain sentence vectors are not decodes.
         let plain = TaskTable::new(&[vec![0.0; 4]], vec![[0.0, 0.0]]).unwrap();
-        assert!(Understanding::of("x", &said[..1], &plain, None, None).is_none());
+        assert!(SplitUnderstanding::of("x", &said[..1], &plain, None, None).is_none());
         assert!(
-            Understanding::of("x", &said[..2], &raw, None, None).is_none(),
+            SplitUnderstanding::of("x", &said[..2], &raw, None, None).is_none(),
             "sentences and rows differ"
         );
     }

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::TaskTable;
+use crate::TaskTable;
 
 /// `z -> (z - mean) / scale`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

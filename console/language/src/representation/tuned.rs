@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use super::config::{EncoderSettings, TuneSettings};
 use super::fitted::CachedFit;
 use super::RepresentationError;
-use crate::embedding::TaskEmbedder;
-use crate::tasks::Task;
+use crate::catalogue::Task;
+use crate::embedding::Embedder;
 
 /// The file a finished tuned model directory holds last (written by the encoder plugin).
 const TUNED_DONE: &str = "tuning.json";
@@ -16,18 +16,18 @@ const TUNED_DONE: &str = "tuning.json";
 /// An encoder on the model `tune` fine-tunes from `embedder`'s (opened without a pool) on
 /// `tasks`, with `settings`' layers and pooling, and that model's directory.
 pub fn tuned_embedder(
-    embedder: &mut TaskEmbedder,
+    embedder: &mut Embedder,
     settings: &EncoderSettings,
     tune: &TuneSettings,
     tasks: &[Task],
-) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
+) -> Result<(Embedder, PathBuf), RepresentationError> {
     let config = tune.to_plugin_toml();
     let fit = CachedFit {
         root: embedder.tuned_cache(),
         config: &config,
         done_file: TUNED_DONE,
         what: "fine-tuned model",
-        fit: TaskEmbedder::fit_model,
+        fit: Embedder::fit_model,
     };
     fit.open(embedder, tasks, |e, dir| e.reopen_on(dir, &settings.to_plugin_toml(None)))
 }

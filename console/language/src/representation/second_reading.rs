@@ -12,13 +12,13 @@ use std::collections::BTreeSet;
 
 use serde::{Deserialize, Serialize};
 
+use super::abbreviations;
 use super::augment::Vocabulary;
-use super::initials;
 use super::RepresentationError;
+use crate::catalogue::Catalogue;
 use crate::probe::Calibration;
-use crate::tasks::Catalogue;
 
-/// The file the plugin writes beside the pool (its `sense::FILE`).
+/// The file the plugin writes beside the pool (its `second_reading::FILE`).
 pub const FILE: &str = "sense.json";
 
 /// `[tasks.representation.sense]`.
@@ -78,7 +78,7 @@ pub fn location_words(cat: &Catalogue) -> Vec<String> {
         .locations
         .iter()
         .filter_map(|&i| cat.locations().get(i))
-        .flat_map(|l| initials::words(&l.phrase))
+        .flat_map(|l| abbreviations::words(&l.phrase))
         .collect();
     words.into_iter().collect()
 }

@@ -3,7 +3,7 @@ use std::path::{Path, PathBuf};
 use super::*;
 
 fn configs_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/tasks")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/tasks")
 }
 
 /// A copy of the default catalogue in a temp dir, with `files` (name, text) replaced.

@@ -10,13 +10,13 @@ use std::path::{Path, PathBuf};
 use sha2::{Digest, Sha256};
 
 use super::RepresentationError;
+use crate::catalogue::Task;
 use crate::embedding::store::{mark_used, remove_dir};
-use crate::embedding::{EmbedError, TaskEmbedder};
-use crate::tasks::Task;
+use crate::embedding::{EmbedError, Embedder};
 
 /// A plugin fitting call: (embedder, config, texts, goals, output dir) -> report.
 pub(super) type FitCall =
-    fn(&mut TaskEmbedder, &str, &[&str], &[f32], &Path) -> Result<String, EmbedError>;
+    fn(&mut Embedder, &str, &[&str], &[f32], &Path) -> Result<String, EmbedError>;
 
 /// What to fit and where it is cached.
 pub(super) struct CachedFit<'a> {
@@ -37,7 +37,7 @@ impl CachedFit<'_> {
     /// returns its directory.
     pub fn dir(
         &self,
-        embedder: &mut TaskEmbedder,
+        embedder: &mut Embedder,
         tasks: &[Task],
     ) -> Result<PathBuf, RepresentationError> {
         let mut h = Sha256::new();
@@ -73,10 +73,10 @@ impl CachedFit<'_> {
     /// open is deleted and fitted again, once.
     pub fn open(
         &self,
-        embedder: &mut TaskEmbedder,
+        embedder: &mut Embedder,
         tasks: &[Task],
-        open: impl Fn(&TaskEmbedder, &Path) -> Result<TaskEmbedder, EmbedError>,
-    ) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
+        open: impl Fn(&Embedder, &Path) -> Result<Embedder, EmbedError>,
+    ) -> Result<(Embedder, PathBuf), RepresentationError> {
         self.open_prepared(embedder, tasks, |_| Ok(()), open)
     }
 
@@ -85,11 +85,11 @@ impl CachedFit<'_> {
     /// cannot be written is not a damaged part, so it must not cost the part a refit.
     pub fn open_prepared(
         &self,
-        embedder: &mut TaskEmbedder,
+        embedder: &mut Embedder,
         tasks: &[Task],
         prepare: impl Fn(&Path) -> Result<(), RepresentationError>,
-        open: impl Fn(&TaskEmbedder, &Path) -> Result<TaskEmbedder, EmbedError>,
-    ) -> Result<(TaskEmbedder, PathBuf), RepresentationError> {
+        open: impl Fn(&Embedder, &Path) -> Result<Embedder, EmbedError>,
+    ) -> Result<(Embedder, PathBuf), RepresentationError> {
         let dir = self.dir(embedder, tasks)?;
         prepare(&dir)?;
         match open(embedder, &dir) {

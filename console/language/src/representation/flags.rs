@@ -10,9 +10,9 @@ use murmur_policy_api::host::PluginLibrary;
 use super::benchmark::fold_data;
 use super::config::{FlagsConfig, RepresentationConfig};
 use super::RepresentationError;
-use crate::embedding::TaskEmbedder;
+use crate::catalogue::Catalogue;
+use crate::embedding::Embedder;
 use crate::probe::{calibrate, fold_families, Calibration};
-use crate::tasks::Catalogue;
 
 /// Choose the threshold for `config`'s stage. `embedder` is the plain one (before any pool):
 /// each fold fits its own pool, augmentation and post-processing on its training rows only.
@@ -20,7 +20,7 @@ pub(super) fn calibrate_stage(
     config: &RepresentationConfig,
     flags: &FlagsConfig,
     cat: &Catalogue,
-    embedder: &mut TaskEmbedder,
+    embedder: &mut Embedder,
     lib: &Arc<PluginLibrary>,
 ) -> Result<Calibration, RepresentationError> {
     let families = fold_families(cat, flags.folds, flags.folds);

@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use super::decoder::{combine, distance, GoalDecoder, GoalEstimate};
 use super::ProbeError;
-use crate::tasks::Task;
+use crate::catalogue::Task;
 
 /// One task's result.
 #[derive(Debug, Clone, Serialize)]
