@@ -2,6 +2,8 @@
 //! key and payload conventions of zenoh-bridge-ros2dds, a per-robot deadman, speed limit and
 //! geofence, a console-side fleet API, and simulated Freyja robots. See `docs/bridge.md`.
 
+#![forbid(unsafe_code)]
+
 #[cfg(feature = "ros2")]
 pub mod bench;
 #[cfg(feature = "ros2")]

@@ -1,6 +1,8 @@
 //! `murmur-bridge`: run the Freyja <-> Zenoh bridge, simulated Freyja robots, or the load
 //! benchmark.
 
+#![forbid(unsafe_code)]
+
 use std::path::PathBuf;
 use std::time::Duration;
 

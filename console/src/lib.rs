@@ -2,6 +2,8 @@
 //! operator UI, shared by the `murmur` binary and the end-to-end tests. What a sentence
 //! means comes from `murmur-language`.
 
+#![forbid(unsafe_code)]
+
 pub mod actions;
 pub mod batch;
 pub mod collect;

@@ -1,5 +1,7 @@
 //! `murmur`: command a team of ground robots in plain language.
 
+#![forbid(unsafe_code)]
+
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};

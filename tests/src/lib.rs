@@ -1,5 +1,7 @@
 //! End-to-end tests live in `tests/tests/`; this library holds their shared helpers.
 
+#![forbid(unsafe_code)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;

@@ -4,6 +4,8 @@
 //! from it, `murmur eval` scores policies in it, and `murmur-bridge sim` wraps it in Freyja's
 //! ROS 2 messages. Frames are NED in the horizontal plane: `[north, east]`, metres, m/s.
 
+#![forbid(unsafe_code)]
+
 mod arena;
 mod config;
 mod robot;

@@ -8,6 +8,8 @@
 //! sentence was understood as is [`understanding`]. No TUI and no network here: the console,
 //! training and evaluation all take it from this crate.
 
+#![forbid(unsafe_code)]
+
 pub mod catalogue;
 pub mod embedding;
 pub mod files;

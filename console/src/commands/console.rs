@@ -40,7 +40,7 @@ pub struct Args {
     pub wait_robots: f64,
     /// Ask before moving when the stage's decoders disagree by more than this, metres.
     /// Default: the threshold the checkpoint's stage chose on validation folds when it was
-    /// fitted (`[tasks.representation.flags]`, docs/generalisation.md, "Confidence"); a stage
+    /// fitted (`[tasks.representation.flags]`, docs/language.md, "Confidence: when the console asks"); a stage
     /// fitted without one has every decoded sentence asked about.
     #[arg(long, value_name = "METRES")]
     pub flag_spread: Option<f64>,

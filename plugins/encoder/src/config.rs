@@ -20,7 +20,7 @@ pub struct EncoderConfig {
     pub batch_size: Option<usize>,
     /// 1 (default): every forward pass on one thread; 0: small passes on one thread,
     /// batches on all cores. One thread was faster for both on a busy 2-core machine
-    /// (docs/encoder.md, Benchmark).
+    /// (docs/language.md, Measured).
     pub threads: Option<usize>,
     /// Pool these layers instead of the last: 0 = the embedding layer's output (the
     /// non-contextual input token embeddings after its LayerNorm), N = after encoder layer N.

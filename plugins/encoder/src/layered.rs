@@ -1,7 +1,7 @@
 //! A BERT forward pass that keeps the hidden state after every layer, for pooling chosen
 //! layers (candle-transformers' `BertModel` returns only the last). Written from the BERT
 //! architecture with candle_nn's ops; the last layer equals `BertModel`'s output to 1e-5
-//! (tests/layers.rs checks it). Since session 7 it is also the default path: its GELU
+//! (tests/layers.rs checks it). It is also the default path: its GELU
 //! ([`crate::gelu`]) is vectorised where candle's calls a scalar erf per activation, 0.6-0.8
 //! ms of a one-sentence pass. Fine-tuning ([`LayeredBert::load_tunable`])
 //! makes the top blocks' weights variables and runs them with a LayerNorm built from plain

@@ -9,8 +9,7 @@
 //!
 //! Fitted with the pool ([`SenseConfig`] in the pool's settings) and saved beside it as
 //! [`FILE`]; an encoder opened with `sense = true` applies it. The host asks that encoder only
-//! about sentences its flags already doubt (docs/generalisation.md, "A word used in a sense
-//! the catalogue never shows"): read everywhere, the check also drops short commands'
+//! about sentences its flags already doubt (docs/research/language.md): read everywhere, the check also drops short commands'
 //! direction words ("upper right, now").
 
 use std::collections::{BTreeMap, HashMap, HashSet};

@@ -12,6 +12,8 @@
 //! (-> max) and tau = inf (-> mean) give finite results. Each lives in its own cdylib under
 //! `plugins/objectives/<name>/`.
 
+#![forbid(unsafe_code)]
+
 mod config;
 mod cql;
 mod max_q;

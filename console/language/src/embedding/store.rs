@@ -75,7 +75,7 @@ pub fn entries(root: &Path, kinds: &[&'static str]) -> std::io::Result<Vec<Entry
 }
 
 /// A fit or a removal under way (a hidden [`crate::files::temp_beside`] name), or a fit
-/// under way in a version before session 7 (`<key>.tmp<pid>`).
+/// under way in an older layout of the cache (`<key>.tmp<pid>`).
 fn is_temporary(name: &str) -> bool {
     name.starts_with('.')
         || name.rsplit_once(".tmp").is_some_and(|(_, pid)| pid.parse::<u32>().is_ok())

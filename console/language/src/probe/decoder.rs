@@ -138,7 +138,7 @@ impl GoalDecoder {
     /// another on this thread. (A sentence just typed costs mostly the reading of the
     /// members' weights from memory; splitting them over two threads was measured slower,
     /// 0.53-0.58 against 0.43-0.53 ms for five members, as starting the second thread costs
-    /// more than the reading it takes over. docs/generalisation.md, Cost per new sentence.)
+    /// more than the reading it takes over. docs/research/language.md, Cost per new sentence.)
     pub fn member_goals(&mut self, x: &[f32]) -> Result<Vec<Vec<[f64; 2]>>, ProbeError> {
         self.members.iter_mut().map(|m| member_goals(m, x)).collect()
     }

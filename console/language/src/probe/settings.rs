@@ -4,7 +4,7 @@
 
 /// The defaults as chosen on leave-one-template-out validation folds of the training tasks
 /// (`murmur probe --validate --lrs 1e-4,1e-3,3e-3 --epochs 300`: best mean fold error
-/// 0.171 m at lr 3e-3, epoch 270; docs/encoder.md). The test tasks played no part.
+/// 0.171 m at lr 3e-3, epoch 270; docs/research/language.md). The test tasks played no part.
 pub const DEFAULT_LR: f64 = 3e-3;
 /// See [`DEFAULT_LR`].
 pub const DEFAULT_EPOCHS: usize = 270;

@@ -36,9 +36,8 @@ pub enum Augment {
     /// A location phrase without its head noun (its last word), in each template:
     /// `Agent, navigate to the west`, `Agent, navigate to the south west`. People name a
     /// place by its modifiers alone ("head east"). Only the last word is dropped: nothing
-    /// names a direction. A probe variant only: it lost validation in session 22, and lone
-    /// modifiers already decode well without it (docs/generalisation.md, "Modifiers without
-    /// their head noun").
+    /// names a direction. A probe variant only: it lost validation, and lone modifiers
+    /// already decode well without it (docs/research/language.md).
     Modifiers,
 }
 

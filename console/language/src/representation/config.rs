@@ -432,7 +432,7 @@ pub struct DecoderConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blocks: Option<usize>,
     /// Clamp each member's goal to the box of its training goals (default false): never
-    /// farther from a goal inside that box (docs/generalisation.md, Bounded decoders).
+    /// farther from a goal inside that box (docs/research/language.md).
     #[serde(default, skip_serializing_if = "is_false")]
     pub bounded: bool,
 }
@@ -511,7 +511,7 @@ pub struct RepresentationConfig {
 /// (the templates merged into `folds` folds, and the location phrases), each decoded by an
 /// ensemble like the stage's (its decoder settings and seeds) fitted without the fold; the
 /// threshold is the spread that best separates decodes more than 0.5 m off from the rest
-/// (docs/generalisation.md, "Confidence").
+/// (docs/language.md, "Confidence: when the console asks").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlagsConfig {

@@ -6,7 +6,7 @@
 //! that. This side names the location words (the catalogue's own phrases) and re-reads
 //! through that encoder only the sentences the stage's flags already doubt: read everywhere,
 //! the check also drops the direction of short commands ("upper right, now"; measured in
-//! docs/generalisation.md, "A word used in a sense the catalogue never shows").
+//! docs/research/language.md).
 
 use std::collections::BTreeSet;
 

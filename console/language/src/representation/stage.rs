@@ -72,7 +72,7 @@ impl Representation {
         config.check()?;
         if config.encoder.tune.is_some() {
             // A tuned model is a whole model directory (90 MB for MiniLM); carrying one beside
-            // every checkpoint is not built, and it did not win validation (docs/generalisation.md).
+            // every checkpoint is not built, and it did not win validation (docs/research/language.md).
             return Err(RepresentationError::Config(
                 "encoder.tune is a variant `murmur probe --variants` scores; the stage cannot carry \
                  a fine-tuned model yet: drop [tasks.representation.encoder.tune]"

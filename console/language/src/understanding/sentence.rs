@@ -2,7 +2,7 @@
 //! (the checkpoint's own encoder, representation stage and standardisation, as in training)
 //! and the goal it points at. With a stage whose output is a goal, that is the decoder
 //! ensemble's estimate and its spread, and a spread above the flag threshold makes the console
-//! ask first (docs/generalisation.md, "Confidence"). Without one the robots drive the nearest
+//! ask first (docs/language.md, "Confidence: when the console asks"). Without one the robots drive the nearest
 //! training task, which is shown, and a sentence that is not itself a training task is asked
 //! about first.
 

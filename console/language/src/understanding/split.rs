@@ -1,6 +1,6 @@
 //! How a decoding stage read a split's sentences before any robot moved: the decoded goals'
-//! error and how often its flag would have made the console ask (docs/generalisation.md,
-//! "Confidence"). `murmur eval` prints it beside each split's success, so a paraphrase
+//! error and how often its flag would have made the console ask (docs/language.md,
+//! "Confidence: when the console asks"). `murmur eval` prints it beside each split's success, so a paraphrase
 //! file's flags are measured on the very checkpoint an operator loads.
 
 use serde::Serialize;

@@ -1,9 +1,6 @@
-//! Screens rendered into ratatui's `TestBackend` and compared with the snapshots in
-//! `snapshots/` (run with `MURMUR_UPDATE_SNAPSHOTS=1` to rewrite them after a deliberate
-//! change, then read the diff), plus the view state's key handling.
+//! Screens rendered into ratatui's `TestBackend` and compared with the insta snapshots in
+//! `snapshots/`, plus the view state's key handling.
 #![allow(clippy::unwrap_used)]
-
-use std::path::PathBuf;
 
 use ratatui::backend::TestBackend;
 use ratatui::buffer::Buffer;
@@ -70,22 +67,15 @@ fn text(buf: &Buffer) -> String {
     s
 }
 
+/// The screen against its snapshot in `snapshots/` (insta: a change fails the test and
+/// writes a `.snap.new` beside it; `cargo insta review` or `INSTA_UPDATE=always` accepts it).
 fn snapshot(name: &str, actual: &str) {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("src/operator/ui/snapshots").join(name);
-    if std::env::var_os("MURMUR_UPDATE_SNAPSHOTS").is_some() {
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(&path, actual).unwrap();
-    }
-    let expected = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!("{}: {e} (MURMUR_UPDATE_SNAPSHOTS=1 writes it)", path.display())
-    });
-    assert_eq!(actual, expected, "screen differs from {}", path.display());
+    insta::assert_snapshot!(name, actual);
 }
 
 #[test]
 fn the_main_screen_at_80x24() {
-    snapshot("main-80x24.txt", &text(&draw(&app(false, true), 80, 24)));
+    snapshot("main-80x24", &text(&draw(&app(false, true), 80, 24)));
 }
 
 #[test]
@@ -95,7 +85,7 @@ fn the_estop_is_on_screen_and_loud_when_engaged() {
     assert!(top.contains("E-STOP ENGAGED: type release"), "{top}");
     let x = top.find("E-STOP").unwrap() as u16;
     assert_eq!(buf[(x, 0)].fg, Color::Red);
-    snapshot("estop-80x24.txt", &text(&buf));
+    snapshot("estop-80x24", &text(&buf));
 }
 
 #[test]
@@ -141,7 +131,7 @@ fn help_covers_the_screen_centre_and_lists_the_keys() {
     for want in ["robot 2, go to the north west corner", "Esc", "release", "q  quit"] {
         assert!(t.contains(want), "{want}:\n{t}");
     }
-    snapshot("help-80x24.txt", &t);
+    snapshot("help-80x24", &t);
 }
 
 #[test]

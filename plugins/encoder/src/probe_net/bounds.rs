@@ -2,7 +2,7 @@
 //! over the decoder's own training rows. Clamping to a box is a projection onto a convex set:
 //! it leaves a point inside the box where it is and never moves a point farther from any
 //! point of the box, so for every target inside the training targets' range the clamped
-//! prediction is at least as close as the raw one (docs/generalisation.md, Bounded decoders).
+//! prediction is at least as close as the raw one (docs/research/language.md).
 
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};

@@ -7,7 +7,7 @@ use crate::error::EncoderError;
 
 /// Decoder shape and training schedule. Defaults: the paper's decoder (three
 /// Linear-LayerNorm-LeakyReLU blocks of 256, then a linear output) trained with AdamW on MSE;
-/// lr and epochs as chosen on validation folds of the training tasks (docs/encoder.md).
+/// lr and epochs as chosen on validation folds of the training tasks (docs/research/language.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ProbeConfig {
@@ -114,8 +114,7 @@ mod tests {
     #[test]
     fn the_default_serialises_as_it_did_before_bounded_existed() {
         // A pool hashes its `[train]` table into the embedding key: a new key written at its
-        // default would change every pool's hash and refuse every checkpoint made before it
-        // (it did, for one commit in session 10).
+        // default would change every pool's hash and refuse every checkpoint made before it.
         let json = serde_json::to_string(&ProbeConfig::default()).unwrap();
         assert_eq!(
             json,

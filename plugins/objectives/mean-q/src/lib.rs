@@ -1,5 +1,7 @@
 //! The `mean-q` objective as a loadable plugin (the math is in `murmur-objectives`).
 
+#![forbid(unsafe_code)]
+
 murmur_policy_api::export_objective!(
     murmur_objectives::MeanQ,
     name = "mean-q",
