@@ -28,21 +28,22 @@ pub fn fixture_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
         let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/Cargo.toml");
-        let target = plugin_dir().join("fixtures");
-        let status = Command::new(env!("CARGO"))
-            .args(["build", "--offline", "--quiet", "--manifest-path"])
-            .arg(&manifest)
-            .arg("--target-dir")
-            .arg(&target)
-            .status()
-            .expect("run cargo");
-        assert!(
-            status.success(),
-            "the test fixture plugins ({}) failed to build",
-            manifest.display()
-        );
-        target.join("debug")
+        build_out_of_tree(&manifest, &plugin_dir().join("fixtures"))
     })
+}
+
+/// Build the cargo project of `manifest` (not a member of this workspace) into `target`,
+/// offline; its debug output directory.
+pub fn build_out_of_tree(manifest: &Path, target: &Path) -> PathBuf {
+    let status = Command::new(env!("CARGO"))
+        .args(["build", "--offline", "--quiet", "--manifest-path"])
+        .arg(manifest)
+        .arg("--target-dir")
+        .arg(target)
+        .status()
+        .expect("run cargo");
+    assert!(status.success(), "{} failed to build", manifest.display());
+    target.join("debug")
 }
 
 /// Fixture plugin library `crate_name` (e.g. `murmur_fixture_plugin_panics`).

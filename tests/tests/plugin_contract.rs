@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use murmur_e2e::{fixture_dir, fixture_lib, plugin_dir, plugin_lib};
+use murmur_e2e::{build_out_of_tree, fixture_dir, fixture_lib, plugin_dir, plugin_lib};
 use murmur_policy_api::host::{LoadError, ObjectiveInstance, PluginLibrary};
 use murmur_policy_api::PluginKind;
 
@@ -164,16 +164,8 @@ fn murmur_plugins_lists_names_kinds_versions_paths_and_refusals() {
 fn the_out_of_tree_template_builds_and_loads() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let manifest = root.join("plugins/template-objective/Cargo.toml");
-    let target = plugin_dir().join("template-objective");
-    let status = Command::new(env!("CARGO"))
-        .args(["build", "--offline", "--quiet", "--manifest-path"])
-        .arg(&manifest)
-        .arg("--target-dir")
-        .arg(&target)
-        .status()
-        .unwrap();
-    assert!(status.success(), "template plugin failed to build");
-    let so = target.join("debug/libmurmur_objective_median_q.so");
+    let out = build_out_of_tree(&manifest, &plugin_dir().join("template-objective"));
+    let so = out.join("libmurmur_objective_median_q.so");
     let lib = PluginLibrary::open(&so).unwrap();
     assert_eq!(lib.info().name, "median-q");
     let obj = ObjectiveInstance::create(&lib, "").unwrap();
