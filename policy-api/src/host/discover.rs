@@ -25,18 +25,11 @@ pub fn search_path(extra: &[PathBuf]) -> Vec<PathBuf> {
     if let Some(env) = std::env::var_os(PLUGIN_PATH_ENV) {
         dirs.extend(std::env::split_paths(&env).filter(|p| !p.as_os_str().is_empty()));
     }
-    if let Some(exe_dir) =
-        std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf))
-    {
+    let build = build_dirs();
+    if let Some(exe_dir) = build.last() {
         dirs.push(exe_dir.join("../lib/murmur/plugins"));
-        // Test binaries live in target/<profile>/deps; plugins one level up.
-        if exe_dir.ends_with("deps") {
-            if let Some(up) = exe_dir.parent() {
-                dirs.push(up.to_path_buf());
-            }
-        }
-        dirs.push(exe_dir);
     }
+    dirs.extend(build);
     let mut seen = Vec::new();
     dirs.retain(|d| {
         let key = d.canonicalize().unwrap_or_else(|_| d.clone());
@@ -57,19 +50,27 @@ pub fn search_path(extra: &[PathBuf]) -> Vec<PathBuf> {
 pub fn built_library(crate_name: &str) -> Result<PathBuf, String> {
     let file =
         format!("{}{crate_name}{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
-    let exe = std::env::current_exe().map_err(|e| format!("the running executable: {e}"))?;
-    let dir = exe.parent().ok_or("the running executable has no directory")?;
-    let mut candidates = vec![dir.join(&file)];
-    if let Some(up) = dir.parent().filter(|_| dir.ends_with("deps")) {
-        candidates.push(up.join(&file));
-    }
+    // Beside the executable first: a freshly built cdylib a `cargo test` left in `deps/`.
+    let candidates: Vec<PathBuf> = build_dirs().iter().rev().map(|d| d.join(&file)).collect();
     candidates.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
         let package = crate_name.replace('_', "-");
-        format!(
-            "{} is missing: build the plugin first (`cargo build -p {package}`)",
-            candidates.last().unwrap_or(&candidates[0]).display()
-        )
+        let shown = candidates.last().map_or(file.clone(), |p| p.display().to_string());
+        format!("{shown} is missing: build the plugin first (`cargo build -p {package}`)")
     })
+}
+
+/// Where cargo put the running executable's build, profile directory first: a test binary
+/// lives in `target/<profile>/deps`, the plugins and binaries one level up.
+fn build_dirs() -> Vec<PathBuf> {
+    let Some(exe_dir) =
+        std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf))
+    else {
+        return Vec::new();
+    };
+    match exe_dir.parent().filter(|_| exe_dir.ends_with("deps")) {
+        Some(up) => vec![up.to_path_buf(), exe_dir],
+        None => vec![exe_dir],
+    }
 }
 
 /// Every shared library in `dirs` (not recursive), opened and checked.

@@ -130,7 +130,9 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
         for (model, precision) in models.iter_mut().zip(&precisions) {
             let mut r = measure(model, n, args, &mut rng)?;
             r["precision"] = serde_json::json!(precision.unwrap_or("default"));
-            print_run(args, n, &r);
+            if !args.json {
+                print_run(args.hidden, n, &r);
+            }
             runs.push(r);
         }
     }
@@ -141,18 +143,18 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
     Ok(())
 }
 
-fn print_run(args: &Args, n: usize, r: &serde_json::Value) {
-    if !args.json {
-        println!(
-                "{n} agent(s), hidden {}, {} acting: p50 {:.3} ms, p99 {:.3} ms, mean {:.3} ms, {:.3} CPU-ms per call ({} calls, load {:.1})",
-                args.hidden,
-                r["precision"].as_str().unwrap_or("default"),
-                r["p50_ms"].as_f64().unwrap_or(f64::NAN),
-                r["p99_ms"].as_f64().unwrap_or(f64::NAN),
-                r["mean_ms"].as_f64().unwrap_or(f64::NAN),
-                r["cpu_ms_per_call"].as_f64().unwrap_or(f64::NAN),
-                r["iters"],
-                r["load_average"].as_f64().unwrap_or(f64::NAN)
-        );
-    }
+/// One measurement as a line of text.
+fn print_run(hidden: usize, n: usize, r: &serde_json::Value) {
+    let ms = |key: &str| r[key].as_f64().unwrap_or(f64::NAN);
+    println!(
+        "{n} agent(s), hidden {hidden}, {} acting: p50 {:.3} ms, p99 {:.3} ms, mean {:.3} ms, \
+         {:.3} CPU-ms per call ({} calls, load {:.1})",
+        r["precision"].as_str().unwrap_or("default"),
+        ms("p50_ms"),
+        ms("p99_ms"),
+        ms("mean_ms"),
+        ms("cpu_ms_per_call"),
+        r["iters"],
+        ms("load_average")
+    );
 }
