@@ -277,10 +277,13 @@ fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word
     let reading = enc.read(&tasks).unwrap();
     let first = enc.apply_stage(plain.embed(&said).unwrap().concat()).unwrap();
     let shares = plain.unseen_share(&said).unwrap();
+    let words = plain.read_words(&said).unwrap();
+    let doubts = calibration.place_doubts(&first, Some(&words));
     let mut changed = 0;
     for (i, s) in said.iter().enumerate() {
         let row = &first[i * 3..i * 3 + 3];
-        let doubted = calibration.flags(f64::from(row[2]), Some(shares[i]));
+        let doubt = doubts.as_ref().map(|d| d[i]);
+        let doubted = calibration.flags(f64::from(row[2]), Some(shares[i]), doubt);
         let again = reader.embed(&[s]).unwrap().concat();
         // Read differently = moved past float noise: one sentence alone and in a batch (or
         // from the cache) differ by ~1e-7 on some CPUs; a word left out moves it by ~1.

@@ -75,6 +75,16 @@ pub trait Encoder: Sized + Send + 'static {
     fn set_aside(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, PluginError> {
         Ok(vec![Vec::new(); texts.len()])
     }
+
+    /// For each of `texts`, the whole words [`Encoder::encode`] reads it as, in sentence
+    /// order, after every reading it applies (words left out, slips, abbreviations, stems,
+    /// compounds): lowercase letters only, word pieces and punctuation left out. What the
+    /// sentence says to the encoder, so a host can check a decoded goal against the words
+    /// that name places. Encoders that cannot say keep this default.
+    fn read_words(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, PluginError> {
+        let _ = texts;
+        Err(PluginError("this encoder reports no words read".into()))
+    }
 }
 
 /// Training data for [`Probe::fit`]: `rows` inputs of width `in_dim` with targets of width
@@ -309,9 +319,13 @@ pub struct EncoderVTable {
     /// [`Encoder::set_aside`]: `count` strings; into `out`, one line per text (joined by
     /// `\n`), its words separated by single spaces (an empty line: none).
     pub set_aside: WordsEntry,
+    // ---- appended: the words read (hosts check the size before calling it) ----
+    /// [`Encoder::read_words`]: `count` strings; into `out`, lines as for `set_aside`.
+    pub read_words: WordsEntry,
 }
 
-/// An entry from `count` strings to lines of words ([`EncoderVTable::set_aside`]).
+/// An entry from `count` strings to lines of words ([`EncoderVTable::set_aside`],
+/// [`EncoderVTable::read_words`]).
 pub type WordsEntry = unsafe extern "C" fn(
     handle: *mut c_void,
     texts: *const StrRef,
@@ -364,6 +378,7 @@ pub const fn vtable<T: Encoder, P: Probe>() -> EncoderVTable {
         model_fit: model_fit::<T>,
         unseen_share: unseen_share::<T>,
         set_aside: set_aside::<T>,
+        read_words: read_words::<T>,
     }
 }
 
@@ -437,12 +452,40 @@ unsafe extern "C" fn set_aside<T: Encoder>(
     out: StrSink,
     err: StrSink,
 ) -> i32 {
-    // SAFETY: the host's guarantees for a WordsEntry (as for a TextsEntry, with a live
-    // `out` sink) hold for this call.
+    // SAFETY: the host's guarantees for a WordsEntry hold for this call.
+    unsafe { words_entry(T::set_aside, (handle, texts, count), out, err) }
+}
+
+unsafe extern "C" fn read_words<T: Encoder>(
+    handle: *mut c_void,
+    texts: *const StrRef,
+    count: usize,
+    out: StrSink,
+    err: StrSink,
+) -> i32 {
+    // SAFETY: the host's guarantees for a WordsEntry hold for this call.
+    unsafe { words_entry(T::read_words, (handle, texts, count), out, err) }
+}
+
+/// What a [`WordsEntry`] calls on the encoder.
+type WordsMethod<T> = fn(&mut T, &[&str]) -> Result<Vec<Vec<String>>, PluginError>;
+
+/// The body both word entries share: borrow the host's strings, call `method`, write its
+/// lists as lines.
+///
+/// # Safety
+/// As for a [`WordsEntry`] (as for a [`TextsEntry`], with a live `out` sink).
+unsafe fn words_entry<T: Encoder>(
+    method: WordsMethod<T>,
+    (handle, texts, count): (*mut c_void, *const StrRef, usize),
+    out: StrSink,
+    err: StrSink,
+) -> i32 {
+    // SAFETY: the caller's guarantees, passed on.
     unsafe {
         guard(err, || {
             let e = handle_ref::<T>(handle)?;
-            let words = e.set_aside(&texts_of(texts, count)?)?;
+            let words = method(e, &texts_of(texts, count)?)?;
             let lines = words_lines(&words, count)?;
             out.push(&lines);
             Ok(())
@@ -454,7 +497,7 @@ unsafe extern "C" fn set_aside<T: Encoder>(
 pub fn words_lines(words: &[Vec<String>], count: usize) -> Result<String, PluginError> {
     if words.len() != count {
         return Err(PluginError(format!(
-            "set_aside: {} word lists for {count} texts; give one per text",
+            "words: {} word lists for {count} texts; give one per text",
             words.len()
         )));
     }
@@ -462,7 +505,7 @@ pub fn words_lines(words: &[Vec<String>], count: usize) -> Result<String, Plugin
         words.iter().flatten().find(|w| w.is_empty() || w.contains(char::is_whitespace))
     {
         return Err(PluginError(format!(
-            "set_aside: word {w:?} is empty or holds whitespace; give single tokens"
+            "words: word {w:?} is empty or holds whitespace; give single tokens"
         )));
     }
     Ok(words.iter().map(|w| w.join(" ")).collect::<Vec<_>>().join("\n"))
@@ -474,7 +517,7 @@ pub fn lines_words(lines: &str, count: usize) -> Result<Vec<Vec<String>>, Plugin
         return if lines.is_empty() {
             Ok(Vec::new())
         } else {
-            Err(PluginError("set_aside: words for no texts".into()))
+            Err(PluginError("words: words for no texts".into()))
         };
     }
     let words: Vec<Vec<String>> = lines
@@ -482,7 +525,7 @@ pub fn lines_words(lines: &str, count: usize) -> Result<Vec<Vec<String>>, Plugin
         .map(|l| l.split(' ').filter(|w| !w.is_empty()).map(str::to_string).collect())
         .collect();
     if words.len() != count {
-        return Err(PluginError(format!("set_aside: {} lines for {count} texts", words.len())));
+        return Err(PluginError(format!("words: {} lines for {count} texts", words.len())));
     }
     Ok(words)
 }

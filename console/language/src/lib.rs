@@ -13,6 +13,7 @@
 pub mod catalogue;
 pub mod embedding;
 pub mod files;
+pub mod place_words;
 pub mod probe;
 mod reader;
 pub mod representation;
@@ -21,7 +22,7 @@ mod table;
 mod tasks_config;
 pub mod understanding;
 
-pub use reader::{Reading, SentenceReader, REPRESENTATION_DIR};
+pub use reader::{OtherReading, Reading, SentenceReader, REPRESENTATION_DIR};
 pub use standardise::TaskTransform;
 pub use table::TaskTable;
 pub use tasks_config::{table, TasksConfig};

@@ -40,7 +40,55 @@ pub struct Reading {
     /// location words used in a sense the catalogue never shows, and its row and share are
     /// the second reading's. Empty: read once.
     pub set_aside: Vec<Vec<String>>,
+    /// Each sentence's words as the encoder read them (the second reading's where it was
+    /// read again), when the stage's encoder says.
+    pub words: Option<Vec<Vec<String>>>,
+    /// A second reading the sense check offered and that was not taken, where it points at
+    /// another place than the reading used (with place words only).
+    pub other: Vec<Option<OtherReading>>,
 }
+
+/// A reading without words the sense check finds used in another sense, not taken.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OtherReading {
+    /// Where it points, `[north, east]`.
+    pub goal: [f64; 2],
+    /// The words it leaves out.
+    pub without: Vec<String>,
+}
+
+impl OtherReading {
+    /// Why a sentence with this other reading is asked about.
+    pub fn doubt(&self) -> String {
+        let words: Vec<String> = self.without.iter().map(|w| format!("\"{w}\"")).collect();
+        format!(
+            "read without {} (used in another sense?) it points at ({:+.2} N, {:+.2} E) instead",
+            words.join(", "),
+            self.goal[0],
+            self.goal[1]
+        )
+    }
+}
+
+impl Reading {
+    /// Why the place words doubt each sentence (`None`: they do not), with `places`; `None`
+    /// when the encoder did not say which words it read.
+    pub fn place_doubts(
+        &self,
+        places: &crate::place_words::PlaceWords,
+    ) -> Option<Vec<Option<String>>> {
+        let words = self.words.as_ref()?;
+        let rows = self.table.vectors.chunks_exact(self.table.dim);
+        let doubts = words.iter().zip(rows).zip(&self.other).map(|((w, row), other)| {
+            let goal = [f64::from(row[0]), f64::from(row[1])];
+            places.verdict(w, goal).doubt().or_else(|| other.as_ref().map(OtherReading::doubt))
+        });
+        Some(doubts.collect())
+    }
+}
+
+/// Second readings offered and not taken, by row.
+type Others = Vec<(usize, OtherReading)>;
 
 /// Flagged rows the reader leaves words out of: their indices, the words, the stage's
 /// outputs for them and their unseen shares as re-read.
@@ -49,6 +97,7 @@ struct Reread {
     words: Vec<Vec<String>>,
     outputs: Vec<f32>,
     shares: Option<Vec<f64>>,
+    read: Option<Vec<Vec<String>>>,
 }
 
 /// Sub-directory of a checkpoint holding the fitted representation stage.
@@ -145,25 +194,42 @@ impl SentenceReader {
         let (table, commands) = table(&mut self.embedder, tasks)?;
         let Some(dim) = self.stage.as_ref().map(Representation::dim) else {
             let set_aside = vec![Vec::new(); commands.len()];
-            return Ok(Reading { table, commands, shares: None, set_aside });
+            let other = vec![None; commands.len()];
+            return Ok(Reading { table, commands, shares: None, set_aside, words: None, other });
         };
         let texts: Vec<&str> = commands.iter().map(String::as_str).collect();
         let mut shares = self.unseen_shares(&texts)?;
+        let mut words = self.words_read(&texts);
         let mut x = self.apply_stage(table.vectors)?;
         let mut set_aside = vec![Vec::new(); texts.len()];
-        let doubted = self.doubted(&x, shares.as_deref());
-        if let Some(r) = self.reread(&texts, &doubted)? {
+        let doubted = self.doubted(&x, shares.as_deref(), words.as_deref());
+        // With place words the sense check is place evidence too: every sentence is offered
+        // it, and a second reading is taken where the first was doubted or where the words
+        // it keeps agree with the goal it reads.
+        let asked = match self.place_words() {
+            Some(_) => (0..texts.len()).collect(),
+            None => doubted.clone(),
+        };
+        let mut other = vec![None; texts.len()];
+        let reread = self.reread(&texts, &asked)?.map(|r| self.taken(r, &doubted, &x, dim));
+        if let Some((r, others)) = reread {
+            for (i, o) in others {
+                other[i] = Some(o);
+            }
             splice(&mut x, dim, &r.rows, &r.outputs);
-            for (k, (&i, words)) in r.rows.iter().zip(r.words).enumerate() {
-                set_aside[i] = words;
+            for (k, (&i, aside)) in r.rows.iter().zip(r.words).enumerate() {
+                set_aside[i] = aside;
                 if let (Some(all), Some(again)) = (&mut shares, &r.shares) {
                     all[i] = again[k];
+                }
+                if let (Some(all), Some(again)) = (&mut words, &r.read) {
+                    all[i] = again[k].clone();
                 }
             }
         }
         let vectors: Vec<Vec<f32>> = x.chunks(dim).map(<[f32]>::to_vec).collect();
         let table = TaskTable::new(&vectors, table.goals)?;
-        Ok(Reading { table, commands, shares, set_aside })
+        Ok(Reading { table, commands, shares, set_aside, words, other })
     }
 
     /// Encode `tasks` into a table (and their sentences), as [`Self::read`] does.
@@ -180,26 +246,74 @@ impl SentenceReader {
         stage.config().unseen_shares(&mut self.embedder, commands).context("the unseen share")
     }
 
+    /// The stage's place words, when its calibration uses them.
+    fn place_words(&self) -> Option<&crate::place_words::PlaceWords> {
+        self.stage.as_ref()?.calibration()?.places.as_ref()
+    }
+
+    /// Split the second readings `r` into those taken (the rows `doubted` as first read) and
+    /// the others that point at another place than the first reading `x` (`dim`-wide rows
+    /// of goal and spread): offered, not taken.
+    fn taken(&self, r: Reread, doubted: &[usize], x: &[f32], dim: usize) -> (Reread, Others) {
+        let goal = |v: &[f32], i: usize| [f64::from(v[i * dim]), f64::from(v[i * dim + 1])];
+        let mut others = Vec::new();
+        if let Some(places) = self.place_words() {
+            for (k, &i) in r.rows.iter().enumerate().filter(|(_, i)| !doubted.contains(i)) {
+                let (first, second) = (goal(x, i), goal(&r.outputs, k));
+                if places.nearest(first) != places.nearest(second) {
+                    others.push((i, OtherReading { goal: second, without: r.words[k].clone() }));
+                }
+            }
+        }
+        let keep: Vec<usize> =
+            (0..r.rows.len()).filter(|&k| doubted.contains(&r.rows[k])).collect();
+        let taken = Reread {
+            rows: keep.iter().map(|&k| r.rows[k]).collect(),
+            words: keep.iter().map(|&k| r.words[k].clone()).collect(),
+            outputs: keep
+                .iter()
+                .flat_map(|&k| r.outputs[k * dim..(k + 1) * dim].to_vec())
+                .collect(),
+            shares: r.shares.as_ref().map(|s| keep.iter().map(|&k| s[k]).collect()),
+            read: r.read.as_ref().map(|w| keep.iter().map(|&k| w[k].clone()).collect()),
+        };
+        (taken, others)
+    }
+
+    /// Each sentence's words as the stage's encoder reads them; `None` when it does not say.
+    pub fn words_read(&mut self, commands: &[&str]) -> Option<Vec<Vec<String>>> {
+        self.embedder.read_words(commands).ok()
+    }
+
     /// The rows of the stage's `outputs` its flags doubt, when it re-reads them (`[sense]`
     /// and a calibration); none otherwise.
-    fn doubted(&self, outputs: &[f32], shares: Option<&[f64]>) -> Vec<usize> {
+    fn doubted(
+        &self,
+        outputs: &[f32],
+        shares: Option<&[f64]>,
+        words: Option<&[Vec<String>]>,
+    ) -> Vec<usize> {
         let calibration: Option<&Calibration> = self.stage.as_ref().and_then(|s| s.calibration());
         match (&self.reader, calibration) {
-            (Some(_), Some(c)) => flagged_rows(outputs, shares, c),
+            (Some(_), Some(c)) => {
+                let doubts = c.place_doubts(outputs, words);
+                flagged_rows(outputs, shares, doubts.as_deref(), c)
+            }
             _ => Vec::new(),
         }
     }
 
     /// The second reading (never cached) of the rows of `outputs` (the stage's, with
-    /// `shares`) that it doubts: how many were read differently, or `None` when it doubts
-    /// none (`murmur bench representation` times it).
+    /// `shares` and `words`) that it doubts: how many were read differently, or `None` when
+    /// it doubts none (`murmur bench representation` times it).
     pub fn reread_doubted(
         &mut self,
         texts: &[&str],
         outputs: &[f32],
         shares: Option<&[f64]>,
+        words: Option<&[Vec<String>]>,
     ) -> anyhow::Result<Option<usize>> {
-        let doubted = self.doubted(outputs, shares);
+        let doubted = self.doubted(outputs, shares, words);
         if doubted.is_empty() {
             return Ok(None);
         }
@@ -227,7 +341,8 @@ impl SentenceReader {
         let vectors = reader.encode_uncached(&changed)?.concat();
         let outputs = stage.apply(&vectors).context("the task representation, re-read")?;
         let shares = stage.config().unseen_shares(reader, &changed).context("the unseen share")?;
-        Ok(Some(Reread { rows, words, outputs, shares }))
+        let read = reader.read_words(&changed).ok();
+        Ok(Some(Reread { rows, words, outputs, shares, read }))
     }
 
     /// Whether its stage's pool reports each sentence's unseen share.

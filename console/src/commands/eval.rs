@@ -167,7 +167,9 @@ fn understand(
     }
     let calibration = encoder.stage().and_then(Representation::calibration);
     let shares = reading.shares.as_deref();
-    SplitUnderstanding::of(name, &reading.commands, &reading.table, calibration, shares)
+    let doubts = calibration.and_then(|c| c.places.as_ref()).and_then(|p| reading.place_doubts(p));
+    let doubts = doubts.as_deref();
+    SplitUnderstanding::of(name, &reading.commands, &reading.table, calibration, shares, doubts)
         .map(|u| u.with_set_aside(&reading.set_aside))
 }
 

@@ -157,6 +157,7 @@ mod tests {
                 goal: [f64::from(goal[0]), f64::from(goal[1])],
                 basis: Basis::Decoded { spread: 0.0 },
                 unsure: None,
+                refused: None,
                 set_aside: vec![],
             },
         }

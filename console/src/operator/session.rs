@@ -285,6 +285,12 @@ impl Session {
             Ok(u) => u,
             Err(e) => return vec![Note::new(Level::Error, format!("not understood: {e:#}"))],
         };
+        if let Some(why) = &understood.refused {
+            return vec![Note::new(
+                Level::Error,
+                format!("{targets} \"{instruction}\": not moved, {why}"),
+            )];
+        }
         let assignment = Assignment { instruction: instruction.to_string(), understood };
         let Some(why) = assignment.understood.unsure.clone() else {
             return vec![self.apply(&targets, &idx, &assignment)];

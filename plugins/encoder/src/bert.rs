@@ -317,6 +317,14 @@ impl BertSentenceEncoder {
         ids.iter().zip(&drifted).map(|(seq, d)| d.iter().map(|&i| word(seq[i])).collect()).collect()
     }
 
+    /// [`Encoder::read_words`]: the whole words of each text after every reading
+    /// [`Self::tokenize`] applies.
+    pub fn words_read(&self, texts: &[&str]) -> Result<Vec<Vec<String>>, EncoderError> {
+        let ids = self.tokenize(texts)?;
+        let word = |id: &u32| self.tokenizer.id_to_token(*id).filter(|t| crate::stems::is_word(t));
+        Ok(ids.iter().map(|seq| seq.iter().filter_map(word).collect()).collect())
+    }
+
     /// Each sequence's token states after encoder layer `layer` (with positions), one row
     /// per token, in batches.
     fn context_states(
@@ -779,6 +787,10 @@ impl Encoder for BertSentenceEncoder {
 
     fn set_aside(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, PluginError> {
         Ok(self.set_aside_words(texts)?)
+    }
+
+    fn read_words(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, PluginError> {
+        Ok(self.words_read(texts)?)
     }
 }
 

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use super::{call, CallError, InstanceError, PluginLibrary};
 use crate::abi::{PluginKind, StrRef, StrSink};
-use crate::encoder::{lines_words, EncoderVTable, FitEntry, ProbeDataView, TextsEntry};
+use crate::encoder::{lines_words, EncoderVTable, FitEntry, ProbeDataView, TextsEntry, WordsEntry};
 
 /// The size of the encoder table before the probe entries were appended: an encoder-only
 /// host accepts plugins built before them.
@@ -18,6 +18,8 @@ const POOL_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, model_fit);
 const MODEL_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, unseen_share);
 /// The size with the unseen share, before the words set aside were appended.
 const SHARE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, set_aside);
+/// The size with the words set aside, before the words read were appended.
+const ASIDE_TABLE_SIZE: usize = std::mem::offset_of!(EncoderVTable, read_words);
 
 /// An encoder loaded from a model directory; destroyed (on its side) when dropped.
 #[derive(Debug)]
@@ -137,9 +139,28 @@ impl EncoderInstance {
     /// ([`crate::Encoder::set_aside`]). A plugin built before this entry existed is refused
     /// by name, without calling it.
     pub fn set_aside(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, InstanceError> {
+        self.lib.table(PluginKind::Encoder, ASIDE_TABLE_SIZE)?;
+        // SAFETY: the table was checked to hold `set_aside` just now.
+        let entry = unsafe { (*self.vtable).set_aside };
+        self.words_call(entry, texts)
+    }
+
+    /// For each of `texts`, the whole words the encoder reads it as
+    /// ([`crate::Encoder::read_words`]). A plugin built before this entry existed is refused
+    /// by name, without calling it.
+    pub fn read_words(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, InstanceError> {
         self.lib.table(PluginKind::Encoder, std::mem::size_of::<EncoderVTable>())?;
         // SAFETY: the table was checked for its full size just now.
-        let entry = unsafe { (*self.vtable).set_aside };
+        let entry = unsafe { (*self.vtable).read_words };
+        self.words_call(entry, texts)
+    }
+
+    /// Call a word entry the table was checked to hold.
+    fn words_call(
+        &mut self,
+        entry: WordsEntry,
+        texts: &[&str],
+    ) -> Result<Vec<Vec<String>>, InstanceError> {
         let refs: Vec<StrRef> = texts.iter().map(|t| StrRef::new(t)).collect();
         let mut lines = String::new();
         let sink = StrSink::collect(&mut lines);

@@ -150,6 +150,12 @@ impl Embedder {
         self.encoder.set_aside(texts).map_err(|e| EmbedError::Encode(e.to_string()))
     }
 
+    /// Per text, the whole words the encoder reads it as (see
+    /// [`EncoderInstance::read_words`]); never cached (it only tokenizes).
+    pub fn read_words(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, EmbedError> {
+        self.encoder.read_words(texts).map_err(|e| EmbedError::Encode(e.to_string()))
+    }
+
     /// Where fine-tuned model directories are kept: `tuned/` beside the embedding cache.
     pub fn tuned_cache(&self) -> PathBuf {
         self.fitted_cache(TUNED_DIR)

@@ -14,7 +14,7 @@ mod settings;
 mod validation;
 
 pub use confidence::{
-    calibrate, choose_rule, choose_threshold, Calibration, FlagCounts, FoldRead, BAD_ERROR_M,
+    calibrate, choose_rule, choose_threshold, Calibration, FlagCounts, FoldRead, Rule, BAD_ERROR_M,
     CONFIDENCE_FILE,
 };
 pub use decoder::{combine, distance, GoalData, GoalDecoder, GoalEstimate, Manifest, MANIFEST};

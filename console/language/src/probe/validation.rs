@@ -315,6 +315,13 @@ pub struct FoldData {
     /// Each held-out row's share of pooling weight on words the fold's pool never saw, when
     /// its pool reports one (the calibration can then flag on it).
     pub val_unseen: Option<Vec<f64>>,
+    /// Each training row's words as the fold's encoder read them, when it says (the
+    /// calibration then learns place words from them).
+    pub train_words: Option<Vec<Vec<String>>>,
+    /// Each held-out row's words, likewise.
+    pub val_words: Option<Vec<Vec<String>>>,
+    /// The site's places: every goal a sentence may name, held out or not.
+    pub places: Vec<[f64; 2]>,
 }
 
 /// Rows `idx` of the flat `[n, dim]` matrix `x`.
@@ -331,6 +338,9 @@ pub fn plain_fold_data(train: GoalData<'_>, fold: &Fold) -> FoldData {
         val_x: select_rows(train.x, train.dim, &fold.val),
         val_goals: fold.val.iter().map(|&i| train.goals[i]).collect(),
         val_unseen: None,
+        train_words: None,
+        val_words: None,
+        places: Vec::new(),
     }
 }
 

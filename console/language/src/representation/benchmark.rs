@@ -284,7 +284,16 @@ pub(super) fn fold_data(
         val_x: post.apply(&embed_tasks(emb, &val)?).map_err(rep_err)?,
         val_goals: val.iter().map(|t| t.goal).collect(),
         val_unseen: unseen_shares(emb, rep, &val)?,
+        train_words: words_read(emb, &tasks),
+        val_words: words_read(emb, &val),
+        places: cat.train().iter().chain(cat.test()).map(|t| t.goal).collect(),
     })
+}
+
+/// Each task's words as `embedder` reads them; `None` when its encoder does not say.
+pub(crate) fn words_read(embedder: &mut Embedder, tasks: &[Task]) -> Option<Vec<Vec<String>>> {
+    let texts: Vec<&str> = tasks.iter().map(|t| t.command.as_str()).collect();
+    embedder.read_words(&texts).ok()
 }
 
 /// Run one variant. `embedder` must be opened with the variant's encoder settings;

@@ -84,17 +84,21 @@ pub fn location_words(cat: &Catalogue) -> Vec<String> {
 }
 
 /// Rows of the stage's `[n, 3]` outputs (goal, spread) that `calibration` flags, with each
-/// row's unseen share when the pool reports one.
+/// row's unseen share when the pool reports one and its place doubt when the encoder says
+/// which words it read.
 pub fn flagged_rows(
     outputs: &[f32],
     shares: Option<&[f64]>,
+    place_doubts: Option<&[bool]>,
     calibration: &Calibration,
 ) -> Vec<usize> {
+    let at = |v: Option<&[bool]>, i: usize| v.and_then(|v| v.get(i).copied());
     outputs
         .chunks_exact(3)
         .enumerate()
         .filter(|(i, row)| {
-            calibration.flags(f64::from(row[2]), shares.and_then(|s| s.get(*i).copied()))
+            let share = shares.and_then(|s| s.get(*i).copied());
+            calibration.flags(f64::from(row[2]), share, at(place_doubts, *i))
         })
         .map(|(i, _)| i)
         .collect()
@@ -129,16 +133,22 @@ mod tests {
 
     #[test]
     fn only_flagged_rows_are_reread_and_spliced_back() {
-        let cal = Calibration {
+        let mut cal = Calibration {
             threshold_m: 0.1,
             unseen_share: Some(0.5),
+            places: None,
             validation: FlagCounts::default(),
         };
         // Spreads 0.05 (sure), 0.2 (flagged), 0.05 with share 0.7 (flagged).
         let mut out = vec![1.0, 1.0, 0.05, 2.0, 2.0, 0.2, 3.0, 3.0, 0.05];
-        let rows = flagged_rows(&out, Some(&[0.0, 0.0, 0.7]), &cal);
+        let rows = flagged_rows(&out, Some(&[0.0, 0.0, 0.7]), None, &cal);
         assert_eq!(rows, [1, 2]);
-        assert_eq!(flagged_rows(&out, None, &cal), [1]);
+        assert_eq!(flagged_rows(&out, None, None, &cal), [1]);
+        // Place doubts count only in a calibration that uses place words.
+        let doubts = [true, false, false];
+        assert_eq!(flagged_rows(&out, None, Some(&doubts), &cal), [1]);
+        cal.places = Some(crate::place_words::PlaceWords::default());
+        assert_eq!(flagged_rows(&out, None, Some(&doubts), &cal), [0, 1]);
         splice(&mut out, 3, &rows, &[9.0, 9.0, 0.0, 8.0, 8.0, 0.0]);
         assert_eq!(out, [1.0, 1.0, 0.05, 9.0, 9.0, 0.0, 8.0, 8.0, 0.0]);
     }

@@ -9,6 +9,7 @@ use murmur_policy_api::host::PluginLibrary;
 use serde::{Deserialize, Serialize};
 
 use super::augment::{augment, Vocabulary};
+use super::benchmark::words_read;
 use super::config::{Output, RepresentationConfig};
 use super::flags::calibrate_stage;
 use super::pool::{copy_pool, pooled_embedder, saved_pool, POOL_DIR};
@@ -16,6 +17,7 @@ use super::post::Affine;
 use super::RepresentationError;
 use crate::catalogue::{Catalogue, Task};
 use crate::embedding::Embedder;
+use crate::place_words::PlaceWords;
 use crate::probe::{Calibration, GoalData, GoalDecoder, Manifest};
 
 /// File holding the fitted parameters in a stage directory.
@@ -107,7 +109,10 @@ impl Representation {
         };
         let mut rep = Self::fit_vectors(config, input, lib)?;
         rep.pool = pool;
-        rep.saved.flags = flags;
+        // A calibration that uses place words learns them from every training sentence.
+        let site: Vec<[f64; 2]> = cat.test().iter().map(|t| t.goal).collect();
+        let learned = words_read(embedder, &tasks).map(|w| PlaceWords::learn(&w, &goals, &site));
+        rep.saved.flags = flags.map(|c| Calibration { places: c.places.and(learned), ..c });
         Ok(rep)
     }
 

@@ -7,6 +7,7 @@
 //! about first.
 
 use crate::catalogue::Task;
+use crate::place_words::{PlaceVerdict, PlaceWords};
 use crate::representation::Representation;
 use crate::SentenceReader;
 use crate::{TaskTable, TaskTransform};
@@ -100,6 +101,8 @@ pub struct Understood {
     pub basis: Basis,
     /// Why the console should ask before moving, if it should.
     pub unsure: Option<String>,
+    /// Why it must not move at all, if so (it names no place): never offered as a move.
+    pub refused: Option<String>,
     /// The location words it was read again without, used in a sense the catalogue never
     /// shows (the stage's `[sense]`): the goal, spread and share are that reading's.
     pub set_aside: Vec<String>,
@@ -142,6 +145,8 @@ pub struct Interpreter {
     /// The unseen-share limit and whose it is (`--flag-unseen`, else the stage's calibrated
     /// one, if any).
     unseen_limit: Option<(f64, &'static str)>,
+    /// The stage's place words, when its calibration uses them.
+    places: Option<PlaceWords>,
     half: f64,
 }
 
@@ -175,6 +180,7 @@ impl Interpreter {
         let decodes = stage.is_some_and(Representation::decodes);
         let calibration = stage.and_then(|s| s.calibration());
         let calibrated = calibration.map(|c| c.threshold_m);
+        let places = calibration.and_then(|c| c.places.clone());
         let unseen_limit = p.flag_unseen.map(|u| (u, "--flag-unseen")).or(calibration
             .and_then(|c| c.unseen_share)
             .map(|u| (u, "the stage's calibrated limit")));
@@ -188,6 +194,7 @@ impl Interpreter {
             decodes,
             flag,
             unseen_limit,
+            places,
             half: p.arena_half,
         }
     }
@@ -203,7 +210,9 @@ impl Interpreter {
         let task = Task { command: sentence.clone(), goal: [0.0; 2] };
         let reading = self.encoder.read(std::slice::from_ref(&task))?;
         let raw = reading.table.vector(0).to_vec();
+        let other = reading.other.first().cloned().flatten();
         let set_aside = reading.set_aside.into_iter().next().unwrap_or_default();
+        let words = reading.words.and_then(|w| w.into_iter().next());
         let mut vector = raw.clone();
         self.transform.apply(&mut vector);
         let (goal, basis) = if self.decodes && raw.len() >= 3 {
@@ -220,24 +229,50 @@ impl Interpreter {
             vector = self.train.vector(i).to_vec();
             (goal, basis)
         };
-        let unsure = self.doubt(goal, &basis);
-        Ok(Understood { sentence, vector, goal, basis, unsure, set_aside })
+        let verdict = match (&self.places, &words, &basis) {
+            (Some(p), Some(w), Basis::Decoded { .. } | Basis::DecodedWithUnseen { .. }) => {
+                Some(p.verdict(w, goal))
+            }
+            _ => None,
+        };
+        let refused = match &verdict {
+            Some(v @ PlaceVerdict::NoPlace) => v.doubt(),
+            _ => None,
+        };
+        let unsure = self
+            .doubt(goal, &basis, verdict.as_ref())
+            .or_else(|| other.filter(|_| verdict.is_some()).map(|o| o.doubt()));
+        Ok(Understood { sentence, vector, goal, basis, unsure, refused, set_aside })
     }
 
-    fn doubt(&self, goal: [f64; 2], basis: &Basis) -> Option<String> {
+    fn doubt(
+        &self,
+        goal: [f64; 2],
+        basis: &Basis,
+        verdict: Option<&PlaceVerdict>,
+    ) -> Option<String> {
         if goal.iter().any(|g| !g.is_finite() || g.abs() > self.half) {
             return Some(format!("the goal is outside the arena (+-{:.2} m)", self.half));
         }
+        if let Some(why) = verdict.and_then(PlaceVerdict::doubt) {
+            return Some(why);
+        }
         match basis {
             Basis::Decoded { spread } => self.flag.doubt(*spread),
+            // With place words the unseen share asks only when given (`--flag-unseen`).
             Basis::DecodedWithUnseen { spread, unseen } => {
-                unseen_doubt(self.flag, self.unseen_limit, *spread, *unseen)
+                let limit = self.unseen_limit.filter(|_| verdict.is_none() || self.unseen_given());
+                unseen_doubt(self.flag, limit, *spread, *unseen)
             }
             Basis::Nearest { task, cosine } if *cosine < SAME_TASK_COSINE => Some(format!(
                 "this policy has no stage that decodes goals and was not trained on this sentence: it would drive as \"{task}\""
             )),
             _ => None,
         }
+    }
+
+    fn unseen_given(&self) -> bool {
+        self.unseen_limit.is_some_and(|(_, whose)| whose == "--flag-unseen")
     }
 
     /// The nearest training task: its index, goal and the basis naming it.
@@ -322,6 +357,7 @@ mod tests {
             goal: [1.1, -1.1],
             basis: Basis::Decoded { spread: 0.04 },
             unsure: None,
+            refused: None,
             set_aside: vec![],
         };
         assert_eq!(u.describe(), "(+1.10 N, -1.10 E) +- 0.04 m");

@@ -20,6 +20,9 @@ pub struct SplitUnderstanding {
     /// The stage's unseen-share limit, when its calibration chose one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unseen_share_limit: Option<f64>,
+    /// Whether its calibration also asks when place words doubt the decoded goal.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub places: bool,
     /// Sentences decoding more / less than 0.5 m off, and how many of each were flagged.
     pub flags: FlagCounts,
     /// Every sentence, as read.
@@ -43,8 +46,12 @@ pub struct SentenceRead {
     pub unseen_share: Option<f64>,
     /// Distance from `decoded` to `goal`, metres.
     pub error_m: f64,
-    /// Whether the console would ask before moving (spread or unseen share above the limits).
+    /// Whether the console would ask before moving (spread or unseen share above the limits,
+    /// or place words in doubt).
     pub flagged: bool,
+    /// Why its place words doubt the decoded goal, when the stage's calibration uses them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub place_doubt: Option<String>,
     /// Whether the stage read it again, without a location word used in a sense the
     /// catalogue never shows (`[sense]`): it was flagged as first read, and `decoded`,
     /// `spread_m` and `unseen_share` are the second reading's.
@@ -58,14 +65,16 @@ pub struct SentenceRead {
 impl SplitUnderstanding {
     /// From the stage's raw output rows `[north, east, spread]` (before standardisation),
     /// their goals and sentences, the stage's calibration and each sentence's unseen share
-    /// (when its pool reports one); `None` when the rows are not a decoder's (another width)
-    /// or empty.
+    /// (when its pool reports one) and why its place words doubt each (when the calibration
+    /// uses them and the encoder says which words it read: [`crate::Reading::place_doubts`]);
+    /// `None` when the rows are not a decoder's (another width) or empty.
     pub fn of(
         split: &str,
         commands: &[String],
         raw: &TaskTable,
         calibration: Option<&Calibration>,
         shares: Option<&[f64]>,
+        place_doubts: Option<&[Option<String>]>,
     ) -> Option<Self> {
         if raw.dim != 3 || raw.goals.is_empty() || commands.len() != raw.goals.len() {
             return None;
@@ -80,6 +89,8 @@ impl SplitUnderstanding {
                 let decoded = [f64::from(v[0]), f64::from(v[1])];
                 let spread_m = f64::from(v[2]);
                 let unseen_share = shares.and_then(|u| u.get(i).copied());
+                let place_doubt = place_doubts.and_then(|d| d.get(i).cloned());
+                let doubt = place_doubt.as_ref().map(Option::is_some);
                 SentenceRead {
                     command: c.clone(),
                     goal: *g,
@@ -87,7 +98,8 @@ impl SplitUnderstanding {
                     spread_m,
                     unseen_share,
                     error_m: distance(decoded, *g),
-                    flagged: calibration.is_some_and(|c| c.flags(spread_m, unseen_share)),
+                    flagged: calibration.is_some_and(|c| c.flags(spread_m, unseen_share, doubt)),
+                    place_doubt: place_doubt.flatten(),
                     reread: false,
                     set_aside: Vec::new(),
                 }
@@ -101,6 +113,7 @@ impl SplitUnderstanding {
             mean_error_m,
             threshold_m: calibration.map(|c| c.threshold_m),
             unseen_share_limit: calibration.and_then(|c| c.unseen_share),
+            places: calibration.is_some_and(|c| c.places.is_some()),
             flags,
             sentences,
         })
@@ -133,8 +146,11 @@ impl SplitUnderstanding {
     /// "test   decoded 0.019 m off on average; flagged 0 / 0 decoding > 0.5 m off, 0 / 8 within (threshold 0.133 m)".
     pub fn line(&self) -> String {
         let f = &self.flags;
-        let share =
+        let mut share =
             self.unseen_share_limit.map_or(String::new(), |u| format!(" or unseen share {u:.2}"));
+        if self.places {
+            share.push_str(" or place words in doubt");
+        }
         let threshold =
             self.threshold_m.map_or("no flag threshold in this stage".to_string(), |t| {
                 format!("threshold {t:.3} m{share}")
@@ -171,9 +187,11 @@ mod tests {
         let spread_only = |t: f64| Calibration {
             threshold_m: t,
             unseen_share: None,
+            places: None,
             validation: FlagCounts::default(),
         };
-        let u = SplitUnderstanding::of("para", &said, &raw, Some(&spread_only(0.2)), None).unwrap();
+        let u = SplitUnderstanding::of("para", &said, &raw, Some(&spread_only(0.2)), None, None)
+            .unwrap();
         assert!((u.mean_error_m - (0.1 + 1.0 + 0.6) / 3.0).abs() < 1e-6, "{u:?}");
         assert_eq!(u.flags, FlagCounts { bad: 2, bad_flagged: 1, good: 1, good_flagged: 0 });
         let flagged: Vec<&str> =
@@ -190,7 +208,7 @@ mod tests {
         // A share limit flags what the spread does not ("c"), and the line says so.
         let both = Calibration { unseen_share: Some(0.5), ..spread_only(0.2) };
         let shared =
-            SplitUnderstanding::of("para", &said, &raw, Some(&both), Some(&[0.0, 0.1, 0.7]))
+            SplitUnderstanding::of("para", &said, &raw, Some(&both), Some(&[0.0, 0.1, 0.7]), None)
                 .unwrap();
         assert_eq!(shared.flags, FlagCounts { bad: 2, bad_flagged: 2, good: 1, good_flagged: 0 });
         assert_eq!(shared.sentences[2].unseen_share, Some(0.7));
@@ -199,7 +217,7 @@ mod tests {
             "{}",
             shared.line()
         );
-        let none = SplitUnderstanding::of("para", &said, &raw, None, None).unwrap();
+        let none = SplitUnderstanding::of("para", &said, &raw, None, None, None).unwrap();
         assert_eq!((none.flags.bad_flagged, none.flags.good_flagged), (0, 0));
         assert!(none.line().contains("no flag threshold"), "{}", none.line());
         // Sentences the stage read again are marked, counted on the line and in the JSON.
@@ -231,9 +249,9 @@ mod tests {
         assert_eq!(words, [None, Some(&serde_json::json!(right)), None]);
         // Plain sentence vectors are not decodes.
         let plain = TaskTable::new(&[vec![0.0; 4]], vec![[0.0, 0.0]]).unwrap();
-        assert!(SplitUnderstanding::of("x", &said[..1], &plain, None, None).is_none());
+        assert!(SplitUnderstanding::of("x", &said[..1], &plain, None, None, None).is_none());
         assert!(
-            SplitUnderstanding::of("x", &said[..2], &raw, None, None).is_none(),
+            SplitUnderstanding::of("x", &said[..2], &raw, None, None, None).is_none(),
             "sentences and rows differ"
         );
     }

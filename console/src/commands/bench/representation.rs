@@ -210,7 +210,8 @@ fn stage_call(
     // The flags' check is timed with it: the console pays for both.
     let mut again = None;
     let reread = seconds(|| {
-        again = stage.reread_doubted(&[s], &out, shares.as_deref())?;
+        let words = stage.words_read(&[s]);
+        again = stage.reread_doubted(&[s], &out, shares.as_deref(), words.as_deref())?;
         Ok(())
     })?;
     let (doubted, read_again) = (again.is_some(), again.is_some_and(|n| n > 0));

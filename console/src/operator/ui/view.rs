@@ -154,8 +154,9 @@ fn log_lines(app: &App, area: Rect) -> Paragraph<'static> {
             break;
         }
     }
-    let skip = lines.len().saturating_sub(rows);
-    let lines: Vec<Line> = lines.into_iter().skip(skip).rev().collect();
+    // Gathered newest first: keep the first `rows` (the oldest note shown may lose its top).
+    lines.truncate(rows);
+    let lines: Vec<Line> = lines.into_iter().rev().collect();
     Paragraph::new(lines).block(Block::default().borders(Borders::TOP).title(" log "))
 }
 
