@@ -110,7 +110,9 @@ status
     assert!(success, "{err}\n{r}");
     assert_eq!(r["refused"], 0);
     let said = notes(&r, 0);
-    assert!(said[0].1.starts_with("robot 2 \"travel to the south west corner\" -> ("), "{said:?}");
+    let seen = "robot 2 \"travel to the south west corner\" -> SW corner (";
+    assert!(said[0].1.starts_with(seen), "the place by its name: {said:?}");
+    assert!(said[0].1.ends_with("(path on the map)"), "the plan is said: {said:?}");
     assert!(said[0].1.contains("as the training task"), "ci.toml has no goal stage: {said:?}");
     assert!(
         said[0].1.contains("(-1.10 N, -1.10 E)"),
@@ -140,7 +142,8 @@ status
     let status = notes(&r, 10);
     assert_eq!(status.len(), 4, "a line per robot and the e-stop: {status:?}");
     assert!(
-        status[0].1.starts_with("robot 1 (sim_1): at (") && status[0].1.ends_with("idle"),
+        status[0].1.starts_with("robot 1 (sim_1): e-stopped, at (")
+            && status[0].1.ends_with("no task"),
         "{status:?}"
     );
     assert_eq!(status[3], ("warn".to_string(), "the e-stop is engaged".to_string()));
@@ -231,8 +234,23 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
     let (success, r, err) = console(&run, script, &["--flag-spread", "50"]);
     assert!(success, "{err}");
     assert_eq!(notes(&r, 0).len(), 1, "{r}");
+    // A sentence that names no place is refused, even under --unsure go: nothing moves.
+    let empty = "robot 1, the
+robot 2, .
+wait 1
+";
+    let (success, r, _) = console(&run, empty, &["--flag-spread", "50", "--unsure", "go"]);
+    assert!(!success);
+    for line in 0..2 {
+        let said = notes(&r, line);
+        assert_eq!(said.len(), 1, "{said:?}");
+        assert_eq!(said[0].0, "error", "{said:?}");
+        assert!(said[0].1.contains("not moved, it names no place this stage knows"), "{said:?}");
+    }
+    assert!(r["robots"][0]["task"].is_null() && r["robots"][1]["task"].is_null(), "{r}");
     // By default the threshold is the one the stage chose on its folds when it was fitted,
-    // saved in the checkpoint: a sentence is asked about exactly when its spread exceeds it.
+    // saved in the checkpoint: a sentence is asked about when its spread exceeds it, and
+    // otherwise only when its place words doubt it (and the note says so).
     let saved = std::fs::read_to_string(stage_file(&run)).unwrap();
     let saved: serde_json::Value = serde_json::from_str(&saved).unwrap();
     let threshold = saved["flags"]["threshold_m"].as_f64().unwrap();
@@ -249,8 +267,9 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
         if (spread - threshold).abs() < 0.006 {
             continue; // shown to 2 decimals: too close to call
         }
-        assert_eq!(refused, spread > threshold, "threshold {threshold}: {said:?}");
-        if refused {
+        let by_words = said[0].1.contains("place words") || said[0].1.contains("read without");
+        assert_eq!(refused, spread > threshold || by_words, "threshold {threshold}: {said:?}");
+        if refused && !by_words {
             assert!(said[0].1.contains("the stage's calibrated threshold"), "{said:?}");
         }
     }
@@ -275,7 +294,9 @@ fn with_a_goal_stage_it_shows_the_decoded_goal_and_refuses_or_warns_when_unsure(
             + u[1]["flags"]["good_flagged"].as_u64().unwrap()
     );
     for r in test {
-        assert_eq!(r["flagged"] == true, r["spread_m"].as_f64().unwrap() > threshold, "{r}");
+        let by_words = r["place_doubt"].is_string();
+        let over = r["spread_m"].as_f64().unwrap() > threshold;
+        assert_eq!(r["flagged"] == true, over || by_words, "{r}");
     }
     // A task file is read the same way, under its own name.
     let tsv = dir.path().join("mine.tsv");
@@ -478,7 +499,7 @@ fn the_tui_runs_in_a_real_terminal_stops_on_esc_and_gives_the_terminal_back() {
     wait_until(180, "the first screen", || shown("E-STOP"));
     keys.write_all(b"robot 1, navigate to the NE corner\r").unwrap();
     wait_until(60, "the task", || {
-        said(r#"robot 1 \"navigate to the NE corner\" -> (+1.10 N, +1.10 E)"#)
+        said(r#"robot 1 \"navigate to the NE corner\" -> NE corner (+1.10 N, +1.10 E)"#)
     });
     keys.write_all(b"robot 4, go\r").unwrap();
     wait_until(60, "the refusal", || said("there is no robot 4: the fleet has 3"));

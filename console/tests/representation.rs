@@ -223,7 +223,14 @@ fn gated_goal_stage_decodes_with_bounded_linear_readouts_and_round_trips() {
     for (said, meant) in pairs {
         let unseen = emb.unseen_share(&[said, meant]).unwrap();
         assert_eq!(unseen[0], unseen[1], "{said} counts as the words it is read as");
+        // And the plugin says so: it reports the words it read, the same for both.
+        let words = emb.read_words(&[said, meant]).unwrap();
+        assert_eq!(words[0], words[1], "{said} is read as {meant}");
     }
+    // A word the vocabulary splits into pieces keeps its first ("thx": "th", "##x").
+    let words = emb.read_words(&["Agent, go to the northeast corner, thx!"]).unwrap();
+    assert_eq!(words[0], ["agent", "go", "to", "the", "north", "east", "corner", "th"]);
+
     // The table of initials travels with the saved stage: reopened from it alone, with no
     // cache, "W" still reads as "west".
     let registry = Registry::scan(&[]);
@@ -278,6 +285,12 @@ fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word
     let first = enc.apply_stage(plain.embed(&said).unwrap().concat()).unwrap();
     let shares = plain.unseen_share(&said).unwrap();
     let words = plain.read_words(&said).unwrap();
+    // The calibration learned place words from the training sentences as read: "north" says
+    // north, "corner" both axes off the centre, a template's word nothing.
+    let p = calibration.places.as_ref().expect("an encoder that reports words: place words");
+    assert_eq!(p.words["north"].north, Some(1.1));
+    assert_eq!(p.words["corner"].off_centre, Some(2));
+    assert!(!p.words.contains_key("go") && !p.words.contains_key("the"), "{:?}", p.words);
     let doubts = calibration.place_doubts(&first, Some(&words));
     let mut changed = 0;
     for (i, s) in said.iter().enumerate() {

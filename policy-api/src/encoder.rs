@@ -78,7 +78,7 @@ pub trait Encoder: Sized + Send + 'static {
 
     /// For each of `texts`, the whole words [`Encoder::encode`] reads it as, in sentence
     /// order, after every reading it applies (words left out, slips, abbreviations, stems,
-    /// compounds): lowercase letters only, word pieces and punctuation left out. What the
+    /// compounds): lowercase letters only, punctuation and continuation pieces ("##x") left out. What the
     /// sentence says to the encoder, so a host can check a decoded goal against the words
     /// that name places. Encoders that cannot say keep this default.
     fn read_words(&mut self, texts: &[&str]) -> Result<Vec<Vec<String>>, PluginError> {

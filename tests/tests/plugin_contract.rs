@@ -110,6 +110,8 @@ fn an_encoder_built_before_an_entry_was_appended_keeps_the_older_entries_and_is_
     assert!(found < needed, "{e}");
     let msg = e.to_string();
     assert!(msg.contains("plugin `old-encoder` has a") && msg.contains("rebuild it"), "{msg}");
+    let e = enc.read_words(&["a"]).unwrap_err();
+    assert!(matches!(e, InstanceError::Load(LoadError::TableTooSmall { .. })), "{e}");
 }
 
 #[test]

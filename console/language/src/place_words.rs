@@ -208,8 +208,15 @@ impl PlaceWords {
 }
 
 impl PlaceVerdict {
-    /// Why a sentence with this verdict should be asked about, if it should.
+    /// Why a sentence with this verdict should be asked about, if it should (places as
+    /// coordinates).
     pub fn doubt(&self) -> Option<String> {
+        self.doubt_naming(&at)
+    }
+
+    /// [`Self::doubt`], each place said by `name`.
+    pub fn doubt_naming(&self, name: &dyn Fn([f64; 2]) -> String) -> Option<String> {
+        let at = name;
         match self {
             Self::NoPlace => Some(
                 "it names no place this stage knows: say where, e.g. \"the north edge\" or \

@@ -173,6 +173,8 @@ fn session(fleet: Box<dyn FleetBackend>, loaded: Loaded, unsure: Unsure, seed: u
         arena_half: loaded.robot.arena.half(),
         arrive_distance: loaded.arrive_distance,
         unsure,
+        robot: loaded.robot.clone(),
+        places: loaded.places.clone(),
     };
     let controller = Controller::new(n, loaded.tau, seed);
     Session::new(fleet, loaded.interpreter, Box::new(loaded.policy), controller, set)

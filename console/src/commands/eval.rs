@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use crate::evaluation::{
-    evaluate, plot_trajectories, GoalDraw, LearnedSim, RobotSim, SimKind, Simulator, SplitReport,
+    evaluate_with, plot_trajectories, GoalDraw, LearnedSim, RobotSim, SimKind, Simulator,
+    SplitReport,
 };
 use crate::training::{
     checkpoint_tasks, eval_settings, load_policy, load_transition, resolve_checkpoint,
@@ -81,7 +82,12 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
     let mut reports: Vec<SplitReport> = Vec::new();
     let mut details = Vec::new();
     for (name, table, commands) in &splits {
-        let (report, episodes) = evaluate(sim.as_mut(), &mut model, table, name, &set)?;
+        let mut bar = crate::progress::bar(set.episodes as u64, &format!("eval {name}"));
+        let (report, episodes) =
+            evaluate_with(sim.as_mut(), &mut model, table, name, &set, &mut |n| {
+                bar.set_position(n as u64);
+            })?;
+        bar.finish_and_clear();
         if let (Some(plots), Some(first)) = (&args.plots, episodes.first()) {
             std::fs::create_dir_all(plots)
                 .with_context(|| format!("creating {}", plots.display()))?;

@@ -132,6 +132,18 @@ pub fn evaluate(
     split: &str,
     set: &EvalSettings,
 ) -> anyhow::Result<(SplitReport, Vec<EpisodeResult>)> {
+    evaluate_with(sim, policy, tasks, split, set, &mut |_| {})
+}
+
+/// [`evaluate`], calling `done(n)` after each of its `n` episodes (for progress).
+pub fn evaluate_with(
+    sim: &mut dyn Simulator,
+    policy: &mut dyn QPolicy,
+    tasks: &TaskTable,
+    split: &str,
+    set: &EvalSettings,
+    done: &mut dyn FnMut(usize),
+) -> anyhow::Result<(SplitReport, Vec<EpisodeResult>)> {
     if tasks.len() < set.agents {
         anyhow::bail!(
             "{split} tasks: {} task(s) for {} agents; every agent needs its own task (use fewer --agents or more tasks)",
@@ -145,6 +157,7 @@ pub fn evaluate(
         let ids = draw_tasks(tasks, set, &mut rng);
         let starts = starts(set, &mut rng);
         episodes.push(run_episode(sim, policy, tasks, &ids, &starts, set, &mut rng)?);
+        done(episodes.len());
     }
     Ok((SplitReport::from_episodes(split, tasks.len(), set, &episodes), episodes))
 }

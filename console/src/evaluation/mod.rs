@@ -9,7 +9,7 @@ mod sim;
 mod solve;
 mod transition;
 
-pub use episode::{evaluate, run_episode, EpisodeResult, EvalSettings, GoalDraw};
+pub use episode::{evaluate, evaluate_with, run_episode, EpisodeResult, EvalSettings, GoalDraw};
 pub use plots::{plot_learning_curves, plot_trajectories};
 pub use report::SplitReport;
 pub use sim::{LearnedSim, RobotSim, SimKind, Simulator};

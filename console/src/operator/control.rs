@@ -94,30 +94,50 @@ impl Controller {
         states: &[Option<State>],
         policy: &mut dyn QPolicy,
     ) -> anyhow::Result<Vec<[f64; 2]>> {
-        let mut out = vec![[0.0; 2]; self.tasks.len()];
         if self.estop {
-            return Ok(out);
+            return Ok(vec![[0.0; 2]; self.tasks.len()]);
         }
-        let active: Vec<(usize, State, &[f32])> = self
-            .tasks
-            .iter()
-            .zip(states)
-            .enumerate()
-            .filter_map(|(i, (t, s))| Some((i, (*s)?, t.as_ref()?.understood.vector.as_slice())))
-            .collect();
-        if active.is_empty() {
-            return Ok(out);
-        }
-        let obs: Vec<f32> = active.iter().flat_map(|(_, s, _)| s.map(|x| x as f32)).collect();
-        let tasks: Vec<f32> = active.iter().flat_map(|(_, _, v)| v.iter().copied()).collect();
-        let mut q = vec![0.0f32; active.len() * actions::COUNT];
-        policy.q_values(&obs, &tasks, active.len(), &mut q)?;
-        for ((i, _, _), row) in active.iter().zip(q.chunks(actions::COUNT)) {
-            let a = boltzmann(row, self.tau, &mut self.rng);
-            out[*i] = actions::velocity(a).unwrap_or([0.0; 2]);
-        }
-        Ok(out)
+        let vectors: Vec<Option<&[f32]>> =
+            self.tasks.iter().map(|t| t.as_ref().map(|a| a.understood.vector.as_slice())).collect();
+        let (tau, rng) = (self.tau, &mut self.rng);
+        act(&vectors, states, policy, |q| boltzmann(q, tau, rng))
     }
+
+    /// Each robot's task vector and goal (`None`: idle), as a plan rolls them forward.
+    pub fn goals(&self) -> Vec<Option<(Vec<f32>, [f64; 2])>> {
+        self.tasks
+            .iter()
+            .map(|t| t.as_ref().map(|a| (a.understood.vector.clone(), a.understood.goal)))
+            .collect()
+    }
+}
+
+/// One velocity per robot from `policy`: for each robot with a task vector and a state, the
+/// action `pick` chooses from its Q-values; zero for the rest.
+pub fn act(
+    tasks: &[Option<&[f32]>],
+    states: &[Option<State>],
+    policy: &mut dyn QPolicy,
+    mut pick: impl FnMut(&[f32]) -> usize,
+) -> anyhow::Result<Vec<[f64; 2]>> {
+    let mut out = vec![[0.0; 2]; tasks.len()];
+    let active: Vec<(usize, State, &[f32])> = tasks
+        .iter()
+        .zip(states)
+        .enumerate()
+        .filter_map(|(i, (t, s))| Some((i, (*s)?, (*t)?)))
+        .collect();
+    if active.is_empty() {
+        return Ok(out);
+    }
+    let obs: Vec<f32> = active.iter().flat_map(|(_, s, _)| s.map(|x| x as f32)).collect();
+    let vectors: Vec<f32> = active.iter().flat_map(|(_, _, v)| v.iter().copied()).collect();
+    let mut q = vec![0.0f32; active.len() * actions::COUNT];
+    policy.q_values(&obs, &vectors, active.len(), &mut q)?;
+    for ((i, _, _), row) in active.iter().zip(q.chunks(actions::COUNT)) {
+        out[*i] = actions::velocity(pick(row)).unwrap_or([0.0; 2]);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

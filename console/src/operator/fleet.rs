@@ -14,6 +14,8 @@ pub trait FleetBackend {
     fn names(&self) -> Vec<String>;
     /// Each robot's latest state; `None` for one with no fresh state (never seen or stale).
     fn states(&mut self) -> Vec<Option<State>>;
+    /// How old each robot's latest state is, seconds (`None`: never seen).
+    fn state_ages(&self) -> Vec<Option<f64>>;
     /// Command one `[north, east]` velocity (m/s) per robot. The bridge's velocity limits,
     /// geofence and deadman apply after this.
     fn send(&mut self, velocities: &[[f64; 2]]) -> anyhow::Result<()>;
@@ -43,6 +45,20 @@ impl SimFleet {
             .map(|(i, p)| Robot::new(cfg.clone(), p, seed.wrapping_mul(97).wrapping_add(i as u64)))
             .collect::<Result<_, _>>()?;
         Ok(Self { robots })
+    }
+
+    /// Put robot `i` at `at[i]`, standing (benchmarks start robots where they choose).
+    pub fn place(&mut self, at: &[[f64; 2]]) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            at.len() == self.robots.len(),
+            "{} places for {} robots",
+            at.len(),
+            self.robots.len()
+        );
+        for (r, p) in self.robots.iter_mut().zip(at) {
+            r.reset(*p);
+        }
+        Ok(())
     }
 
     /// True positions (the console shows measured ones, as it would a real fleet's).
@@ -84,6 +100,11 @@ impl FleetBackend for SimFleet {
                 Some([s.p[0], s.p[1], s.v[0], s.v[1]])
             })
             .collect()
+    }
+
+    fn state_ages(&self) -> Vec<Option<f64>> {
+        // Measured when asked: never older than the step.
+        vec![Some(0.0); self.robots.len()]
     }
 
     fn send(&mut self, velocities: &[[f64; 2]]) -> anyhow::Result<()> {

@@ -30,6 +30,8 @@ pub struct Loaded {
     /// What an operator might type after an address, for Tab completion: every catalogue
     /// template filled with every location phrase, then the phrases alone.
     pub phrases: Vec<String>,
+    /// The catalogue's places, each by its shortest phrase.
+    pub places: Vec<(String, [f64; 2])>,
 }
 
 /// The operator's own flag limits (`None`: the stage's calibrated ones).
@@ -61,6 +63,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
              checkpoint's does not: drop --flag-unseen"
         );
     }
+    let places = place_names(&cat);
     let interpreter = Interpreter::new(InterpreterParts {
         encoder: t.encoder,
         transform: t.transform,
@@ -70,6 +73,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         flag_spread: flags.spread,
         flag_unseen: flags.unseen,
         arena_half: robot.arena.half(),
+        place_names: places.clone(),
     });
     let mut phrases: Vec<String> = cat
         .templates()
@@ -85,5 +89,22 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         tau: cfg.eval.tau,
         arrive_distance: cfg.eval.success_distance,
         phrases,
+        places,
     })
+}
+
+/// Each of the catalogue's places (its goals), named by its shortest location phrase (the
+/// first of equal length).
+fn place_names(cat: &murmur_language::catalogue::Catalogue) -> Vec<(String, [f64; 2])> {
+    let k = cat.goal_offset();
+    let mut places: Vec<(String, [f64; 2])> = Vec::new();
+    for l in cat.locations() {
+        let goal = [l.direction[0] * k, l.direction[1] * k];
+        match places.iter_mut().find(|(_, g)| (g[0] - goal[0]).hypot(g[1] - goal[1]) < 1e-9) {
+            Some((name, _)) if l.phrase.len() < name.len() => *name = l.phrase.clone(),
+            Some(_) => {}
+            None => places.push((l.phrase.clone(), goal)),
+        }
+    }
+    places
 }

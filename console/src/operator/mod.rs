@@ -10,8 +10,11 @@
 pub mod command;
 pub mod control;
 pub mod fleet;
+pub mod fleet_view;
 pub mod journal;
 pub mod launch;
+pub mod link_health;
+pub mod preview;
 pub mod script;
 pub mod session;
 pub mod ui;

@@ -2,10 +2,18 @@
 //! the fleet link, the interpreter and the policy; the TUI and the headless script drive it
 //! the same way, so what a script proves is what an operator gets.
 
+use std::time::Instant;
+
+use murmur_robot_model::RobotConfig;
+
 use super::command::{self, Command, Targets};
 use super::control::{Assignment, Controller};
 use super::fleet::{FleetBackend, State};
+use super::fleet_view::StatusInputs;
+pub use super::fleet_view::{Arrival, FleetView, LinkView, RobotStatus, RobotView};
 use super::journal::Journal;
+use super::link_health::LinkMeter;
+use super::preview::{self, Plan, PlanSettings};
 use crate::policy::QPolicy;
 use murmur_language::understanding::Interpreter;
 
@@ -70,48 +78,8 @@ pub enum Flow {
     Quit,
 }
 
-/// A robot as the screen shows it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RobotView {
-    /// Its number on screen (1-based).
-    pub number: usize,
-    /// Its name in the fleet.
-    pub name: String,
-    /// Its last reported position, if fresh.
-    pub position: Option<[f64; 2]>,
-    /// Its task (what was typed after the address) and where it was understood to point.
-    pub task: Option<(String, [f64; 2])>,
-}
-
-impl RobotView {
-    /// Metres from its position to its goal, when it has both.
-    pub fn goal_distance(&self) -> Option<f64> {
-        let (p, (_, g)) = (self.position?, self.task.as_ref()?);
-        Some((p[0] - g[0]).hypot(p[1] - g[1]))
-    }
-}
-
-/// Everything the screen shows about the fleet.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FleetView {
-    /// What the fleet is (`sim`, `zenoh ...`).
-    pub fleet: String,
-    /// The robots, in order.
-    pub robots: Vec<RobotView>,
-    /// Whether the e-stop is engaged.
-    pub estop: bool,
-    /// Seconds since the session started (simulated for a simulated fleet).
-    pub clock: f64,
-    /// Half the arena's side, metres.
-    pub arena_half: f64,
-    /// A robot within this of its goal has arrived, metres.
-    pub arrive_distance: f64,
-    /// A question waiting for y / n.
-    pub question: Option<String>,
-}
-
 /// How a session is set up.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct SessionSettings {
     /// The policy's period, seconds (the rate its data was recorded at).
     pub period: f64,
@@ -121,6 +89,27 @@ pub struct SessionSettings {
     pub arrive_distance: f64,
     /// What to do with doubtful sentences.
     pub unsure: Unsure,
+    /// The robot model plans are rolled forward in.
+    pub robot: RobotConfig,
+    /// The site's named places (a goal this close to one is shown by its name).
+    pub places: Vec<(String, [f64; 2])>,
+}
+
+/// A plan look this far ahead at most, seconds.
+const PLAN_HORIZON: f64 = 40.0;
+/// Centres predicted closer than this are named in the question, metres.
+const NEAR_DISTANCE: f64 = 0.4;
+/// The time constant of the speed the status is judged on, seconds.
+const SPEED_SMOOTHING: f64 = 0.5;
+/// A goal this close to a named place is shown by the place's name, metres.
+const NAMED_WITHIN: f64 = 0.15;
+
+/// The plan on show: made at `made_at` for robots `robots`.
+#[derive(Debug, Clone)]
+struct ShownPlan {
+    plan: Plan,
+    made_at: f64,
+    robots: Vec<usize>,
 }
 
 struct Pending {
@@ -147,6 +136,14 @@ pub struct Session {
     decide_now: bool,
     budget: f64,
     journal: Option<Journal>,
+    ages: Vec<Option<f64>>,
+    plan: Option<ShownPlan>,
+    estop_at: Option<f64>,
+    told_to_stop: Vec<bool>,
+    started: Vec<f64>,
+    took: Vec<Option<f64>>,
+    meter: LinkMeter,
+    speeds: Vec<Option<f64>>,
 }
 
 /// A simulated fleet's sub-steps per policy period.
@@ -187,6 +184,14 @@ impl Session {
             decide_now: false,
             budget: 0.0,
             journal: None,
+            ages: vec![None; n],
+            plan: None,
+            estop_at: None,
+            told_to_stop: vec![false; n],
+            started: vec![0.0; n],
+            took: vec![None; n],
+            meter: LinkMeter::default(),
+            speeds: vec![None; n],
         }
     }
 
@@ -254,6 +259,7 @@ impl Session {
             return vec![Note::new(Level::Info, "nothing was asked")];
         };
         if !yes {
+            self.plan = None;
             return vec![Note::new(Level::Info, format!("{}: not moved", p.targets))];
         }
         vec![self.apply(&p.targets, &p.idx, &p.assignment)]
@@ -263,13 +269,65 @@ impl Session {
     pub fn question(&self) -> Option<String> {
         self.pending.as_ref().map(|p| {
             format!(
-                "{} \"{}\" -> {}: {}. Move anyway? y / n",
-                p.targets,
-                p.assignment.instruction,
-                p.assignment.understood.describe(),
+                "{}: {}. Move? y / n",
+                self.seen(&p.targets, &p.assignment),
                 p.assignment.understood.unsure.as_deref().unwrap_or("unsure")
             )
         })
+    }
+
+    /// `robot 2 "..." -> south edge (-1.08 N, +0.00 E) +- 0.01 m, arrives in ~7 s (path on the
+    /// map)`, with a predicted near-collision named.
+    fn seen(&self, targets: &Targets, a: &Assignment) -> String {
+        let name = self.place_name(a.understood.goal).map_or(String::new(), |n| format!("{n} "));
+        let plan = self.plan.as_ref().map_or(String::new(), |p| self.describe_plan(p));
+        format!("{targets} \"{}\" -> {name}{}{plan}", a.instruction, a.understood.describe())
+    }
+
+    /// ", arrives in ~7 s (path on the map)" and any near-collision.
+    fn describe_plan(&self, p: &ShownPlan) -> String {
+        let times: Vec<Option<f64>> = p.robots.iter().map(|&i| p.plan.arrival[i]).collect();
+        let verb = if p.robots.len() == 1 { "arrives" } else { "arrive" };
+        let mut out = match times.iter().copied().collect::<Option<Vec<f64>>>() {
+            Some(t) if !t.is_empty() => {
+                let last = t.iter().copied().fold(0.0, f64::max);
+                format!(", {verb} in ~{last:.0} s (path on the map)")
+            }
+            _ => format!(", does not arrive within {PLAN_HORIZON:.0} s (path on the map)"),
+        };
+        if let Some(m) = p.plan.near_miss {
+            out.push_str(&format!(
+                "; robots {} and {} come within {:.2} m at ~{:.0} s",
+                m.a + 1,
+                m.b + 1,
+                m.distance,
+                m.at
+            ));
+        }
+        out
+    }
+
+    /// The site's name for `goal`, if it is one of its places.
+    fn place_name(&self, goal: [f64; 2]) -> Option<&str> {
+        let near = |g: [f64; 2]| (g[0] - goal[0]).hypot(g[1] - goal[1]) < NAMED_WITHIN;
+        self.set.places.iter().find(|(_, g)| near(*g)).map(|(n, _)| n.as_str())
+    }
+
+    /// Roll the policy forward with robots `idx` given `a`, the others keeping their tasks.
+    fn make_plan(&mut self, idx: &[usize], a: &Assignment) -> Result<ShownPlan, String> {
+        let mut tasks = self.controller.goals();
+        for &i in idx {
+            tasks[i] = Some((a.understood.vector.clone(), a.understood.goal));
+        }
+        let set = PlanSettings {
+            period: self.set.period,
+            horizon: PLAN_HORIZON,
+            arrive_distance: self.set.arrive_distance,
+            near_distance: NEAR_DISTANCE,
+        };
+        let plan = preview::plan(&self.states, &tasks, self.policy.as_mut(), &self.set.robot, set)
+            .map_err(|e| format!("no plan: {e:#}"))?;
+        Ok(ShownPlan { plan, made_at: self.clock, robots: idx.to_vec() })
     }
 
     fn task(&mut self, targets: Targets, instruction: &str) -> Vec<Note> {
@@ -292,11 +350,20 @@ impl Session {
             )];
         }
         let assignment = Assignment { instruction: instruction.to_string(), understood };
+        let mut notes = Vec::new();
+        match self.make_plan(&idx, &assignment) {
+            Ok(p) => self.plan = Some(p),
+            Err(e) => {
+                self.plan = None;
+                notes.push(Note::new(Level::Warn, e));
+            }
+        }
         let Some(why) = assignment.understood.unsure.clone() else {
-            return vec![self.apply(&targets, &idx, &assignment)];
+            notes.push(self.apply(&targets, &idx, &assignment));
+            return notes;
         };
-        let seen = format!("{targets} \"{instruction}\" -> {}", assignment.understood.describe());
-        match self.set.unsure {
+        let seen = self.seen(&targets, &assignment);
+        notes.extend(match self.set.unsure {
             Unsure::Refuse => vec![Note::new(Level::Error, format!("{seen}: not moved, {why}"))],
             Unsure::Go => vec![
                 Note::new(Level::Warn, format!("{seen}: {why}; moving anyway (--unsure go)")),
@@ -306,7 +373,8 @@ impl Session {
                 self.pending = Some(Pending { targets, idx, assignment });
                 vec![Note::new(Level::Ask, self.question().unwrap_or_default())]
             }
-        }
+        });
+        notes
     }
 
     fn apply(&mut self, targets: &Targets, idx: &[usize], a: &Assignment) -> Note {
@@ -315,13 +383,13 @@ impl Session {
         }
         for &i in idx {
             self.arrived[i] = false;
+            self.told_to_stop[i] = false;
+            self.started[i] = self.clock;
+            self.took[i] = None;
         }
         // Decide at the next tick rather than a period later.
         self.decide_now = true;
-        Note::new(
-            Level::Info,
-            format!("{targets} \"{}\" -> {}", a.instruction, a.understood.describe()),
-        )
+        Note::new(Level::Info, self.seen(targets, a))
     }
 
     fn stop(&mut self, targets: &Targets) -> Note {
@@ -332,7 +400,9 @@ impl Session {
         self.controller.stop(&idx);
         for &i in &idx {
             self.commands[i] = [0.0; 2];
+            self.told_to_stop[i] = true;
         }
+        self.plan = None;
         match self.fleet.send(&self.commands) {
             Ok(()) => Note::new(Level::Info, format!("{targets}: stopped")),
             Err(e) => Note::new(Level::Error, format!("{targets}: stop not sent: {e:#}")),
@@ -347,6 +417,10 @@ impl Session {
 
     fn engage_estop(&mut self) -> Vec<Note> {
         self.pending = None;
+        self.plan = None;
+        if !self.controller.engaged() {
+            self.estop_at = Some(self.clock);
+        }
         self.controller.estop();
         let mut notes = self.stop_all("E-STOP");
         notes.push(Note::new(
@@ -356,7 +430,8 @@ impl Session {
         notes
     }
 
-    /// One note per robot: where it is, what it was told, how far from its goal.
+    /// One note per robot: where it is, what it is doing, what it was told, how far from its
+    /// goal.
     fn status(&self) -> Vec<Note> {
         let v = self.view();
         let mut notes: Vec<Note> = v
@@ -371,9 +446,13 @@ impl Session {
                         format!("\"{t}\" -> ({:+.2}, {:+.2}), {d:.2} m away", g[0], g[1])
                     }
                     (Some((t, _)), None) => format!("\"{t}\""),
-                    (None, _) => "idle".into(),
+                    (None, _) => "no task".into(),
                 };
-                Note::new(Level::Info, format!("robot {} ({}): {at}, {task}", r.number, r.name))
+                let status = r.status.label();
+                Note::new(
+                    Level::Info,
+                    format!("robot {} ({}): {status}, {at}, {task}", r.number, r.name),
+                )
             })
             .collect();
         if v.estop {
@@ -387,6 +466,8 @@ impl Session {
             return Note::new(Level::Info, "the e-stop is not engaged");
         }
         self.controller.release();
+        self.estop_at = None;
+        self.told_to_stop.iter_mut().for_each(|t| *t = false);
         Note::new(Level::Info, "e-stop released: robots stay stopped until given a task")
     }
 
@@ -423,16 +504,35 @@ impl Session {
         self.fleet.advance(dt);
         self.clock += dt;
         self.since_decision += dt;
+        let read = Instant::now();
         self.states = self.fleet.states();
+        self.ages = self.fleet.state_ages();
+        self.smooth_speeds(dt);
         let due = std::mem::take(&mut self.decide_now);
-        if let Some(since) = next_phase(self.since_decision, self.set.period, due) {
+        let decided = next_phase(self.since_decision, self.set.period, due);
+        if let Some(since) = decided {
             self.since_decision = since;
             notes.extend(self.decide());
         }
         if let Err(e) = self.fleet.send(&self.commands) {
             notes.push(Note::new(Level::Error, format!("commands not sent: {e:#}")));
         }
+        if decided.is_some() {
+            self.meter.decided(self.clock, read.elapsed().as_secs_f64());
+        }
         notes
+    }
+
+    /// Each robot's reported speed, low-passed over about [`SPEED_SMOOTHING`] seconds: a
+    /// standing robot's measurement noise must not read as motion.
+    fn smooth_speeds(&mut self, dt: f64) {
+        let keep = (-dt / SPEED_SMOOTHING).exp();
+        for (s, state) in self.speeds.iter_mut().zip(&self.states) {
+            *s = state.map(|st| {
+                let v = st[2].hypot(st[3]);
+                s.map_or(v, |old| keep * old + (1.0 - keep) * v)
+            });
+        }
     }
 
     fn decide(&mut self) -> Vec<Note> {
@@ -466,6 +566,7 @@ impl Session {
             let d = (s[0] - t.understood.goal[0]).hypot(s[1] - t.understood.goal[1]);
             if !self.arrived[i] && d < self.set.arrive_distance {
                 self.arrived[i] = true;
+                self.took[i] = Some(self.clock - self.started[i]);
                 notes.push(Note::new(
                     Level::Info,
                     format!(
@@ -482,17 +583,8 @@ impl Session {
 
     /// What the screen shows.
     pub fn view(&self) -> FleetView {
-        let robots = self
-            .names
-            .iter()
-            .enumerate()
-            .map(|(i, name)| RobotView {
-                number: i + 1,
-                name: name.clone(),
-                position: self.states[i].map(|s| [s[0], s[1]]),
-                task: self.controller.task(i).map(|t| (t.instruction.clone(), t.understood.goal)),
-            })
-            .collect();
+        let robots = (0..self.names.len()).map(|i| self.robot_view(i)).collect();
+        let paths = self.shown_plan().map_or_else(Vec::new, |p| p.plan.paths.clone());
         FleetView {
             fleet: self.fleet.describe(),
             robots,
@@ -501,6 +593,50 @@ impl Session {
             arena_half: self.set.arena_half,
             arrive_distance: self.set.arrive_distance,
             question: self.question(),
+            link: self.meter.view(&self.ages),
+            paths,
+        }
+    }
+
+    /// The plan, while a robot it was made for still has that task and has not arrived.
+    fn shown_plan(&self) -> Option<&ShownPlan> {
+        let p = self.plan.as_ref()?;
+        let live = |&i: &usize| self.controller.task(i).is_some() && !self.arrived[i];
+        (self.pending.is_some() || p.robots.iter().any(live)).then_some(p)
+    }
+
+    fn robot_view(&self, i: usize) -> RobotView {
+        let state = self.states[i];
+        let task = self.controller.task(i).map(|t| (t.instruction.clone(), t.understood.goal));
+        let goal_distance =
+            state.zip(task.as_ref()).map(|(s, (_, g))| (s[0] - g[0]).hypot(s[1] - g[1]));
+        let inputs = StatusInputs {
+            estop_for: self.estop_at.map(|t| self.clock - t),
+            speed: self.speeds[i],
+            state_age: self.ages.get(i).copied().flatten(),
+            has_task: task.is_some(),
+            told_to_stop: self.told_to_stop[i],
+            goal_distance,
+        };
+        let status = RobotStatus::of(&inputs, self.set.arrive_distance);
+        // Any robot whose task the plan was made with (it started before the plan).
+        let planned = |p: &&ShownPlan| self.started[i] <= p.made_at && !self.arrived[i];
+        let predicted = self.shown_plan().filter(planned).and_then(|p| {
+            let left = p.plan.arrival[i]? - (self.clock - p.made_at);
+            Some(Arrival::In(left.max(0.0)))
+        });
+        let arrival = match (status, self.took[i]) {
+            (RobotStatus::Arrived, Some(t)) => Some(Arrival::Took(t)),
+            _ => predicted.filter(|_| task.is_some()),
+        };
+        RobotView {
+            number: i + 1,
+            name: self.names[i].clone(),
+            position: state.map(|s| [s[0], s[1]]),
+            goal_name: task.as_ref().and_then(|(_, g)| self.place_name(*g)).map(str::to_string),
+            task,
+            status,
+            arrival,
         }
     }
 

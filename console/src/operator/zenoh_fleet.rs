@@ -100,6 +100,10 @@ impl FleetBackend for ZenohFleet {
             .collect()
     }
 
+    fn state_ages(&self) -> Vec<Option<f64>> {
+        self.ids.iter().map(|id| Some(self.fleet.state(id)?.age().as_secs_f64())).collect()
+    }
+
     fn send(&mut self, velocities: &[[f64; 2]]) -> anyhow::Result<()> {
         for (id, v) in self.ids.iter().zip(velocities) {
             self.fleet.send_velocity(id, *v).with_context(|| format!("commanding {id}"))?;

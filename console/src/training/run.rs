@@ -88,9 +88,9 @@ pub fn train(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<TrainSu
         reward(&p),
     )?;
     let sched = p.cfg.schedule.clone();
-    let bar = crate::progress::bar(sched.updates, "train");
+    let mut bar = crate::progress::bar(sched.updates, "train");
     if opts.quiet {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        bar.hide();
     }
     bar.set_position(p.step);
     let mut batch = Batch::default();

@@ -248,7 +248,16 @@ pub fn calibrate(
     super::validation::check_trainable(families)?;
     let (families, _) = super::repeats::distinct_folds(families);
     let mut reads = Vec::new();
-    for fold in families.iter().flat_map(|f| &f.folds) {
+    let folds: Vec<&Fold> = families.iter().flat_map(|f| &f.folds).collect();
+    let started = std::time::Instant::now();
+    for (k, fold) in folds.iter().enumerate() {
+        // A fold fitted from an empty cache takes tens of seconds: say where the fit is.
+        eprintln!(
+            "murmur:   flag calibration: fold {} / {} ({:.0} s so far) ...",
+            k + 1,
+            folds.len(),
+            started.elapsed().as_secs_f64()
+        );
         let d = data(fold)?;
         let manifest = Manifest::unsaved(d.dim, "calibration fold");
         let train = GoalData { dim: d.dim, x: &d.train_x, goals: &d.train_goals };

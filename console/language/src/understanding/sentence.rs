@@ -147,6 +147,8 @@ pub struct Interpreter {
     unseen_limit: Option<(f64, &'static str)>,
     /// The stage's place words, when its calibration uses them.
     places: Option<PlaceWords>,
+    /// The site's places by name.
+    place_names: Vec<(String, [f64; 2])>,
     half: f64,
 }
 
@@ -171,6 +173,8 @@ pub struct InterpreterParts {
     pub flag_unseen: Option<f64>,
     /// Half the arena's side: a goal outside is refused.
     pub arena_half: f64,
+    /// The site's places by name (questions name them).
+    pub place_names: Vec<(String, [f64; 2])>,
 }
 
 impl Interpreter {
@@ -195,6 +199,7 @@ impl Interpreter {
             flag,
             unseen_limit,
             places,
+            place_names: p.place_names,
             half: p.arena_half,
         }
     }
@@ -217,8 +222,11 @@ impl Interpreter {
         self.transform.apply(&mut vector);
         let (goal, basis) = if self.decodes && raw.len() >= 3 {
             let spread = f64::from(raw[2]);
+            // With place words the unseen share is no reason to ask, so it is not shown
+            // either, unless the operator asked for it (`--flag-unseen`).
+            let shown = self.places.is_none() || self.unseen_given();
             let basis = match reading.shares.as_deref() {
-                Some([unseen]) => Basis::DecodedWithUnseen { spread, unseen: *unseen },
+                Some([unseen]) if shown => Basis::DecodedWithUnseen { spread, unseen: *unseen },
                 _ => Basis::Decoded { spread },
             };
             ([f64::from(raw[0]), f64::from(raw[1])], basis)
@@ -254,7 +262,7 @@ impl Interpreter {
         if goal.iter().any(|g| !g.is_finite() || g.abs() > self.half) {
             return Some(format!("the goal is outside the arena (+-{:.2} m)", self.half));
         }
-        if let Some(why) = verdict.and_then(PlaceVerdict::doubt) {
+        if let Some(why) = verdict.and_then(|v| v.doubt_naming(&|g| self.name(g))) {
             return Some(why);
         }
         match basis {
@@ -268,6 +276,16 @@ impl Interpreter {
                 "this policy has no stage that decodes goals and was not trained on this sentence: it would drive as \"{task}\""
             )),
             _ => None,
+        }
+    }
+
+    /// The site's name for place `g` with its coordinates, or the coordinates alone.
+    fn name(&self, g: [f64; 2]) -> String {
+        let at = format!("({:+.2} N, {:+.2} E)", g[0], g[1]);
+        let near = |p: [f64; 2]| (p[0] - g[0]).hypot(p[1] - g[1]) < 1e-6;
+        match self.place_names.iter().find(|(_, p)| near(*p)) {
+            Some((n, _)) => format!("the {n} {at}"),
+            None => at,
         }
     }
 

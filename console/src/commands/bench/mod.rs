@@ -2,6 +2,7 @@
 
 pub mod encoder;
 pub mod latency;
+pub mod preview;
 pub mod representation;
 pub mod train;
 
@@ -18,6 +19,8 @@ pub enum Bench {
     Encoder(encoder::Args),
     /// What a checkpoint's task-representation stage adds per new sentence.
     Representation(representation::Args),
+    /// The console's plan before a task moves: its time and how well it predicts.
+    Preview(preview::Args),
 }
 
 /// Run the chosen benchmark.
@@ -27,6 +30,7 @@ pub fn run(bench: &Bench, registry: &murmur_policy_api::host::Registry) -> anyho
         Bench::Latency(a) => latency::run(a, registry),
         Bench::Encoder(a) => encoder::run(a, registry),
         Bench::Representation(a) => representation::run(a, registry),
+        Bench::Preview(a) => preview::run(a, registry),
     }
 }
 

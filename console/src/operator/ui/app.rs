@@ -128,7 +128,11 @@ impl App {
             Action::HistoryDown => self.browse(false),
             Action::Complete => self.complete(),
             Action::ToggleHelp => self.help = !self.help,
-            Action::EStop => return Some(Request::EStop),
+            Action::EStop => {
+                // Esc stops the robots and clears the screen of the help, so the stop shows.
+                self.help = false;
+                return Some(Request::EStop);
+            }
             Action::Answer(yes) => return Some(Request::Answer(yes)),
             Action::Quit => return Some(Request::Quit),
         }

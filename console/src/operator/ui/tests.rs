@@ -9,27 +9,49 @@ use ratatui::Terminal;
 
 use super::app::{Action, App, Request, KEYS_HINT};
 use super::view;
-use crate::operator::session::{FleetView, Level, Note, RobotView};
+use crate::operator::session::{Arrival, FleetView, Level, LinkView, Note, RobotStatus, RobotView};
 
-fn fleet(estop: bool) -> FleetView {
-    let robot = |number: usize, p: Option<[f64; 2]>, task: Option<(&str, [f64; 2])>| RobotView {
+fn robot(
+    number: usize,
+    p: Option<[f64; 2]>,
+    task: Option<(&str, [f64; 2])>,
+    status: RobotStatus,
+) -> RobotView {
+    RobotView {
         number,
         name: format!("robomaster_{number}"),
         position: p,
         task: task.map(|(t, g)| (t.to_string(), g)),
+        goal_name: task.map(|(_, g)| if g[1] < 0.0 { "NW corner" } else { "SE corner" }.into()),
+        status,
+        arrival: match status {
+            RobotStatus::Arrived => Some(Arrival::Took(6.4)),
+            RobotStatus::Moving => Some(Arrival::In(3.0)),
+            _ => None,
+        },
+    }
+}
+
+fn fleet(estop: bool) -> FleetView {
+    let (one, two) = if estop {
+        (RobotStatus::EStopped, RobotStatus::NotStopped)
+    } else {
+        (RobotStatus::Moving, RobotStatus::Arrived)
     };
     FleetView {
         fleet: "sim".into(),
         robots: vec![
-            robot(1, Some([0.95, 0.0]), Some(("go to the north west corner", [1.1, -1.1]))),
-            robot(2, Some([-1.05, 1.05]), Some(("reach the SE corner", [-1.1, 1.1]))),
-            robot(3, None, None),
+            robot(1, Some([0.95, 0.0]), Some(("go to the north west corner", [1.1, -1.1])), one),
+            robot(2, Some([-1.05, 1.05]), Some(("reach the SE corner", [-1.1, 1.1])), two),
+            robot(3, None, None, RobotStatus::Stale),
         ],
         estop,
         clock: 12.0,
         arena_half: 1.9,
         arrive_distance: 0.25,
         question: None,
+        link: LinkView { state_age: Some(0.02), rate_hz: Some(1.0), latency_ms: Some(1.4) },
+        paths: vec![vec![[1.0, -0.3], [1.05, -0.7]], vec![], vec![]],
     }
 }
 
@@ -111,6 +133,71 @@ fn the_map_puts_north_up_and_east_right() {
     assert!(inside('3').is_empty(), "robot 3 has no state: not drawn");
     // Robot 2 stands on its goal: the robot is drawn over the goal's `+`.
     assert_eq!(inside('+').len(), 1, "robot 1's goal only");
+    assert_eq!(inside('·').len(), 2, "robot 1's predicted path:\n{}", text(&buf));
+}
+
+#[test]
+fn the_table_shows_every_number_at_80x24_and_uses_the_width_at_120() {
+    let t = text(&draw(&app(false, true), 80, 24));
+    let row =
+        |t: &str, n: &str| t.lines().find(|l| l.contains(&format!("│{n} "))).unwrap().to_string();
+    let one = row(&t, "1");
+    for want in ["+0.9,+0.0", "1.11", "moving", "~3s", "NW corner"] {
+        assert!(one.contains(want), "{want} in {one:?}\n{t}");
+    }
+    let two = row(&t, "2");
+    for want in ["-1.1,+1.1", "0.07", "arrived", "6.4s", "SE corner"] {
+        assert!(two.contains(want), "{want} in {two:?}");
+    }
+    assert!(row(&t, "3").contains("stale"), "{t}");
+    let wide = text(&draw(&app(false, true), 120, 40));
+    let one = row(&wide, "1");
+    for want in ["+0.95,+0.00", "go to the north west"] {
+        assert!(one.contains(want), "{want} in {one:?}\n{wide}");
+    }
+    let widest = text(&draw(&app(false, true), 160, 40));
+    assert!(row(&widest, "1").contains("robomaster_1"), "{widest}");
+    let top = wide.lines().next().unwrap();
+    for want in ["murmur · sim", "1.0 Hz", "act 1.4 ms", "state 0.02 s old", "[Esc] E-STOP"] {
+        assert!(top.contains(want), "{want} in {top:?}");
+    }
+}
+
+#[test]
+fn a_robot_still_moving_under_the_estop_is_loud_in_colour_and_without() {
+    for color in [true, false] {
+        let buf = draw(&app(true, color), 80, 24);
+        let t = text(&buf);
+        let y = t.lines().position(|l| l.contains("NOT STOPPED")).expect("shown") as u16;
+        let x = t.lines().nth(y as usize).unwrap().find("NOT STOPPED").unwrap();
+        let x = t.lines().nth(y as usize).unwrap()[..x].chars().count() as u16;
+        let cell = &buf[(x, y)];
+        assert!(cell.modifier.contains(ratatui::style::Modifier::REVERSED), "{cell:?}");
+        if color {
+            assert_eq!(cell.fg, Color::Red);
+        }
+        assert!(t.contains("e-stopped"), "{t}");
+    }
+}
+
+#[test]
+fn a_window_too_small_says_so_and_keeps_the_estop() {
+    let t = text(&draw(&app(false, true), 50, 12));
+    assert!(t.contains("[Esc] E-STOP") && t.contains("murmur needs 60x18"), "{t}");
+}
+
+#[test]
+fn the_log_keeps_its_newest_notes_in_view_when_the_oldest_wraps() {
+    let mut a = app(false, true);
+    let long = "robot 1 \"scoot over to the upper left hand corner\" -> (+1.10 N, -1.10 E) +- 0.01 m, arrives in ~6 s (path on the map), and some more words so that it wraps";
+    a.push_notes(vec![Note { level: Level::Info, text: long.into() }]);
+    for i in 1..=4 {
+        a.push_notes(vec![Note { level: Level::Info, text: format!("note {i}") }]);
+    }
+    let t = text(&draw(&a, 80, 24));
+    assert!(t.contains("note 4"), "the newest note is on screen:\n{t}");
+    assert!(t.contains("note 1"), "{t}");
+    snapshot("log-80x24", &t);
 }
 
 #[test]
@@ -184,5 +271,9 @@ fn long_notes_wrap_at_words_and_the_newest_stay_in_view() {
     a.push_notes(vec![Note { level: Level::Ask, text: question.into() }]);
     let t = text(&draw(&a, 80, 24));
     assert!(t.contains("Move anyway? y / n"), "the question's end is on screen:\n{t}");
+    a.update(Action::ToggleHelp);
+    assert!(a.help);
+    assert_eq!(a.update(Action::EStop), Some(Request::EStop));
+    assert!(!a.help, "Esc closes the help as it stops the robots");
     assert!(t.contains("? robot 3 \"reach the west\""), "{t}");
 }

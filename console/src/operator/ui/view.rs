@@ -5,14 +5,22 @@
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Borders, Clear, Paragraph, Row, Table};
+use ratatui::widgets::{Block, Borders, Cell, Clear, Paragraph, Row, Table};
 use ratatui::Frame;
 
 use super::app::App;
-use crate::operator::session::{FleetView, Level, RobotView};
+use crate::operator::session::{Arrival, Level, RobotStatus, RobotView};
+
+/// The smallest window that shows the e-stop, the table's numbers and the prompt.
+pub const MIN_SIZE: (u16, u16) = (60, 18);
 
 /// Draw everything.
 pub fn render(f: &mut Frame, app: &App) {
+    let area = f.area();
+    if area.width < MIN_SIZE.0 || area.height < MIN_SIZE.1 {
+        too_small(f, app);
+        return;
+    }
     let [status, middle, log, input, hint] = Layout::vertical([
         Constraint::Length(1),
         Constraint::Min(8),
@@ -21,12 +29,15 @@ pub fn render(f: &mut Frame, app: &App) {
         Constraint::Length(1),
     ])
     .areas(f.area());
-    let map_w = (middle.height.saturating_sub(2) * 2 + 2).min(middle.width / 2);
+    // The map keeps its aspect up to half the width, two fifths on wide screens, so the
+    // table gains the room.
+    let share = if middle.width >= 100 { middle.width * 2 / 5 } else { middle.width / 2 };
+    let map_w = (middle.height.saturating_sub(2) * 2 + 2).min(share);
     let [map, table] =
         Layout::horizontal([Constraint::Length(map_w), Constraint::Min(20)]).areas(middle);
-    f.render_widget(status_line(app), status);
+    status_line(f, app, status);
     f.render_widget(arena_map(app, map), map);
-    f.render_widget(robot_table(app), table);
+    f.render_widget(robot_table(app, table.width.saturating_sub(2)), table);
     f.render_widget(log_lines(app, log), log);
     f.render_widget(Paragraph::new(format!("> {}", app.input)), input);
     f.set_cursor_position((input.x + 2 + app.input.chars().count() as u16, input.y));
@@ -44,10 +55,23 @@ fn paint(app: &App, color: Color) -> Style {
     }
 }
 
-fn status_line(app: &App) -> Paragraph<'static> {
-    let v = &app.fleet;
-    let left = format!(" murmur · {} · {} robots · {:.0} s ", v.fleet, v.robots.len(), v.clock);
-    let (label, style) = if v.estop {
+/// A window too small for the layout: say so, with the e-stop key, in what room there is.
+fn too_small(f: &mut Frame, app: &App) {
+    let area = f.area();
+    let (label, style) = estop_label(app);
+    let text = vec![
+        Line::from(Span::styled(label, style)),
+        Line::raw(format!(
+            "window {}x{}: murmur needs {}x{} to show the robots and the prompt; Esc still \
+             stops every robot",
+            area.width, area.height, MIN_SIZE.0, MIN_SIZE.1
+        )),
+    ];
+    f.render_widget(Paragraph::new(text).wrap(ratatui::widgets::Wrap { trim: true }), area);
+}
+
+fn estop_label(app: &App) -> (&'static str, Style) {
+    if app.fleet.estop {
         let s = Style::default().add_modifier(Modifier::BOLD | Modifier::REVERSED);
         (" E-STOP ENGAGED: type release ", if app.color { s.fg(Color::Red) } else { s })
     } else {
@@ -55,8 +79,42 @@ fn status_line(app: &App) -> Paragraph<'static> {
             " [Esc] E-STOP ",
             paint(app, Color::Yellow).add_modifier(Modifier::BOLD | Modifier::REVERSED),
         )
-    };
-    Paragraph::new(Line::from(vec![Span::raw(left), Span::styled(label, style)]))
+    }
+}
+
+/// The fleet, its clock and the link's health on the left; the e-stop, never cut, on the
+/// right.
+fn status_line(f: &mut Frame, app: &App, area: Rect) {
+    let v = &app.fleet;
+    let (label, style) = estop_label(app);
+    // Most important first; what does not fit beside the e-stop is left out.
+    let mut parts =
+        vec![v.fleet.clone(), format!("{} robots", v.robots.len()), format!("{:.0} s", v.clock)];
+    parts.extend(v.link.state_age.map(|a| format!("state {a:.2} s old")));
+    parts.extend(v.link.rate_hz.map(|hz| format!("{hz:.1} Hz")));
+    parts.extend(v.link.latency_ms.map(|ms| {
+        let digits = if ms < 1.0 { 2 } else { 1 };
+        format!("act {ms:.digits$} ms")
+    }));
+    parts.push("murmur".into());
+    let room = usize::from(area.width).saturating_sub(label.len() + 2);
+    let mut shown: Vec<&str> = Vec::new();
+    for p in &parts {
+        let len: usize =
+            shown.iter().map(|s| s.chars().count() + 3).sum::<usize>() + p.chars().count();
+        if len <= room {
+            shown.push(p);
+        }
+    }
+    // "murmur" leads when it fits.
+    if shown.last() == Some(&"murmur") {
+        shown.rotate_right(1);
+    }
+    let left = format!(" {}", shown.join(" · "));
+    let [l, r] = Layout::horizontal([Constraint::Min(0), Constraint::Length(label.len() as u16)])
+        .areas(area);
+    f.render_widget(Paragraph::new(left), l);
+    f.render_widget(Paragraph::new(Span::styled(label, style)), r);
 }
 
 /// The arena, north up: robots as their digit, goals as `+`.
@@ -73,6 +131,11 @@ fn arena_map(app: &App, area: Rect) -> Paragraph<'static> {
         let col = ((p[1] + half) / (2.0 * half) * (w - 1) as f64).round();
         (row >= 0.0 && col >= 0.0).then(|| ((row as usize).min(h - 1), (col as usize).min(w - 1)))
     };
+    for p in v.paths.iter().flatten() {
+        if let Some((row, col)) = cell(*p) {
+            grid[row][col] = '·';
+        }
+    }
     for r in &v.robots {
         if let Some((row, col)) = r.task.as_ref().and_then(|t| cell(t.1)) {
             grid[row][col] = '+';
@@ -85,52 +148,78 @@ fn arena_map(app: &App, area: Rect) -> Paragraph<'static> {
     }
     let lines: Vec<Line> =
         grid.into_iter().map(|row| Line::raw(row.into_iter().collect::<String>())).collect();
-    Paragraph::new(lines).block(Block::bordered().title(" N ^ arena "))
+    let title =
+        if v.paths.iter().any(|p| !p.is_empty()) { " N ^ arena · plan " } else { " N ^ arena " };
+    Paragraph::new(lines).block(Block::bordered().title(title))
 }
 
-fn status_of(r: &RobotView, v: &FleetView) -> &'static str {
-    match (r.position, &r.task, r.goal_distance()) {
-        (None, _, _) => "no state",
-        (Some(_), None, _) => "idle",
-        (_, _, Some(d)) if d < v.arrive_distance => "arrived",
-        _ => "moving",
+/// The table's columns for an inside `width`: numbers first and never cut, the goal, then the
+/// task text in what is left; wider tables show two decimals, the widest each robot's name.
+fn robot_table(app: &App, width: u16) -> Table<'static> {
+    let (wide, named) = (width >= 64, width >= 90);
+    let rows: Vec<Row> = app.fleet.robots.iter().map(|r| robot_row(app, r, wide, named)).collect();
+    let at_w = if wide { 11 } else { 9 };
+    let mut widths = vec![Constraint::Length(1)];
+    let mut header = vec!["#"];
+    if named {
+        widths.push(Constraint::Length(12));
+        header.push("robot");
     }
+    widths.extend([
+        Constraint::Length(at_w),
+        Constraint::Length(5),
+        Constraint::Length(11),
+        Constraint::Length(5),
+        Constraint::Length(if named { 17 } else { 10 }),
+        Constraint::Min(4),
+    ]);
+    header.extend(["at N,E", "to go", "status", "ETA", "goal", "task"]);
+    Table::new(rows, widths)
+        .header(Row::new(header).style(Style::default().add_modifier(Modifier::BOLD)))
+        .block(Block::bordered().title(" robots "))
 }
 
-fn robot_table(app: &App) -> Table<'static> {
-    let v = &app.fleet;
-    let rows: Vec<Row> = v
-        .robots
-        .iter()
-        .map(|r| {
-            let at = r.position.map_or("-".into(), |p| format!("{:+.1},{:+.1}", p[0], p[1]));
-            let task = r
-                .task
-                .as_ref()
-                .map_or(String::new(), |(t, g)| format!("{t} ({:+.1},{:+.1})", g[0], g[1]));
-            let status = status_of(r, v);
-            let style = match status {
-                "no state" => paint(app, Color::Red),
-                "arrived" => paint(app, Color::Green),
-                _ => Style::default(),
-            };
-            Row::new(vec![r.number.to_string(), r.name.clone(), at, status.to_string(), task])
-                .style(style)
-        })
-        .collect();
-    let widths = [
-        Constraint::Length(1),
-        Constraint::Length(12),
-        Constraint::Length(10),
-        Constraint::Length(8),
-        Constraint::Min(10),
-    ];
-    Table::new(rows, widths)
-        .header(
-            Row::new(["#", "robot", "at N,E", "status", "task (goal N,E)"])
-                .style(Style::default().add_modifier(Modifier::BOLD)),
-        )
-        .block(Block::bordered().title(" robots "))
+fn robot_row(app: &App, r: &RobotView, wide: bool, named: bool) -> Row<'static> {
+    let xy = |p: [f64; 2]| {
+        if wide {
+            format!("{:+.2},{:+.2}", p[0], p[1])
+        } else {
+            format!("{:+.1},{:+.1}", p[0], p[1])
+        }
+    };
+    let at = r.position.map_or("-".into(), xy);
+    let to_go = r.goal_distance().map_or(String::new(), |d| format!("{d:.2}"));
+    let eta = match r.arrival {
+        Some(Arrival::In(t)) => format!("~{t:.0}s"),
+        Some(Arrival::Took(t)) => format!("{t:.1}s"),
+        None => String::new(),
+    };
+    let goal = match (&r.goal_name, &r.task) {
+        (Some(n), _) => n.clone(),
+        (None, Some((_, g))) => xy(*g),
+        (None, None) => String::new(),
+    };
+    let task = r.task.as_ref().map_or(String::new(), |(t, _)| t.clone());
+    let status = Cell::from(r.status.label()).style(status_style(app, r.status));
+    let mut cells = vec![Cell::from(r.number.to_string())];
+    if named {
+        cells.push(Cell::from(r.name.clone()));
+    }
+    cells.extend([Cell::from(at), Cell::from(to_go), status, Cell::from(eta), Cell::from(goal)]);
+    cells.push(Cell::from(task));
+    Row::new(cells)
+}
+
+fn status_style(app: &App, s: RobotStatus) -> Style {
+    match s {
+        RobotStatus::NotStopped => {
+            paint(app, Color::Red).add_modifier(Modifier::BOLD | Modifier::REVERSED)
+        }
+        RobotStatus::Stale => paint(app, Color::Red),
+        RobotStatus::Arrived => paint(app, Color::Green),
+        RobotStatus::EStopped | RobotStatus::Stopped => paint(app, Color::Yellow),
+        _ => Style::default(),
+    }
 }
 
 /// The newest notes that fit, each wrapped at word boundaries to the width (a question or an
@@ -188,7 +277,7 @@ pub fn wrap(text: &str, width: usize) -> Vec<String> {
 
 fn hint_line(app: &App) -> Paragraph<'static> {
     let text = if app.fleet.question.is_some() && app.input.is_empty() {
-        "y move anyway · n do not move · Esc E-STOP".to_string()
+        "y move · n do not move · Esc E-STOP".to_string()
     } else {
         app.hint.clone()
     };
@@ -205,13 +294,13 @@ pub const HELP: [&str; 15] = [
     "release                                end the e-stop",
     "status                                 each robot's place and task",
     "",
-    "Before robots move, the log shows where a sentence was",
-    "understood to point. If the decoders disagree, it asks: y / n.",
+    "Each task shows where it was understood to point and the plan:",
+    "paths on the map, arrival time. Unsure readings ask: y / n.",
     "",
     "Tab  complete     Up/Down  history    Ctrl-U  clear line",
     "?    this help    q  quit (stops every robot)",
     "",
-    "? or Enter closes this help",
+    "? or Enter closes this help (Esc: e-stop, closes it too)",
 ];
 
 fn help(f: &mut Frame, app: &App) {

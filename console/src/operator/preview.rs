@@ -1,0 +1,199 @@
+//! The plan before anything moves: the same policy rolled forward, greedily, in the robot
+//! model from the robots' current states, so the operator sees where each robot will go, when
+//! it arrives and whether two robots will come close, before saying yes.
+
+use murmur_robot_model::{Robot, RobotConfig};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::control::act;
+use super::fleet::State;
+use crate::policy::{boltzmann, QPolicy};
+
+/// How far ahead and how finely a plan looks.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanSettings {
+    /// The policy's period, seconds.
+    pub period: f64,
+    /// Look this far ahead at most, seconds.
+    pub horizon: f64,
+    /// A robot this close to its goal has arrived, metres.
+    pub arrive_distance: f64,
+    /// Centres closer than this are a near-collision, metres.
+    pub near_distance: f64,
+}
+
+/// Two robots predicted to come close.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearMiss {
+    /// The robots (0-based, `a < b`).
+    pub a: usize,
+    /// The other.
+    pub b: usize,
+    /// When, seconds from now.
+    pub at: f64,
+    /// How close their centres come, metres.
+    pub distance: f64,
+}
+
+/// A predicted future.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Plan {
+    /// Each robot's predicted positions, one per period from now (empty for one without a
+    /// state).
+    pub paths: Vec<Vec<[f64; 2]>>,
+    /// When each robot with a goal is predicted to arrive, seconds from now (`None`: not
+    /// within the horizon, or no goal).
+    pub arrival: Vec<Option<f64>>,
+    /// The first near-collision, if any.
+    pub near_miss: Option<NearMiss>,
+}
+
+impl Plan {
+    /// Each robot's predicted last position.
+    pub fn finals(&self) -> Vec<Option<[f64; 2]>> {
+        self.paths.iter().map(|p| p.last().copied()).collect()
+    }
+}
+
+/// Roll `policy` forward from `states` with `tasks` (a task vector and goal per robot;
+/// `None`: it stands still), acting greedily, in a noiseless copy of `robot`. Stops when
+/// every robot with a goal has arrived or at the horizon.
+pub fn plan(
+    states: &[Option<State>],
+    tasks: &[Option<(Vec<f32>, [f64; 2])>],
+    policy: &mut dyn QPolicy,
+    robot: &RobotConfig,
+    set: PlanSettings,
+) -> anyhow::Result<Plan> {
+    let quiet = RobotConfig {
+        process_noise: 0.0,
+        position_noise: 0.0,
+        velocity_noise: 0.0,
+        ..robot.clone()
+    };
+    let mut robots: Vec<Option<Robot>> = states
+        .iter()
+        .map(|s| s.map(|s| Robot::new(quiet.clone(), [s[0], s[1]], 0)).transpose())
+        .collect::<Result<_, _>>()?;
+    let vectors: Vec<Option<&[f32]>> =
+        tasks.iter().map(|t| t.as_ref().map(|(v, _)| v.as_slice())).collect();
+    let goal = |i: usize| tasks.get(i).and_then(|t| t.as_ref().map(|(_, g)| *g));
+    let n = states.len();
+    let mut out = Plan { paths: vec![Vec::new(); n], arrival: vec![None; n], near_miss: None };
+    let mut now: Vec<Option<State>> = states.to_vec();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let steps = (set.horizon / set.period).ceil().max(1.0) as usize;
+    for step in 1..=steps {
+        // The policy keeps acting on an arrived robot, as the console's control does.
+        let v = act(&vectors, &now, policy, |q| boltzmann(q, 0.0, &mut rng))?;
+        for (i, r) in robots.iter_mut().enumerate() {
+            let Some(r) = r else { continue };
+            r.command(v[i]);
+            r.advance(set.period);
+            let t = r.truth();
+            now[i] = Some([t.p[0], t.p[1], t.v[0], t.v[1]]);
+            out.paths[i].push(t.p);
+        }
+        let at = step as f64 * set.period;
+        for i in 0..n {
+            let (Some(g), Some(p)) = (goal(i), out.paths[i].last()) else { continue };
+            if out.arrival[i].is_none() && (p[0] - g[0]).hypot(p[1] - g[1]) < set.arrive_distance {
+                out.arrival[i] = Some(at);
+            }
+        }
+        if out.near_miss.is_none() {
+            out.near_miss = closest_pair(&out.paths, step - 1, set.near_distance)
+                .map(|(a, b, distance)| NearMiss { a, b, at, distance });
+        }
+        if (0..n).all(|i| goal(i).is_none() || out.arrival[i].is_some()) {
+            break;
+        }
+    }
+    Ok(out)
+}
+
+/// The closest pair of robots at path index `k` nearer than `limit`.
+fn closest_pair(paths: &[Vec<[f64; 2]>], k: usize, limit: f64) -> Option<(usize, usize, f64)> {
+    let mut best: Option<(usize, usize, f64)> = None;
+    for a in 0..paths.len() {
+        for b in a + 1..paths.len() {
+            let (Some(p), Some(q)) = (paths[a].get(k), paths[b].get(k)) else { continue };
+            let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+            if d < limit && best.is_none_or(|x| d < x.2) {
+                best = Some((a, b, d));
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actions;
+
+    /// Prefers the action towards the goal in the task vector (the mechanics only).
+    struct Towards;
+
+    impl QPolicy for Towards {
+        fn q_values(
+            &mut self,
+            obs: &[f32],
+            tasks: &[f32],
+            n: usize,
+            out: &mut [f32],
+        ) -> anyhow::Result<()> {
+            for i in 0..n {
+                let d = [tasks[2 * i] - obs[4 * i], tasks[2 * i + 1] - obs[4 * i + 1]];
+                for a in 0..actions::COUNT {
+                    let v = actions::velocity(a).unwrap();
+                    let along = (v[0] as f32) * d[0] + (v[1] as f32) * d[1];
+                    // Standing still wins once the goal is near.
+                    out[i * actions::COUNT + a] = if a == 0 { 0.05 } else { along };
+                }
+            }
+            Ok(())
+        }
+    }
+
+    fn set() -> PlanSettings {
+        PlanSettings { period: 1.0, horizon: 30.0, arrive_distance: 0.25, near_distance: 0.4 }
+    }
+
+    fn task(g: [f64; 2]) -> Option<(Vec<f32>, [f64; 2])> {
+        Some((vec![g[0] as f32, g[1] as f32], g))
+    }
+
+    #[test]
+    fn a_robot_sent_north_is_predicted_to_arrive_and_an_idle_one_stays() {
+        let states = [Some([0.0, 0.0, 0.0, 0.0]), Some([-1.0, 1.0, 0.0, 0.0])];
+        let tasks = [task([1.1, 0.0]), None];
+        let p = plan(&states, &tasks, &mut Towards, &RobotConfig::default(), set()).unwrap();
+        let t = p.arrival[0].expect("arrives");
+        assert!((2.0..10.0).contains(&t), "1.1 m at 0.3 m/s: {t} s");
+        let end = p.finals()[0].unwrap();
+        assert!((end[0] - 1.1).abs() < 0.25 && end[1].abs() < 0.1, "{end:?}");
+        let still = p.finals()[1].unwrap();
+        assert!((still[0] + 1.0).abs() < 0.01 && (still[1] - 1.0).abs() < 0.01, "{still:?}");
+        assert_eq!(p.arrival[1], None);
+        assert_eq!(p.near_miss, None);
+    }
+
+    #[test]
+    fn two_robots_sent_through_each_other_are_a_near_miss() {
+        let states = [Some([0.0, -1.0, 0.0, 0.0]), Some([0.0, 1.0, 0.0, 0.0])];
+        let tasks = [task([0.0, 1.1]), task([0.0, -1.1])];
+        let p = plan(&states, &tasks, &mut Towards, &RobotConfig::default(), set()).unwrap();
+        let m = p.near_miss.expect("they meet in the middle");
+        assert_eq!((m.a, m.b), (0, 1));
+        assert!(m.distance < 0.4 && m.at > 1.0 && m.at < 6.0, "{m:?}");
+    }
+
+    #[test]
+    fn a_robot_without_state_has_no_path() {
+        let p = plan(&[None], &[task([1.0, 0.0])], &mut Towards, &RobotConfig::default(), set())
+            .unwrap();
+        assert!(p.paths[0].is_empty() && p.arrival[0].is_none());
+    }
+}
