@@ -50,6 +50,37 @@ pub fn boltzmann(q: &[f32], tau: f64, rng: &mut ChaCha8Rng) -> usize {
     best.min(actions::COUNT - 1)
 }
 
+/// Policies for the mechanics' unit tests (the real policy is tested end to end).
+#[cfg(test)]
+pub(crate) mod testing {
+    use super::QPolicy;
+    use crate::actions;
+
+    /// Prefers the action towards the goal written in the task vector (`[north, east]`),
+    /// standing still once the goal is within reach of a step.
+    pub struct Towards;
+
+    impl QPolicy for Towards {
+        fn q_values(
+            &mut self,
+            obs: &[f32],
+            tasks: &[f32],
+            n: usize,
+            out: &mut [f32],
+        ) -> anyhow::Result<()> {
+            for i in 0..n {
+                let d = [tasks[2 * i] - obs[4 * i], tasks[2 * i + 1] - obs[4 * i + 1]];
+                for a in 0..actions::COUNT {
+                    let v = actions::velocity(a).unwrap_or([0.0; 2]);
+                    let along = (v[0] as f32) * d[0] + (v[1] as f32) * d[1];
+                    out[i * actions::COUNT + a] = if a == 0 { 0.05 } else { along };
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -143,30 +143,8 @@ pub fn act(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::policy::testing::Towards;
     use murmur_language::understanding::Basis;
-
-    /// Prefers the action towards the goal written in the task vector (for the mechanics
-    /// only: the real policy is tested end to end).
-    struct Towards;
-
-    impl QPolicy for Towards {
-        fn q_values(
-            &mut self,
-            obs: &[f32],
-            tasks: &[f32],
-            n: usize,
-            out: &mut [f32],
-        ) -> anyhow::Result<()> {
-            for i in 0..n {
-                let d = [tasks[2 * i] - obs[4 * i], tasks[2 * i + 1] - obs[4 * i + 1]];
-                for a in 0..actions::COUNT {
-                    let v = actions::velocity(a).unwrap();
-                    out[i * actions::COUNT + a] = (v[0] as f32) * d[0] + (v[1] as f32) * d[1];
-                }
-            }
-            Ok(())
-        }
-    }
 
     fn task(goal: [f32; 2]) -> Assignment {
         Assignment {

@@ -131,31 +131,7 @@ fn closest_pair(paths: &[Vec<[f64; 2]>], k: usize, limit: f64) -> Option<(usize,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actions;
-
-    /// Prefers the action towards the goal in the task vector (the mechanics only).
-    struct Towards;
-
-    impl QPolicy for Towards {
-        fn q_values(
-            &mut self,
-            obs: &[f32],
-            tasks: &[f32],
-            n: usize,
-            out: &mut [f32],
-        ) -> anyhow::Result<()> {
-            for i in 0..n {
-                let d = [tasks[2 * i] - obs[4 * i], tasks[2 * i + 1] - obs[4 * i + 1]];
-                for a in 0..actions::COUNT {
-                    let v = actions::velocity(a).unwrap();
-                    let along = (v[0] as f32) * d[0] + (v[1] as f32) * d[1];
-                    // Standing still wins once the goal is near.
-                    out[i * actions::COUNT + a] = if a == 0 { 0.05 } else { along };
-                }
-            }
-            Ok(())
-        }
-    }
+    use crate::policy::testing::Towards;
 
     fn set() -> PlanSettings {
         PlanSettings { period: 1.0, horizon: 30.0, arrive_distance: 0.25, near_distance: 0.4 }
