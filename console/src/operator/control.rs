@@ -77,6 +77,11 @@ impl Controller {
         self.estop = false;
     }
 
+    /// The acting temperature.
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
+
     /// Whether the e-stop is engaged.
     pub fn engaged(&self) -> bool {
         self.estop

@@ -21,6 +21,11 @@ pub struct PlanSettings {
     pub arrive_distance: f64,
     /// Centres closer than this are a near-collision, metres.
     pub near_distance: f64,
+    /// Rollouts in the noisy robot model, with the console's acting, whose mean last
+    /// positions are the plan's [`Plan::ends`] (0: the noiseless rollout's).
+    pub samples: usize,
+    /// The console's acting temperature, for those rollouts.
+    pub tau: f64,
 }
 
 /// Two robots predicted to come close.
@@ -47,18 +52,23 @@ pub struct Plan {
     pub arrival: Vec<Option<f64>>,
     /// The first near-collision, if any.
     pub near_miss: Option<NearMiss>,
+    /// Where each robot is expected to come to rest: the mean last position of the noisy
+    /// rollouts (the noiseless path's end without them).
+    pub ends: Vec<Option<[f64; 2]>>,
 }
 
 impl Plan {
-    /// Each robot's predicted last position.
-    pub fn finals(&self) -> Vec<Option<[f64; 2]>> {
+    /// Each robot's last position on the noiseless path.
+    fn finals(&self) -> Vec<Option<[f64; 2]>> {
         self.paths.iter().map(|p| p.last().copied()).collect()
     }
 }
 
 /// Roll `policy` forward from `states` with `tasks` (a task vector and goal per robot;
-/// `None`: it stands still), acting greedily, in a noiseless copy of `robot`. Stops when
-/// every robot with a goal has arrived or at the horizon.
+/// `None`: it stands still): once greedily in a noiseless copy of `robot` (the paths, arrival
+/// times and near-collision shown), then `set.samples` times in the noisy model with the
+/// console's acting (where the robots come to rest). Each rollout stops when every robot with
+/// a goal has arrived or at the horizon.
 pub fn plan(
     states: &[Option<State>],
     tasks: &[Option<(Vec<f32>, [f64; 2])>],
@@ -72,28 +82,66 @@ pub fn plan(
         velocity_noise: 0.0,
         ..robot.clone()
     };
+    let mut out = rollout(states, tasks, policy, &quiet, set, None)?;
+    out.ends = out.finals();
+    if set.samples == 0 {
+        return Ok(out);
+    }
+    let mut sums: Vec<Option<[f64; 2]>> = vec![None; states.len()];
+    for seed in 0..set.samples as u64 {
+        let noisy = rollout(states, tasks, policy, robot, set, Some(seed))?;
+        for (sum, end) in sums.iter_mut().zip(noisy.finals()) {
+            *sum = end.map(|e| sum.map_or(e, |s| [s[0] + e[0], s[1] + e[1]]));
+        }
+    }
+    let k = set.samples as f64;
+    out.ends = sums.iter().map(|s| s.map(|s| [s[0] / k, s[1] / k])).collect();
+    Ok(out)
+}
+
+/// One rollout: noiseless and greedy without a `seed`, else the model's noise and the
+/// console's acting (measured states, Boltzmann at `set.tau`), seeded.
+fn rollout(
+    states: &[Option<State>],
+    tasks: &[Option<(Vec<f32>, [f64; 2])>],
+    policy: &mut dyn QPolicy,
+    robot: &RobotConfig,
+    set: PlanSettings,
+    seed: Option<u64>,
+) -> anyhow::Result<Plan> {
+    let noise = seed.unwrap_or(0);
     let mut robots: Vec<Option<Robot>> = states
         .iter()
-        .map(|s| s.map(|s| Robot::new(quiet.clone(), [s[0], s[1]], 0)).transpose())
+        .enumerate()
+        .map(|(i, s)| {
+            s.map(|s| Robot::new(robot.clone(), [s[0], s[1]], noise * 1000 + i as u64)).transpose()
+        })
         .collect::<Result<_, _>>()?;
+    let tau = if seed.is_some() { set.tau } else { 0.0 };
     let vectors: Vec<Option<&[f32]>> =
         tasks.iter().map(|t| t.as_ref().map(|(v, _)| v.as_slice())).collect();
     let goal = |i: usize| tasks.get(i).and_then(|t| t.as_ref().map(|(_, g)| *g));
     let n = states.len();
-    let mut out = Plan { paths: vec![Vec::new(); n], arrival: vec![None; n], near_miss: None };
+    let mut out = Plan {
+        paths: vec![Vec::new(); n],
+        arrival: vec![None; n],
+        near_miss: None,
+        ends: vec![None; n],
+    };
     let mut now: Vec<Option<State>> = states.to_vec();
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut rng = ChaCha8Rng::seed_from_u64(noise);
     let steps = (set.horizon / set.period).ceil().max(1.0) as usize;
     for step in 1..=steps {
         // The policy keeps acting on an arrived robot, as the console's control does.
-        let v = act(&vectors, &now, policy, |q| boltzmann(q, 0.0, &mut rng))?;
+        let v = act(&vectors, &now, policy, |q| boltzmann(q, tau, &mut rng))?;
         for (i, r) in robots.iter_mut().enumerate() {
             let Some(r) = r else { continue };
             r.command(v[i]);
             r.advance(set.period);
-            let t = r.truth();
-            now[i] = Some([t.p[0], t.p[1], t.v[0], t.v[1]]);
-            out.paths[i].push(t.p);
+            // The policy sees what the console would: measured states when noisy.
+            let seen = if seed.is_some() { r.measure() } else { r.truth() };
+            now[i] = Some([seen.p[0], seen.p[1], seen.v[0], seen.v[1]]);
+            out.paths[i].push(r.truth().p);
         }
         let at = step as f64 * set.period;
         for i in 0..n {
@@ -134,7 +182,14 @@ mod tests {
     use crate::policy::testing::Towards;
 
     fn set() -> PlanSettings {
-        PlanSettings { period: 1.0, horizon: 30.0, arrive_distance: 0.25, near_distance: 0.4 }
+        PlanSettings {
+            period: 1.0,
+            horizon: 30.0,
+            arrive_distance: 0.25,
+            near_distance: 0.4,
+            samples: 0,
+            tau: 0.01,
+        }
     }
 
     fn task(g: [f64; 2]) -> Option<(Vec<f32>, [f64; 2])> {
@@ -148,9 +203,9 @@ mod tests {
         let p = plan(&states, &tasks, &mut Towards, &RobotConfig::default(), set()).unwrap();
         let t = p.arrival[0].expect("arrives");
         assert!((2.0..10.0).contains(&t), "1.1 m at 0.3 m/s: {t} s");
-        let end = p.finals()[0].unwrap();
+        let end = p.ends[0].unwrap();
         assert!((end[0] - 1.1).abs() < 0.25 && end[1].abs() < 0.1, "{end:?}");
-        let still = p.finals()[1].unwrap();
+        let still = p.ends[1].unwrap();
         assert!((still[0] + 1.0).abs() < 0.01 && (still[1] - 1.0).abs() < 0.01, "{still:?}");
         assert_eq!(p.arrival[1], None);
         assert_eq!(p.near_miss, None);
@@ -164,6 +219,17 @@ mod tests {
         let m = p.near_miss.expect("they meet in the middle");
         assert_eq!((m.a, m.b), (0, 1));
         assert!(m.distance < 0.4 && m.at > 1.0 && m.at < 6.0, "{m:?}");
+    }
+
+    #[test]
+    fn noisy_rollouts_average_to_where_the_robots_come_to_rest() {
+        let states = [Some([0.0, 0.0, 0.0, 0.0])];
+        let tasks = [task([1.1, 0.0])];
+        let set = PlanSettings { samples: 8, ..set() };
+        let p = plan(&states, &tasks, &mut Towards, &RobotConfig::default(), set).unwrap();
+        let end = p.ends[0].unwrap();
+        assert!((end[0] - 1.1).abs() < 0.25 && end[1].abs() < 0.1, "{end:?}");
+        assert_eq!(p, plan(&states, &tasks, &mut Towards, &RobotConfig::default(), set).unwrap());
     }
 
     #[test]

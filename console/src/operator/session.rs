@@ -97,6 +97,8 @@ pub struct SessionSettings {
 
 /// A plan look this far ahead at most, seconds.
 const PLAN_HORIZON: f64 = 40.0;
+/// Noisy rollouts behind each plan's resting places.
+pub const PLAN_SAMPLES: usize = 8;
 /// Centres predicted closer than this are named in the question, metres.
 const NEAR_DISTANCE: f64 = 0.4;
 /// The time constant of the speed the status is judged on, seconds.
@@ -324,6 +326,8 @@ impl Session {
             horizon: PLAN_HORIZON,
             arrive_distance: self.set.arrive_distance,
             near_distance: NEAR_DISTANCE,
+            samples: PLAN_SAMPLES,
+            tau: self.controller.tau(),
         };
         let plan = preview::plan(&self.states, &tasks, self.policy.as_mut(), &self.set.robot, set)
             .map_err(|e| format!("no plan: {e:#}"))?;

@@ -17,6 +17,7 @@ use crate::operator::control::act;
 use crate::operator::fleet::{FleetBackend, SimFleet, State};
 use crate::operator::launch::{self, Loaded};
 use crate::operator::preview::{plan, Plan, PlanSettings};
+use crate::operator::session::PLAN_SAMPLES;
 use crate::policy::boltzmann;
 
 /// Options of `murmur bench preview`.
@@ -107,6 +108,8 @@ fn settings(loaded: &Loaded) -> PlanSettings {
         horizon: HORIZON,
         arrive_distance: loaded.arrive_distance,
         near_distance: 0.4,
+        samples: PLAN_SAMPLES,
+        tau: loaded.tau,
     }
 }
 
@@ -154,7 +157,7 @@ fn drive_and_compare(
     }
     let actual = fleet.states();
     Ok(predicted
-        .finals()
+        .ends
         .iter()
         .zip(&actual)
         .filter_map(|(p, a)| {
