@@ -150,6 +150,9 @@ fn the_table_shows_every_number_at_80x24_and_uses_the_width_at_120() {
         assert!(two.contains(want), "{want} in {two:?}");
     }
     assert!(row(&t, "3").contains("stale"), "{t}");
+    let mut late = app(false, true);
+    late.fleet.robots[0].arrival = Some(Arrival::In(0.2));
+    assert!(row(&text(&draw(&late, 80, 24)), "1").contains(" due "), "past its predicted time");
     let wide = text(&draw(&app(false, true), 120, 40));
     let one = row(&wide, "1");
     for want in ["+0.95,+0.00", "go to the north west"] {

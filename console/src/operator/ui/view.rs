@@ -190,6 +190,8 @@ fn robot_row(app: &App, r: &RobotView, wide: bool, named: bool) -> Row<'static> 
     let at = r.position.map_or("-".into(), xy);
     let to_go = r.goal_distance().map_or(String::new(), |d| format!("{d:.2}"));
     let eta = match r.arrival {
+        // Past its predicted time and not there yet: due, not "~0s".
+        Some(Arrival::In(t)) if t < 0.5 => "due".into(),
         Some(Arrival::In(t)) => format!("~{t:.0}s"),
         Some(Arrival::Took(t)) => format!("{t:.1}s"),
         None => String::new(),
