@@ -244,6 +244,12 @@ impl PlaceVerdict {
     }
 }
 
+/// The name of the place among `places` (name, `[north, east]`) within `within` metres of
+/// `goal`, if any: how the console and its questions name a goal.
+pub fn place_named(places: &[(String, [f64; 2])], goal: [f64; 2], within: f64) -> Option<&str> {
+    places.iter().find(|(_, g)| distance(*g, goal) < within).map(|(n, _)| n.as_str())
+}
+
 fn quoted(words: &[String]) -> String {
     words.iter().map(|w| format!("\"{w}\"")).collect::<Vec<_>>().join(", ")
 }
@@ -327,6 +333,13 @@ mod tests {
         assert_eq!(l.words["sw"], WordPlace { north: Some(-K), east: Some(-K), off_centre: None });
         let v = l.verdict(&words("the lower edge"), [-1.0, 0.0]);
         assert!(!matches!(v, PlaceVerdict::Conflict { .. }), "{v:?}");
+    }
+
+    #[test]
+    fn a_goal_is_named_by_the_place_within_reach() {
+        let places = [("NE corner".to_string(), [K, K]), ("west edge".to_string(), [0.0, -K])];
+        assert_eq!(place_named(&places, [1.05, 1.08], 0.15), Some("NE corner"));
+        assert_eq!(place_named(&places, [0.5, 0.5], 0.15), None);
     }
 
     #[test]

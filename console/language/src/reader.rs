@@ -90,14 +90,31 @@ impl Reading {
 /// Second readings offered and not taken, by row.
 type Others = Vec<(usize, OtherReading)>;
 
-/// Flagged rows the reader leaves words out of: their indices, the words, the stage's
-/// outputs for them and their unseen shares as re-read.
+/// Flagged rows the reader leaves words out of: their indices, the words set aside, the
+/// stage's outputs for them, and their unseen shares and words read, as re-read.
 struct Reread {
     rows: Vec<usize>,
-    words: Vec<Vec<String>>,
+    aside: Vec<Vec<String>>,
     outputs: Vec<f32>,
     shares: Option<Vec<f64>>,
-    read: Option<Vec<Vec<String>>>,
+    words: Option<Vec<Vec<String>>>,
+}
+
+impl Reread {
+    /// Only its rows at positions `keep` (`dim`-wide outputs).
+    fn select(&self, keep: &[usize], dim: usize) -> Self {
+        let pick = |v: &Vec<Vec<String>>| keep.iter().map(|&k| v[k].clone()).collect();
+        Self {
+            rows: keep.iter().map(|&k| self.rows[k]).collect(),
+            aside: pick(&self.aside),
+            outputs: keep
+                .iter()
+                .flat_map(|&k| self.outputs[k * dim..(k + 1) * dim].to_vec())
+                .collect(),
+            shares: self.shares.as_ref().map(|s| keep.iter().map(|&k| s[k]).collect()),
+            words: self.words.as_ref().map(pick),
+        }
+    }
 }
 
 /// Sub-directory of a checkpoint holding the fitted representation stage.
@@ -217,12 +234,12 @@ impl SentenceReader {
                 other[i] = Some(o);
             }
             splice(&mut x, dim, &r.rows, &r.outputs);
-            for (k, (&i, aside)) in r.rows.iter().zip(r.words).enumerate() {
+            for (k, (&i, aside)) in r.rows.iter().zip(r.aside).enumerate() {
                 set_aside[i] = aside;
                 if let (Some(all), Some(again)) = (&mut shares, &r.shares) {
                     all[i] = again[k];
                 }
-                if let (Some(all), Some(again)) = (&mut words, &r.read) {
+                if let (Some(all), Some(again)) = (&mut words, &r.words) {
                     all[i] = again[k].clone();
                 }
             }
@@ -261,22 +278,13 @@ impl SentenceReader {
             for (k, &i) in r.rows.iter().enumerate().filter(|(_, i)| !doubted.contains(i)) {
                 let (first, second) = (goal(x, i), goal(&r.outputs, k));
                 if places.nearest(first) != places.nearest(second) {
-                    others.push((i, OtherReading { goal: second, without: r.words[k].clone() }));
+                    others.push((i, OtherReading { goal: second, without: r.aside[k].clone() }));
                 }
             }
         }
         let keep: Vec<usize> =
             (0..r.rows.len()).filter(|&k| doubted.contains(&r.rows[k])).collect();
-        let taken = Reread {
-            rows: keep.iter().map(|&k| r.rows[k]).collect(),
-            words: keep.iter().map(|&k| r.words[k].clone()).collect(),
-            outputs: keep
-                .iter()
-                .flat_map(|&k| r.outputs[k * dim..(k + 1) * dim].to_vec())
-                .collect(),
-            shares: r.shares.as_ref().map(|s| keep.iter().map(|&k| s[k]).collect()),
-            read: r.read.as_ref().map(|w| keep.iter().map(|&k| w[k].clone()).collect()),
-        };
+        let taken = r.select(&keep, dim);
         (taken, others)
     }
 
@@ -331,9 +339,9 @@ impl SentenceReader {
         // The plugin says what it leaves out, so a sentence that loses no word keeps its first
         // reading exactly, and only those that lose one are encoded again.
         let asked: Vec<&str> = doubted.iter().map(|&i| texts[i]).collect();
-        let aside = reader.set_aside(&asked).context("the words set aside ([sense])")?;
-        let (rows, words): (Vec<usize>, Vec<Vec<String>>) =
-            doubted.iter().copied().zip(aside).filter(|(_, w)| !w.is_empty()).unzip();
+        let left_out = reader.set_aside(&asked).context("the words set aside ([sense])")?;
+        let (rows, aside): (Vec<usize>, Vec<Vec<String>>) =
+            doubted.iter().copied().zip(left_out).filter(|(_, w)| !w.is_empty()).unzip();
         if rows.is_empty() {
             return Ok(None);
         }
@@ -341,8 +349,8 @@ impl SentenceReader {
         let vectors = reader.encode_uncached(&changed)?.concat();
         let outputs = stage.apply(&vectors).context("the task representation, re-read")?;
         let shares = stage.config().unseen_shares(reader, &changed).context("the unseen share")?;
-        let read = reader.read_words(&changed).ok();
-        Ok(Some(Reread { rows, words, outputs, shares, read }))
+        let words = reader.read_words(&changed).ok();
+        Ok(Some(Reread { rows, aside, outputs, shares, words }))
     }
 
     /// Whether its stage's pool reports each sentence's unseen share.

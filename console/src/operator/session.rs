@@ -15,6 +15,7 @@ use super::journal::Journal;
 use super::link_health::LinkMeter;
 use super::preview::{self, Plan, PlanSettings};
 use crate::policy::QPolicy;
+use murmur_language::place_words::place_named;
 use murmur_language::understanding::Interpreter;
 
 /// How important a note is (the TUI colours it; a script prints it with this tag).
@@ -311,8 +312,7 @@ impl Session {
 
     /// The site's name for `goal`, if it is one of its places.
     fn place_name(&self, goal: [f64; 2]) -> Option<&str> {
-        let near = |g: [f64; 2]| (g[0] - goal[0]).hypot(g[1] - goal[1]) < NAMED_WITHIN;
-        self.set.places.iter().find(|(_, g)| near(*g)).map(|(n, _)| n.as_str())
+        place_named(&self.set.places, goal, NAMED_WITHIN)
     }
 
     /// Roll the policy forward with robots `idx` given `a`, the others keeping their tasks.
@@ -610,38 +610,36 @@ impl Session {
     }
 
     fn robot_view(&self, i: usize) -> RobotView {
-        let state = self.states[i];
         let task = self.controller.task(i).map(|t| (t.instruction.clone(), t.understood.goal));
-        let goal_distance =
-            state.zip(task.as_ref()).map(|(s, (_, g))| (s[0] - g[0]).hypot(s[1] - g[1]));
+        let mut view = RobotView {
+            number: i + 1,
+            name: self.names[i].clone(),
+            position: self.states[i].map(|s| [s[0], s[1]]),
+            goal_name: task.as_ref().and_then(|(_, g)| self.place_name(*g)).map(str::to_string),
+            task,
+            status: RobotStatus::Idle,
+            arrival: None,
+        };
         let inputs = StatusInputs {
             estop_for: self.estop_at.map(|t| self.clock - t),
             speed: self.speeds[i],
             state_age: self.ages.get(i).copied().flatten(),
-            has_task: task.is_some(),
+            has_task: view.task.is_some(),
             told_to_stop: self.told_to_stop[i],
-            goal_distance,
+            goal_distance: view.goal_distance(),
         };
-        let status = RobotStatus::of(&inputs, self.set.arrive_distance);
+        view.status = RobotStatus::of(&inputs, self.set.arrive_distance);
         // Any robot whose task the plan was made with (it started before the plan).
         let planned = |p: &&ShownPlan| self.started[i] <= p.made_at && !self.arrived[i];
         let predicted = self.shown_plan().filter(planned).and_then(|p| {
             let left = p.plan.arrival[i]? - (self.clock - p.made_at);
             Some(Arrival::In(left.max(0.0)))
         });
-        let arrival = match (status, self.took[i]) {
+        view.arrival = match (view.status, self.took[i]) {
             (RobotStatus::Arrived, Some(t)) => Some(Arrival::Took(t)),
-            _ => predicted.filter(|_| task.is_some()),
+            _ => predicted.filter(|_| view.task.is_some()),
         };
-        RobotView {
-            number: i + 1,
-            name: self.names[i].clone(),
-            position: state.map(|s| [s[0], s[1]]),
-            goal_name: task.as_ref().and_then(|(_, g)| self.place_name(*g)).map(str::to_string),
-            task,
-            status,
-            arrival,
-        }
+        view
     }
 
     /// Stop every robot (leaving the console, or on a signal).

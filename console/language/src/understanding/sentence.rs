@@ -7,7 +7,7 @@
 //! about first.
 
 use crate::catalogue::Task;
-use crate::place_words::{PlaceVerdict, PlaceWords};
+use crate::place_words::{place_named, PlaceVerdict, PlaceWords};
 use crate::representation::Representation;
 use crate::SentenceReader;
 use crate::{TaskTable, TaskTransform};
@@ -282,9 +282,8 @@ impl Interpreter {
     /// The site's name for place `g` with its coordinates, or the coordinates alone.
     fn name(&self, g: [f64; 2]) -> String {
         let at = format!("({:+.2} N, {:+.2} E)", g[0], g[1]);
-        let near = |p: [f64; 2]| (p[0] - g[0]).hypot(p[1] - g[1]) < 1e-6;
-        match self.place_names.iter().find(|(_, p)| near(*p)) {
-            Some((n, _)) => format!("the {n} {at}"),
+        match place_named(&self.place_names, g, 1e-6) {
+            Some(n) => format!("the {n} {at}"),
             None => at,
         }
     }
