@@ -15,6 +15,7 @@ pub mod frames;
 pub mod msg;
 pub mod names;
 pub mod netguard;
+pub mod numbers;
 #[cfg(feature = "ros2")]
 pub mod ros;
 #[cfg(feature = "ros2")]

@@ -4,11 +4,9 @@
 
 #![forbid(unsafe_code)]
 
-pub mod actions;
 pub mod batch;
 pub mod collect;
 pub mod commands;
-pub mod dataset;
 pub mod evaluation;
 pub mod operator;
 pub mod policy;

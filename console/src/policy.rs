@@ -4,7 +4,7 @@ use murmur_policy_api::host::ModelInstance;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::actions;
+use murmur_dataset::actions;
 
 /// Q values for one step of n agents.
 pub trait QPolicy {
@@ -54,7 +54,7 @@ pub fn boltzmann(q: &[f32], tau: f64, rng: &mut ChaCha8Rng) -> usize {
 #[cfg(test)]
 pub(crate) mod testing {
     use super::QPolicy;
-    use crate::actions;
+    use murmur_dataset::actions;
 
     /// Prefers the action towards the goal written in the task vector (`[north, east]`),
     /// standing still once the goal is within reach of a step.

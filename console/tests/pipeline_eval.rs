@@ -2,14 +2,14 @@
 //! and a policy that stands still must fail, in both simulators.
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
-use murmur_console::actions;
 use murmur_console::collect::SimLink;
-use murmur_console::dataset::{load, DatasetWriter, Meta, Session};
 use murmur_console::evaluation::{
     evaluate, plot_trajectories, EvalSettings, GoalDraw, LearnedSim, LinearDynamics, RobotSim,
     Simulator,
 };
 use murmur_console::policy::QPolicy;
+use murmur_dataset::actions;
+use murmur_dataset::{load, DatasetWriter, Meta, Session};
 use murmur_language::TaskTable;
 use murmur_robot_model::RobotConfig;
 use rand::SeedableRng;

@@ -80,7 +80,7 @@ fn random_driving_is_recorded_through_the_bridge() {
         collect(&data, &["--minutes", "0.2", "--rate", "2", "--seed", "3", "--wait-state", "30"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
-    let ds = murmur_console::dataset::load(&data).unwrap();
+    let ds = murmur_dataset::load(&data).unwrap();
     assert_eq!(ds.rows.len(), 24, "0.2 min at 2 Hz");
     assert_eq!(ds.meta.rate_hz, 2.0);
     let session = serde_json::to_string(&ds.sessions).unwrap();
@@ -88,7 +88,7 @@ fn random_driving_is_recorded_through_the_bridge() {
     // The robot really drove the recorded actions: displacement along the action's direction.
     let mut cosines = Vec::new();
     for r in &ds.rows {
-        let Some(v) = murmur_console::actions::velocity(usize::from(r.a)) else { continue };
+        let Some(v) = murmur_dataset::actions::velocity(usize::from(r.a)) else { continue };
         let speed = v[0].hypot(v[1]);
         if speed == 0.0 {
             continue;

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use murmur_language::TaskTable;
 
 use super::{reward_row, RewardSettings};
-use crate::dataset::Transition;
+use murmur_dataset::Transition;
 
 /// Observation width: `[p_north, p_east, v_north, v_east]`.
 pub const OBS_DIM: usize = 4;

@@ -6,8 +6,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::CollectLink;
-use crate::actions;
-use crate::dataset::{DatasetWriter, Transition};
+use murmur_dataset::actions;
+use murmur_dataset::{DatasetWriter, Transition};
 
 /// How long and how fast to drive.
 #[derive(Debug, Clone, Copy)]

@@ -1,5 +1,6 @@
 //! `murmur collect`: record random driving from a robot into a dataset file.
 
+use murmur_bridge::numbers;
 use std::path::PathBuf;
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -9,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::collect::{
     drive, load_robot_config, BridgeLink, BridgeOptions, CollectLink, DriveOptions, SimLink,
 };
-use crate::dataset::{DatasetWriter, Meta, Session};
+use murmur_dataset::{DatasetWriter, Meta, Session};
 
 /// Options of `murmur collect`.
 #[derive(Debug, clap::Args)]
@@ -18,10 +19,10 @@ pub struct Args {
     #[arg(long)]
     pub out: PathBuf,
     /// Minutes of driving to record (the paper used 90).
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, value_parser = numbers::minutes)]
     pub minutes: f64,
     /// Transitions per second.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = numbers::rate_hz)]
     pub rate: f64,
     /// Seed of the random actions and the simulated robot's noise.
     #[arg(long, default_value_t = 0)]
@@ -48,7 +49,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub fleet_config: Option<PathBuf>,
     /// `--source bridge`: seconds to wait for the robot's first state.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = numbers::seconds)]
     pub wait_state: f64,
 }
 

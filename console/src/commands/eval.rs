@@ -69,7 +69,7 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
     eval.tau = args.tau.unwrap_or(eval.tau);
     eval.goals = args.goals.unwrap_or(eval.goals);
     let mut model = load_policy(registry, &cfg, &dir)?;
-    let dataset = crate::dataset::load(&state.dataset).ok();
+    let dataset = murmur_dataset::load(&state.dataset).ok();
     let robot = robot_config_for(&eval, dataset.as_ref())?;
     let set = eval_settings(&eval, &robot, cfg.batch.collision_radius, args.seed);
     // The policy runs at the rate its data was recorded at (1 Hz unless the dataset says).

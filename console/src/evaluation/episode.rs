@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::{Simulator, SplitReport};
-use crate::actions;
+use murmur_dataset::actions;
 use murmur_language::TaskTable;
 
 use crate::batch::colliding_pairs;

@@ -4,7 +4,7 @@
 use murmur_robot_model::{Robot, RobotConfig};
 
 use super::LinearDynamics;
-use crate::actions;
+use murmur_dataset::actions;
 
 /// Which simulator `murmur eval` and periodic evaluation use.
 #[derive(

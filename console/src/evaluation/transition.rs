@@ -7,8 +7,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::solve::solve;
-use crate::actions;
-use crate::dataset::Transition;
+use murmur_dataset::actions;
+use murmur_dataset::Transition;
 
 const FEATURES: usize = 4 + actions::COUNT;
 /// Ridge term on the normal equations (keeps rare actions well-posed).

@@ -6,8 +6,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::fleet::State;
-use crate::actions;
 use crate::policy::{boltzmann, QPolicy};
+use murmur_dataset::actions;
 use murmur_language::understanding::Understood;
 
 /// A robot's task.

@@ -52,7 +52,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
     let cfg = state.config()?;
     let policy = load_policy(registry, &cfg, &dir)?;
     let t = checkpoint_tasks(registry, &cfg, &state, &dir)?;
-    let dataset = crate::dataset::load(&state.dataset).ok();
+    let dataset = murmur_dataset::load(&state.dataset).ok();
     let robot = robot_config_for(&cfg.eval, dataset.as_ref())?;
     let period = dataset.as_ref().map_or(1.0, |d| 1.0 / d.meta.rate_hz);
     let cat = cfg.tasks.load_catalogue()?;

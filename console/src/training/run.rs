@@ -17,10 +17,10 @@ use super::{
     TaskTables, TrainConfig, TrainState,
 };
 use crate::batch::{Batch, RewardSettings, Sampler};
-use crate::dataset::{self, Dataset};
 use crate::evaluation::{
     evaluate, LearnedSim, LinearDynamics, RobotSim, SimKind, Simulator, SplitReport,
 };
+use murmur_dataset::{self as dataset, Dataset};
 use murmur_policy_api::host::Registry;
 
 /// What `murmur train` was asked to do.
@@ -233,7 +233,7 @@ fn objective(
 fn check_dims(describe: &Value, task_dim: usize, file: &Path) -> anyhow::Result<()> {
     let want = [
         ("obs_dim", crate::batch::OBS_DIM),
-        ("actions", crate::actions::COUNT),
+        ("actions", murmur_dataset::actions::COUNT),
         ("task_dim", task_dim),
     ];
     for (key, value) in want {

@@ -10,8 +10,8 @@ use murmur_robot_model::RobotConfig;
 
 use super::{load_task_transform, EvalConfig, TrainConfig, TrainState, TASK_TRANSFORM_FILE};
 use crate::collect::load_robot_config;
-use crate::dataset::Dataset;
 use crate::evaluation::EvalSettings;
+use murmur_dataset::Dataset;
 use murmur_language::{SentenceReader, TasksConfig, REPRESENTATION_DIR};
 use murmur_language::{TaskTable, TaskTransform};
 use murmur_policy_api::host::Registry;

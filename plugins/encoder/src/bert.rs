@@ -1,6 +1,6 @@
 //! The `bert` sentence encoder: a BERT-family transformer (the layered pass of
-//! [`crate::layered`], equal to candle-transformers' `BertModel`) with sentence-transformers'
-//! tokenization, pooling and normalisation, so vectors match that
+//! [`crate::layered`], on the hyperparameters of [`crate::bert_config`]) with
+//! sentence-transformers' tokenization, pooling and normalisation, so vectors match that
 //! library's `encode(..., normalize_embeddings=True)`.
 
 use std::collections::HashMap;
@@ -18,7 +18,7 @@ use crate::files::{self, ModelFiles};
 use crate::initials::Initials;
 use crate::layered::LayeredBert;
 use crate::model_id::{hex, model_id};
-use crate::pooling::{l2_normalize, Pooling};
+use crate::pooling::{l2_normalize, PoolTokens, Pooling};
 use crate::sense::{self, Sense, SenseConfig};
 use crate::stems::Stems;
 use crate::threads::OneThread;

@@ -46,6 +46,12 @@ pub enum EncoderError {
     Tensor(#[from] candle_core::Error),
 }
 
+impl From<murmur_encoder_config::ConfigError> for EncoderError {
+    fn from(e: murmur_encoder_config::ConfigError) -> Self {
+        EncoderError::Config(e.0)
+    }
+}
+
 impl From<EncoderError> for PluginError {
     fn from(e: EncoderError) -> Self {
         PluginError(e.to_string())

@@ -3,11 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
-use candle_transformers::models::bert;
 use serde::Deserialize;
 
+use crate::bert_config::BertConfig;
+
 use crate::error::EncoderError;
-use crate::pooling::Pooling;
+use crate::pooling::{PoolTokens, Pooling};
 
 /// The weights.
 pub const WEIGHTS: &str = "model.safetensors";
@@ -28,7 +29,7 @@ pub struct ModelFiles {
     /// The directory.
     pub dir: PathBuf,
     /// BERT hyperparameters from `config.json`.
-    pub bert: bert::Config,
+    pub bert: BertConfig,
     /// Pooling from the pooling module's config.
     pub pooling: Pooling,
     /// The pooling config's path relative to `dir`.
@@ -128,8 +129,8 @@ struct SbertConfig {
     max_seq_length: usize,
 }
 
-/// `config.json`: must be a BERT; then parsed into candle's config.
-fn read_bert_config(path: &Path) -> Result<bert::Config, EncoderError> {
+/// `config.json`: must be a BERT; then its hyperparameters.
+fn read_bert_config(path: &Path) -> Result<BertConfig, EncoderError> {
     let v = read_json(path)?;
     let model_type = v.get("model_type").and_then(|m| m.as_str()).unwrap_or("").to_string();
     if model_type != "bert" {

@@ -1,17 +1,16 @@
 //! A BERT forward pass that keeps the hidden state after every layer, for pooling chosen
-//! layers (candle-transformers' `BertModel` returns only the last). Written from the BERT
-//! architecture with candle_nn's ops; the last layer equals `BertModel`'s output to 1e-5
-//! (tests/layers.rs checks it). It is also the default path: its GELU
-//! ([`crate::gelu`]) is vectorised where candle's calls a scalar erf per activation, 0.6-0.8
-//! ms of a one-sentence pass. Fine-tuning ([`LayeredBert::load_tunable`])
+//! layers. Written from the BERT architecture with candle_nn's ops; it is the default path,
+//! and its pooled vectors equal sentence-transformers' to 2e-6 per element
+//! (tests/reference.rs). Its GELU ([`crate::gelu`]) is vectorised where candle's calls a
+//! scalar erf per activation, 0.6-0.8 ms of a one-sentence pass. Fine-tuning ([`LayeredBert::load_tunable`])
 //! makes the top blocks' weights variables and runs them with a LayerNorm built from plain
 //! ops, because candle's fused LayerNorm has no backward pass.
 
 use std::collections::HashMap;
 
+use crate::bert_config::{BertConfig, HiddenAct};
 use candle_core::{DType, Device, Module, Tensor, Var, D};
 use candle_nn::{embedding, layer_norm, linear, Embedding, LayerNorm, Linear, VarBuilder, VarMap};
-use candle_transformers::models::bert::{Config, HiddenAct};
 
 /// The tensor-name prefix of a file's BERT weights (`bert.` in some exports, none in others).
 pub fn prefix_of(tensors: &HashMap<String, Tensor>) -> &'static str {
@@ -40,7 +39,7 @@ struct Block {
 }
 
 impl Block {
-    fn load(vb: VarBuilder, c: &Config) -> candle_core::Result<Self> {
+    fn load(vb: VarBuilder, c: &BertConfig) -> candle_core::Result<Self> {
         let (h, i) = (c.hidden_size, c.intermediate_size);
         let att = vb.pp("attention");
         Ok(Self {
@@ -72,7 +71,7 @@ pub struct LayeredBert {
 impl LayeredBert {
     /// Load from a sentence-transformers safetensors file's tensors (with or without the
     /// `bert.` prefix).
-    pub fn load(vb: VarBuilder, c: &Config) -> candle_core::Result<Self> {
+    pub fn load(vb: VarBuilder, c: &BertConfig) -> candle_core::Result<Self> {
         let vb = if vb.contains_tensor("bert.embeddings.word_embeddings.weight") {
             vb.pp("bert")
         } else {
@@ -107,7 +106,7 @@ impl LayeredBert {
     /// blocks below stay constant.
     pub fn load_tunable(
         tensors: &HashMap<String, Tensor>,
-        c: &Config,
+        c: &BertConfig,
         first: usize,
         varmap: &VarMap,
         dev: &Device,

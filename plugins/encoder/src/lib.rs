@@ -5,6 +5,7 @@
 
 pub mod attention;
 pub mod bert;
+pub mod bert_config;
 pub mod config;
 pub mod error;
 pub mod files;

@@ -4,27 +4,22 @@
 use std::path::Path;
 
 use candle_core::{DType, Tensor, D};
-use serde::{Deserialize, Serialize};
 
 use crate::error::EncoderError;
 
-/// A pooling mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Pooling {
-    /// Mean over the attention-masked tokens.
-    Mean,
-    /// The first ([CLS]) token's state.
-    Cls,
-    /// Element-wise max over the masked tokens.
-    Max,
-    /// Sum over masked tokens divided by sqrt(token count).
-    MeanSqrtLen,
+pub use murmur_encoder_config::Pooling;
+
+/// What the plugin does with a [`Pooling`] mode (the mode itself is the settings schema's).
+pub trait PoolTokens: Sized {
+    /// Read a sentence-transformers pooling config: exactly one mode must be on.
+    fn from_config(path: &Path, v: &serde_json::Value) -> Result<Self, EncoderError>;
+    /// Pool `states` `[batch, seq, hidden]` under `mask` `[batch, seq]` (1 = token, 0 = pad)
+    /// into `[batch, hidden]`.
+    fn apply(self, states: &Tensor, mask: &Tensor) -> Result<Tensor, EncoderError>;
 }
 
-impl Pooling {
-    /// Read a sentence-transformers pooling config: exactly one mode must be on.
-    pub fn from_config(path: &Path, v: &serde_json::Value) -> Result<Self, EncoderError> {
+impl PoolTokens for Pooling {
+    fn from_config(path: &Path, v: &serde_json::Value) -> Result<Self, EncoderError> {
         let on = |key: &str| v.get(key).and_then(serde_json::Value::as_bool).unwrap_or(false);
         let modes = [
             ("pooling_mode_mean_tokens", Pooling::Mean),
@@ -47,9 +42,7 @@ impl Pooling {
         }
     }
 
-    /// Pool `states` `[batch, seq, hidden]` under `mask` `[batch, seq]` (1 = token, 0 = pad)
-    /// into `[batch, hidden]`.
-    pub fn apply(self, states: &Tensor, mask: &Tensor) -> Result<Tensor, EncoderError> {
+    fn apply(self, states: &Tensor, mask: &Tensor) -> Result<Tensor, EncoderError> {
         let m = mask.to_dtype(DType::F32)?.unsqueeze(D::Minus1)?; // [b, s, 1]
         let count = || -> Result<Tensor, EncoderError> { Ok(m.sum(1)?.clamp(1e-9f32, f32::MAX)?) };
         let summed = || -> Result<Tensor, EncoderError> { Ok(states.broadcast_mul(&m)?.sum(1)?) };

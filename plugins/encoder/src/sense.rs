@@ -24,16 +24,7 @@ pub const FILE: &str = "sense.json";
 /// The fitting rule's version (in the table, and so in the embedding key).
 pub const RULE: u32 = 1;
 
-/// What the host tells `fit_pool` (the pool's `[sense]` table).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SenseConfig {
-    /// The encoder layer whose token states are compared (1 = after the first block).
-    pub layer: usize,
-    /// The catalogue's location words (lower case); those the tokenizer keeps whole are
-    /// checked.
-    pub words: Vec<String>,
-}
+pub use murmur_encoder_config::SenseConfig;
 
 /// What [`FILE`] holds.
 #[derive(Debug, Serialize, Deserialize)]

@@ -1,6 +1,6 @@
-//! Pooling chosen layers (`layers`, `layer_mix`): the layered forward pass (also the
-//! default path) reproduces candle's `BertModel` on the last layer, earlier layers give other vectors, mixes have the
-//! promised width, and each choice has its own embedding key.
+//! Pooling chosen layers (`layers`, `layer_mix`): the last layer named alone is the default
+//! vector (which tests/reference.rs checks against sentence-transformers), earlier layers give
+//! other vectors, mixes have the promised width, and each choice has its own embedding key.
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 mod common;
@@ -16,34 +16,6 @@ const TEXTS: [&str; 4] = [
 
 fn key(enc: &murmur_policy_api::host::EncoderInstance) -> serde_json::Value {
     serde_json::from_str(&enc.describe().unwrap()).unwrap()
-}
-
-/// candle-transformers' `BertModel` and the layered pass (the encoder's own, with its
-/// vectorised GELU) on the same padded ids: the last layer's states agree to 1e-5.
-#[test]
-fn the_layered_pass_equals_candles_bert_model() {
-    use candle_core::{DType, Device, Tensor};
-    let dir = model_dir();
-    let files = murmur_encoder::files::ModelFiles::read(&dir).unwrap();
-    let dev = Device::Cpu;
-    let bytes = std::fs::read(dir.join(murmur_encoder::files::WEIGHTS)).unwrap();
-    let vb = candle_nn::VarBuilder::from_buffered_safetensors(bytes, DType::F32, &dev).unwrap();
-    let reference = candle_transformers::models::bert::BertModel::load(vb.clone(), &files.bert);
-    let layered = murmur_encoder::layered::LayeredBert::load(vb, &files.bert).unwrap();
-    // "[CLS] go to the upper left corner [SEP]" and a shorter, padded one.
-    let ids = Tensor::new(
-        &[[101u32, 2175, 2000, 1996, 3356, 2187, 3420, 102], [101, 2175, 2167, 102, 0, 0, 0, 0]],
-        &dev,
-    )
-    .unwrap();
-    let mask = Tensor::new(&[[1u32, 1, 1, 1, 1, 1, 1, 1], [1, 1, 1, 1, 0, 0, 0, 0]], &dev).unwrap();
-    let want = reference.unwrap().forward(&ids, &ids.zeros_like().unwrap(), Some(&mask)).unwrap();
-    let got = layered.states(&ids, &mask, layered.depth(), true).unwrap().pop().unwrap();
-    // Padding positions are never pooled; compare the tokens.
-    let keep = mask.to_dtype(DType::F32).unwrap().unsqueeze(2).unwrap();
-    let diff = (got - want).unwrap().broadcast_mul(&keep).unwrap().abs().unwrap();
-    let worst = diff.max_all().unwrap().to_scalar::<f32>().unwrap();
-    assert!(worst < 1e-5, "the layered last layer differs by {worst}");
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! The plugin's vectors equal sentence-transformers' (reference computed with that library:
-//! `encode(normalize_embeddings=True)`), including an empty string, unicode and an input
-//! longer than max_seq_length.
+//! `encode(normalize_embeddings=True)`), to 2e-6 per element, including an empty string,
+//! unicode and an input longer than max_seq_length. The default path is the layered forward
+//! pass (`layered.rs`), so this is its check against an independent implementation.
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 mod common;
@@ -34,6 +35,8 @@ fn matches_sentence_transformers_in_one_batch_and_one_by_one() {
         let got = &batch[i * 384..(i + 1) * 384];
         let c = cosine(got, w);
         assert!(c >= 0.9999, "item {i} ({t:.40?}): cosine {c}");
+        let worst = got.iter().zip(w).map(|(a, b)| (a - b).abs()).fold(0f32, f32::max);
+        assert!(worst < 2e-6, "item {i} ({t:.40?}): an element differs by {worst}");
         let norm: f32 = got.iter().map(|x| x * x).sum::<f32>().sqrt();
         assert!((norm - 1.0).abs() < 1e-4, "item {i} is L2-normalised (norm {norm})");
         // Alone (no padding) gives the same vector as in the padded batch.

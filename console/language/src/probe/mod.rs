@@ -9,6 +9,7 @@ mod decoder;
 mod error;
 mod locator;
 mod repeats;
+mod run;
 mod scoring;
 mod settings;
 mod validation;
@@ -21,6 +22,7 @@ pub use decoder::{combine, distance, GoalData, GoalDecoder, GoalEstimate, Manife
 pub use error::ProbeError;
 pub use locator::{default_probe_dir, SentenceLocator};
 pub use repeats::{describe_repeats, distinct_folds, RepeatedFold};
+pub use run::{run_probe, ProbeReport, ProbeRun};
 pub use scoring::{mean, score, SplitScore, TaskScore};
 pub use settings::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 pub use validation::{

@@ -256,7 +256,7 @@ fn rows_embedder(
     };
     let Some(a) = &rep.encoder.attention else { return Ok(tuned) };
     let base = tuned.as_mut().unwrap_or(embedder);
-    let (pooled, _) = pool::pooled_embedder(base, &rep.encoder, a, tasks, "").map_err(rep_err)?;
+    let (pooled, _) = pool::pooled_embedder(base, &rep.encoder, a, tasks, None).map_err(rep_err)?;
     Ok(Some(pooled))
 }
 
@@ -312,7 +312,8 @@ pub fn run_variant(
     let settings = ProbeSettings {
         epochs: variant.max_epochs.unwrap_or(bench.max_epochs),
         eval_every: bench.eval_every,
-        extra: rep.decoder.shape_toml(),
+        blocks: rep.decoder.blocks,
+        bounded: rep.decoder.bounded,
         ..Default::default()
     };
     let validation = validate_families(lib, &settings, &bench.lrs, &families, 0, &mut |fold| {

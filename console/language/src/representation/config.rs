@@ -4,6 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
+use murmur_encoder_config::{
+    to_toml, EncoderConfig, LayerMix, PoolConfig, Pooling, ProbeConfig, SenseConfig, TuneConfig,
+};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -20,14 +23,14 @@ use crate::probe::{ProbeSettings, DEFAULT_EPOCHS, DEFAULT_LR, DEFAULT_SEEDS};
 pub struct EncoderSettings {
     /// `mean`, `cls`, `max` or `mean_sqrt_len` (default: the model's own, MiniLM: mean).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pooling: Option<String>,
+    pub pooling: Option<Pooling>,
     /// Layers to pool: 0 = the input token embeddings, N = after encoder layer N (default:
     /// the last).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layers: Option<Vec<usize>>,
     /// `mean` or `concat` for several layers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub layer_mix: Option<String>,
+    pub layer_mix: Option<LayerMix>,
     /// `false`: layer 0 without the position embeddings, so a word's token state is the same
     /// wherever it stands (only with `layers = [0]`; default: BERT's own, with positions).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -73,28 +76,16 @@ fn tune_epochs() -> usize {
     5
 }
 
-/// What the plugin's `fit_model` reads (its `TuneConfig`; unknown keys are refused there).
-#[derive(Serialize)]
-struct PluginTune {
-    top_layers: usize,
-    lr: f64,
-    train: PluginPoolTrain,
-}
-
 impl TuneSettings {
     /// The plugin's `fit_model` TOML.
     pub fn to_plugin_toml(&self) -> String {
-        let p = PluginTune {
-            top_layers: self.top_layers,
-            lr: self.lr,
-            train: PluginPoolTrain {
-                lr: self.decoder_lr,
-                epochs: self.epochs,
-                seed: self.seed,
-                blocks: None,
-            },
+        let train = ProbeConfig {
+            lr: self.decoder_lr,
+            epochs: self.epochs,
+            seed: self.seed,
+            ..Default::default()
         };
-        toml::to_string(&p).unwrap_or_default()
+        to_toml(&TuneConfig { top_layers: self.top_layers, lr: self.lr, train })
     }
 
     fn check(&self) -> Result<(), RepresentationError> {
@@ -199,32 +190,6 @@ fn is_false(x: &bool) -> bool {
     !*x
 }
 
-/// What the plugin's `fit_pool` reads (its `PoolConfig`; unknown keys are refused there).
-#[derive(Serialize)]
-struct PluginPool {
-    hidden: usize,
-    #[serde(skip_serializing_if = "is_zero")]
-    mean_share: f64,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    plain_layers: Vec<usize>,
-    #[serde(skip_serializing_if = "is_zero")]
-    token_dropout: f64,
-    #[serde(skip_serializing_if = "is_false")]
-    gate: bool,
-    #[serde(skip_serializing_if = "is_one")]
-    unseen_weight: f64,
-    train: PluginPoolTrain,
-}
-
-#[derive(Serialize)]
-struct PluginPoolTrain {
-    lr: f64,
-    epochs: usize,
-    seed: u64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    blocks: Option<usize>,
-}
-
 fn attention_hidden() -> usize {
     128
 }
@@ -236,23 +201,26 @@ fn attention_epochs() -> usize {
 }
 
 impl AttentionSettings {
-    /// The plugin's `fit_pool` TOML.
-    pub fn to_plugin_toml(&self) -> String {
-        let p = PluginPool {
+    /// The plugin's `fit_pool` TOML, with the sense table `sense` fitted beside the pool.
+    pub fn to_plugin_toml(&self, sense: Option<SenseConfig>) -> String {
+        let train = ProbeConfig {
+            lr: self.lr,
+            epochs: self.epochs,
+            seed: self.seed,
+            blocks: self.blocks.unwrap_or(ProbeConfig::default().blocks),
+            ..Default::default()
+        };
+        let pool = PoolConfig {
             hidden: self.hidden,
             mean_share: self.mean_share,
             plain_layers: self.plain_layers.clone(),
             token_dropout: self.token_dropout,
             gate: self.gate,
             unseen_weight: self.unseen_weight,
-            train: PluginPoolTrain {
-                lr: self.lr,
-                epochs: self.epochs,
-                seed: self.seed,
-                blocks: self.blocks,
-            },
+            sense,
+            train,
         };
-        toml::to_string(&p).unwrap_or_default()
+        pool.fit_toml()
     }
 
     /// Check ranges, and that `plain_layers` names layers of `layers` (the encoder's) and
@@ -320,31 +288,6 @@ impl AttentionSettings {
     }
 }
 
-/// What the encoder plugin itself reads (the stage's own keys stay on this side).
-#[derive(Serialize)]
-struct PluginSettings<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pooling: Option<&'a String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    layers: Option<&'a Vec<usize>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    layer_mix: Option<&'a String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    positions: Option<bool>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    attention_pool: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    stems: Option<bool>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    typos: Option<bool>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    initials: Option<bool>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    whole_words: Option<bool>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    sense: Option<bool>,
-}
-
 impl EncoderSettings {
     /// The plugin's TOML, with the fitted attention pool in `pool` when there is one.
     pub fn to_plugin_toml(&self, pool: Option<&Path>) -> String {
@@ -358,10 +301,10 @@ impl EncoderSettings {
     }
 
     fn plugin_toml(&self, pool: Option<&Path>, sense: Option<bool>) -> String {
-        let s = PluginSettings {
-            pooling: self.pooling.as_ref(),
-            layers: self.layers.as_ref(),
-            layer_mix: self.layer_mix.as_ref(),
+        let s = EncoderConfig {
+            pooling: self.pooling,
+            layers: self.layers.clone(),
+            layer_mix: self.layer_mix,
             positions: self.positions,
             attention_pool: pool.map(|p| p.display().to_string()),
             // Both read through the fitted pool's vocabulary, so only once there is one.
@@ -370,8 +313,9 @@ impl EncoderSettings {
             initials: self.reads(pool, |a| a.initials),
             whole_words: self.reads(pool, |a| a.whole_words),
             sense,
+            ..Default::default()
         };
-        toml::to_string(&s).unwrap_or_default()
+        to_toml(&s)
     }
 
     /// `Some(true)` when `pool` is fitted and the attention settings turn `on` a reading.
@@ -455,16 +399,10 @@ impl DecoderConfig {
         ProbeSettings {
             lr: self.lr,
             epochs: self.epochs,
-            extra: self.shape_toml(),
+            blocks: self.blocks,
+            bounded: self.bounded,
             ..Default::default()
         }
-    }
-
-    /// The plugin probe-config lines for this shape (empty: the plugin's default).
-    pub fn shape_toml(&self) -> String {
-        let blocks = self.blocks.map(|b| format!("blocks = {b}\n")).unwrap_or_default();
-        let bounded = if self.bounded { "bounded = true\n" } else { "" };
-        format!("{blocks}{bounded}")
     }
 }
 
@@ -692,26 +630,51 @@ mod tests {
         assert!(!plain.contains("attention"), "{plain}");
         let pooled = c.encoder.to_plugin_toml(Some(Path::new("/x/pool")));
         assert!(pooled.contains("attention_pool = \"/x/pool\""), "{pooled}");
-        let toml = a.to_plugin_toml();
-        assert!(toml.contains("epochs = 5"), "{toml}");
-        // The default share is not sent (and does not change the pool's cache key).
-        assert!(!toml.contains("mean_share"), "{toml}");
+        // What the plugin reads from the message (its own parser and checks).
+        let sent = |c: &RepresentationConfig| {
+            let a = c.encoder.attention.as_ref().unwrap();
+            PoolConfig::parse(&a.to_plugin_toml(None)).unwrap()
+        };
+        let p = sent(&c);
+        assert_eq!((p.hidden, p.train.epochs, p.train.lr, p.train.seed), (128, 5, 1e-3, 0));
+        assert_eq!((p.mean_share, p.gate, p.unseen_weight, p.sense), (0.0, false, 1.0, None));
+        assert_eq!(p.train.blocks, ProbeConfig::default().blocks);
         let shared =
             RepresentationConfig::parse("[encoder.attention]\nmean_share = 0.5\n").unwrap();
-        let toml = shared.encoder.attention.unwrap().to_plugin_toml();
-        assert!(toml.starts_with("hidden = 128\nmean_share = 0.5\n"), "{toml}");
+        assert_eq!(sent(&shared).mean_share, 0.5);
         let split = RepresentationConfig::parse(
             "[encoder]\nlayers = [0, 6]\n[encoder.attention]\nplain_layers = [0]\ntoken_dropout = 0.2\n",
         )
         .unwrap();
-        let toml = split.encoder.attention.unwrap().to_plugin_toml();
-        assert!(toml.contains("plain_layers = [0]\ntoken_dropout = 0.2\n"), "{toml}");
-        assert!(!toml.contains("unseen_weight"), "the default is not sent: {toml}");
-        let half =
-            RepresentationConfig::parse("[encoder.attention]\ngate = true\nunseen_weight = 0.5\n")
-                .unwrap();
-        let toml = half.encoder.attention.unwrap().to_plugin_toml();
-        assert!(toml.contains("unseen_weight = 0.5\n"), "{toml}");
+        let p = sent(&split);
+        assert_eq!((p.plain_layers, p.token_dropout), (vec![0], 0.2));
+        let half = RepresentationConfig::parse(
+            "[encoder.attention]\ngate = true\nunseen_weight = 0.5\nblocks = 0\n",
+        )
+        .unwrap();
+        let p = sent(&half);
+        assert_eq!((p.gate, p.unseen_weight, p.train.blocks), (true, 0.5, 0));
+        // The sense table travels with the pool's fit.
+        let sense = SenseConfig { layer: 3, words: vec!["north".into()] };
+        let a = half.encoder.attention.as_ref().unwrap();
+        let p = PoolConfig::parse(&a.to_plugin_toml(Some(sense.clone()))).unwrap();
+        assert_eq!(p.sense, Some(sense));
+    }
+
+    #[test]
+    fn the_encoder_message_names_only_what_is_set() {
+        // Byte for byte: the message is hashed into the fitted parts' cache keys.
+        let c = RepresentationConfig::parse(
+            "[encoder]\npooling = \"max\"\nlayers = [0, 6]\nlayer_mix = \"concat\"\n",
+        )
+        .unwrap();
+        let text = c.encoder.to_plugin_toml(None);
+        assert_eq!(text, "pooling = \"max\"\nlayers = [0, 6]\nlayer_mix = \"concat\"\n");
+        let e = EncoderConfig::parse(&text).unwrap();
+        assert_eq!((e.pooling, e.layer_mix), (Some(Pooling::Max), Some(LayerMix::Concat)));
+        assert_eq!(RepresentationConfig::default().encoder.to_plugin_toml(None), "");
+        let e = RepresentationConfig::parse("[encoder]\npooling = \"median\"\n").unwrap_err();
+        assert!(e.to_string().contains("unknown variant `median`"), "{e}");
     }
 
     #[test]
@@ -728,8 +691,8 @@ mod tests {
         )
         .unwrap();
         assert_eq!(
-            a.to_plugin_toml(),
-            without.encoder.attention.as_ref().unwrap().to_plugin_toml()
+            a.to_plugin_toml(None),
+            without.encoder.attention.as_ref().unwrap().to_plugin_toml(None)
         );
         // Before the pool is fitted there is no vocabulary to read stems by.
         let plain = c.encoder.to_plugin_toml(None);
@@ -752,11 +715,8 @@ mod tests {
             RepresentationConfig::parse("[encoder.tune]\ntop_layers = 2\nepochs = 3\n").unwrap();
         let t = c.encoder.tune.as_ref().unwrap();
         assert_eq!((t.top_layers, t.epochs, t.lr, t.decoder_lr), (2, 3, 3e-5, 1e-3));
-        let v: toml::Value = toml::from_str(&t.to_plugin_toml()).unwrap();
-        assert_eq!(v["top_layers"].as_integer(), Some(2));
-        assert_eq!(v["lr"].as_float(), Some(3e-5));
-        assert_eq!(v["train"]["lr"].as_float(), Some(1e-3));
-        assert_eq!(v["train"]["epochs"].as_integer(), Some(3));
+        let p = TuneConfig::parse(&t.to_plugin_toml()).unwrap();
+        assert_eq!((p.top_layers, p.lr, p.train.lr, p.train.epochs), (2, 3e-5, 1e-3, 3));
         assert!(!c.encoder.to_plugin_toml(None).contains("tune"));
         for bad in [
             "[encoder.tune]\ntop_layers = 0",
@@ -792,11 +752,12 @@ mod tests {
     #[test]
     fn a_bounded_decoder_is_sent_to_the_plugin_and_keyed_only_when_set() {
         let c = RepresentationConfig::parse("[decoder]\nblocks = 0\nbounded = true\n").unwrap();
-        assert_eq!(c.decoder.shape_toml(), "blocks = 0\nbounded = true\n");
-        let v: toml::Value = toml::from_str(&c.decoder.shape_toml()).unwrap();
-        assert_eq!(v["bounded"].as_bool(), Some(true));
+        let sent = |c: &RepresentationConfig| {
+            ProbeConfig::parse(&c.decoder.probe_settings().to_toml(0)).unwrap()
+        };
+        assert_eq!((sent(&c).blocks, sent(&c).bounded), (0, true));
         let plain = RepresentationConfig::parse("[decoder]\nblocks = 0\n").unwrap();
-        assert_eq!(plain.decoder.shape_toml(), "blocks = 0\n");
+        assert_eq!((sent(&plain).blocks, sent(&plain).bounded), (0, false));
         assert_ne!(c.key("k", "builtin"), plain.key("k", "builtin"));
         // Unset, it is not serialised: stages fitted before the key existed keep their keys.
         let json = serde_json::to_string(&plain).unwrap();

@@ -4,6 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use murmur_encoder_config::SenseConfig;
+
 use super::config::{AttentionSettings, EncoderSettings};
 use super::fitted::{file_err, CachedFit};
 use super::RepresentationError;
@@ -23,21 +25,20 @@ pub fn fit_pool(
     attention: &AttentionSettings,
     tasks: &[Task],
 ) -> Result<PathBuf, RepresentationError> {
-    let config = attention.to_plugin_toml();
+    let config = attention.to_plugin_toml(None);
     pool_fit(&config, embedder).dir(embedder, tasks)
 }
 
 /// `embedder` (opened without a pool) reopened with the pool `settings.attention` fits on
-/// `tasks`, and that pool's directory. `also` is appended to the pool's TOML (the sense
-/// table's `[sense]`, fitted with it; empty for none).
+/// `tasks`, and that pool's directory; with `sense`, the sense table is fitted with it.
 pub fn pooled_embedder(
     embedder: &mut Embedder,
     settings: &EncoderSettings,
     attention: &AttentionSettings,
     tasks: &[Task],
-    also: &str,
+    sense: Option<SenseConfig>,
 ) -> Result<(Embedder, PathBuf), RepresentationError> {
-    let config = attention.to_plugin_toml() + also;
+    let config = attention.to_plugin_toml(sense);
     // Learned from the same sentences as the pool, so it is kept in the pool's directory
     // (whose cache key already names them) and travels with it.
     let table = |dir: &Path| {

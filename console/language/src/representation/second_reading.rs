@@ -10,6 +10,7 @@
 
 use std::collections::BTreeSet;
 
+use murmur_encoder_config::SenseConfig;
 use serde::{Deserialize, Serialize};
 
 use super::abbreviations;
@@ -28,18 +29,6 @@ pub struct SenseSettings {
     /// The encoder layer whose token states are compared (1 = after the first block;
     /// MiniLM has 6). Layer 3 separated best on read paraphrase files (disclosed in the docs).
     pub layer: usize,
-}
-
-/// What the plugin's pool fit reads under `[sense]`.
-#[derive(Serialize)]
-struct PluginSense<'a> {
-    layer: usize,
-    words: &'a [String],
-}
-
-#[derive(Serialize)]
-struct PluginSenseTable<'a> {
-    sense: PluginSense<'a>,
 }
 
 impl SenseSettings {
@@ -62,12 +51,9 @@ impl SenseSettings {
         Ok(())
     }
 
-    /// The `[sense]` table appended to the pool's TOML, naming `cat`'s training location
-    /// words.
-    pub fn pool_toml(&self, cat: &Catalogue) -> String {
-        let words = location_words(cat);
-        let t = PluginSenseTable { sense: PluginSense { layer: self.layer, words: &words } };
-        toml::to_string(&t).unwrap_or_default()
+    /// The pool fit's `[sense]` table, naming `cat`'s training location words.
+    pub fn pool_sense(&self, cat: &Catalogue) -> SenseConfig {
+        SenseConfig { layer: self.layer, words: location_words(cat) }
     }
 }
 
@@ -125,10 +111,8 @@ mod tests {
         for w in ["go", "the", "agent"] {
             assert!(!words.contains(&w.to_string()), "{w} is a template's word: {words:?}");
         }
-        let toml = SenseSettings { layer: 3 }.pool_toml(&Catalogue::builtin());
-        let v: toml::Value = toml::from_str(&toml).unwrap();
-        assert_eq!(v["sense"]["layer"].as_integer(), Some(3));
-        assert_eq!(v["sense"]["words"].as_array().unwrap().len(), words.len());
+        let sense = SenseSettings { layer: 3 }.pool_sense(&Catalogue::builtin());
+        assert_eq!((sense.layer, sense.words), (3, words));
     }
 
     #[test]

@@ -92,8 +92,8 @@ impl Representation {
         let pool = match &config.encoder.attention {
             None => None,
             Some(a) => {
-                let also = config.sense.as_ref().map_or(String::new(), |s| s.pool_toml(cat));
-                let (pooled, dir) = pooled_embedder(embedder, &config.encoder, a, &tasks, &also)?;
+                let sense = config.sense.as_ref().map(|s| s.pool_sense(cat));
+                let (pooled, dir) = pooled_embedder(embedder, &config.encoder, a, &tasks, sense)?;
                 *embedder = pooled;
                 Some(dir)
             }

@@ -56,7 +56,7 @@ fn measure(
     let tasks: Vec<f32> =
         (0..agents * args.task_dim).map(|_| rng.gen_range(-0.1f32..0.1)).collect();
     let mut obs: Vec<f32> = (0..agents * 4).map(|_| rng.gen_range(-1.5f32..1.5)).collect();
-    let mut q = vec![0f32; agents * crate::actions::COUNT];
+    let mut q = vec![0f32; agents * murmur_dataset::actions::COUNT];
     let mut chosen = vec![0usize; agents];
     let mut samples = Vec::with_capacity(args.iters);
     let mut cpu = 0.0;
@@ -70,7 +70,7 @@ fn measure(
         }
         let t = Instant::now();
         model.q_values(&obs, &tasks, 1, agents, &mut q)?;
-        for (c, row) in chosen.iter_mut().zip(q.chunks_exact(crate::actions::COUNT)) {
+        for (c, row) in chosen.iter_mut().zip(q.chunks_exact(murmur_dataset::actions::COUNT)) {
             *c = boltzmann(row, TAU, rng);
         }
         let ms = t.elapsed().as_secs_f64() * 1e3;
@@ -79,7 +79,10 @@ fn measure(
         }
     }
     cpu += cpu_seconds();
-    anyhow::ensure!(chosen.iter().all(|&a| a < crate::actions::COUNT), "action out of range");
+    anyhow::ensure!(
+        chosen.iter().all(|&a| a < murmur_dataset::actions::COUNT),
+        "action out of range"
+    );
     samples.sort_by(f64::total_cmp);
     let mean = samples.iter().sum::<f64>() / samples.len().max(1) as f64;
     Ok(serde_json::json!({
@@ -114,7 +117,7 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
         let mut config = format!(
             "obs_dim = 4\ntask_dim = {}\nactions = {}\nhidden = {}\nensemble = 2",
             args.task_dim,
-            crate::actions::COUNT,
+            murmur_dataset::actions::COUNT,
             args.hidden
         );
         if let Some(p) = precision {

@@ -8,7 +8,6 @@
 //! The score layer starts at zero, so an untrained pool is exactly mean pooling (gated: half
 //! the plain sum).
 
-mod config;
 mod file;
 mod fit;
 pub(crate) mod plain;
@@ -21,9 +20,9 @@ use rand_chacha::ChaCha8Rng;
 use crate::error::EncoderError;
 use crate::probe_net::net::Linear;
 
-pub use config::PoolConfig;
 pub use file::{load, save, PoolFeatures, META, WEIGHTS};
 pub use fit::{fit, PoolReport, SentenceFn, TokenStates};
+pub use murmur_encoder_config::PoolConfig;
 
 /// The scoring network: `tanh(x W1^T + b1) w2^T + b2` per token.
 pub struct AttentionPool {
@@ -221,7 +220,7 @@ mod tests {
     use rand::SeedableRng;
 
     use super::*;
-    use crate::pooling::Pooling;
+    use crate::pooling::{PoolTokens, Pooling};
 
     #[test]
     fn an_untrained_pool_is_mean_pooling_and_ignores_padding() {

@@ -2,7 +2,6 @@
 //! and run here with candle (the host sees only flat buffers through the encoder contract).
 
 mod bounds;
-mod config;
 mod dot_f16;
 pub(crate) mod io;
 pub(crate) mod net;
@@ -16,7 +15,7 @@ use murmur_policy_api::PluginError;
 use crate::error::EncoderError;
 
 pub use bounds::Bounds;
-pub use config::ProbeConfig;
+pub use murmur_encoder_config::ProbeConfig;
 pub use train::TrainReport;
 
 use net::Mlp;
@@ -106,7 +105,8 @@ impl MlpProbe {
 
 impl Probe for MlpProbe {
     fn fit(config: &str, data: &ProbeDataView<'_>) -> Result<(Self, String), PluginError> {
-        let (probe, report) = Self::train(ProbeConfig::parse(config)?, data)?;
+        let cfg = ProbeConfig::parse(config).map_err(EncoderError::from)?;
+        let (probe, report) = Self::train(cfg, data)?;
         let json = serde_json::to_string(&report).map_err(PluginError::msg)?;
         Ok((probe, json))
     }

@@ -5,14 +5,13 @@
 //! result is saved as a complete model directory ([`save`]) that the encoder loads like any
 //! other, so every later vector (probe, policy, console) comes from the tuned weights.
 
-mod config;
 mod file;
 
 use std::collections::{BTreeMap, HashMap};
 
+use crate::bert_config::BertConfig;
 use candle_core::{Device, Tensor};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarMap};
-use candle_transformers::models::bert::Config;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -22,8 +21,8 @@ use crate::joint::{self, JointCurve};
 use crate::layered::LayeredBert;
 use crate::probe_net::net::Mlp;
 
-pub use config::TuneConfig;
 pub use file::{save, TUNING};
+pub use murmur_encoder_config::TuneConfig;
 
 /// Rows per forward pass when computing the frozen states.
 const FROZEN_BATCH: usize = 64;
@@ -33,7 +32,7 @@ pub struct TuneInput<'a> {
     /// The model's weights by their file names (f32).
     pub tensors: &'a HashMap<String, Tensor>,
     /// Its architecture.
-    pub bert: &'a Config,
+    pub bert: &'a BertConfig,
     /// Token ids `[n, len]` of the training sentences, padded.
     pub ids: Tensor,
     /// Which positions are tokens `[n, len]`.

@@ -24,7 +24,7 @@ impl DatasetWriter {
             return Err(DatasetError::Exists { path: path.to_path_buf() });
         }
         let header = format!("{MAGIC}\n{META_PREFIX}{}\n{COLUMNS}\n", json(meta));
-        murmur_language::files::replace(path, header.as_bytes()).map_err(DatasetError::io(path))?;
+        write_whole(path, header.as_bytes()).map_err(DatasetError::io(path))?;
         Self::open_for_rows(path, session, 0)
     }
 
@@ -77,4 +77,14 @@ impl DatasetWriter {
 fn json<T: serde::Serialize>(v: &T) -> String {
     // Serialising these plain structs cannot fail; fall back to null rather than panic.
     serde_json::to_string(v).unwrap_or_else(|_| "null".into())
+}
+
+/// Write `bytes` to `path` as a whole or not at all: a synced temp file beside it, renamed
+/// over it, so a killed run never leaves a header without its columns.
+fn write_whole(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map(drop).map_err(|e| e.error)
 }

@@ -15,6 +15,9 @@
 //! written one whole line per write, so a killed collection keeps every complete row; a
 //! truncated last line is ignored with a warning when loading.
 
+#![forbid(unsafe_code)]
+
+pub mod actions;
 mod error;
 mod format;
 mod read;

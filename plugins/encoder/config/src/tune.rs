@@ -3,8 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::EncoderError;
-use crate::probe_net::ProbeConfig;
+use crate::{ConfigError, ProbeConfig};
 
 /// Fine-tuning settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,11 +31,11 @@ impl Default for TuneConfig {
 
 impl TuneConfig {
     /// Parse and check (empty = defaults).
-    pub fn parse(text: &str) -> Result<Self, EncoderError> {
+    pub fn parse(text: &str) -> Result<Self, ConfigError> {
         let cfg: Self =
-            toml::from_str(text).map_err(|e| EncoderError::Config(format!("fine-tuning: {e}")))?;
+            toml::from_str(text).map_err(|e| ConfigError(format!("fine-tuning: {e}")))?;
         if cfg.top_layers == 0 || !(cfg.lr.is_finite() && cfg.lr > 0.0) {
-            return Err(EncoderError::Config(
+            return Err(ConfigError(
                 "fine-tuning: top_layers must be at least 1 and lr positive".into(),
             ));
         }

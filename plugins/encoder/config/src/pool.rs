@@ -3,10 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::is_false;
-use crate::error::EncoderError;
-use crate::probe_net::ProbeConfig;
-use crate::sense::SenseConfig;
+use crate::{is_false, is_one, is_zero, to_toml, ConfigError, ProbeConfig};
 
 /// Attention pooling settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,13 +43,24 @@ pub struct PoolConfig {
     #[serde(skip_serializing_if = "is_one")]
     pub unseen_weight: f64,
     /// With `[sense]`: also learn, from the same sentences, when a location word is used in
-    /// a sense they never show (`crate::sense`), saved beside the pool. Not part of the
+    /// a sense they never show (the plugin's sense check), saved beside the pool. Not part of the
     /// pool's own description: the pool is the same with or without it.
     #[serde(default, skip_serializing)]
     pub sense: Option<SenseConfig>,
     /// The decoder trained jointly with the pool, and the schedule (lr, epochs, batch_size,
     /// seed, weight_decay) both are trained with: the probe's keys.
     pub train: ProbeConfig,
+}
+
+/// What the host tells `fit_pool` (the pool's `[sense]` table).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SenseConfig {
+    /// The encoder layer whose token states are compared (1 = after the first block).
+    pub layer: usize,
+    /// The catalogue's location words (lower case); those the tokenizer keeps whole are
+    /// checked.
+    pub words: Vec<String>,
 }
 
 impl Default for PoolConfig {
@@ -71,12 +79,26 @@ impl Default for PoolConfig {
 }
 
 impl PoolConfig {
+    /// What the host sends `fit_pool`: the pool's description, then its `[sense]` table
+    /// when there is one (the description leaves it out).
+    pub fn fit_toml(&self) -> String {
+        #[derive(Serialize)]
+        struct Sense<'a> {
+            sense: &'a SenseConfig,
+        }
+        let mut text = to_toml(self);
+        if let Some(sense) = &self.sense {
+            text.push_str(&to_toml(&Sense { sense }));
+        }
+        text
+    }
+
     /// Parse and check (empty = defaults).
-    pub fn parse(text: &str) -> Result<Self, EncoderError> {
-        let cfg: Self = toml::from_str(text)
-            .map_err(|e| EncoderError::Config(format!("attention pool: {e}")))?;
+    pub fn parse(text: &str) -> Result<Self, ConfigError> {
+        let cfg: Self =
+            toml::from_str(text).map_err(|e| ConfigError(format!("attention pool: {e}")))?;
         if cfg.hidden == 0 {
-            return Err(EncoderError::Config("attention pool: hidden must be positive".into()));
+            return Err(ConfigError("attention pool: hidden must be positive".into()));
         }
         for (key, value, top) in [
             ("mean_share", cfg.mean_share, 1.0),
@@ -84,27 +106,27 @@ impl PoolConfig {
             ("unseen_weight", cfg.unseen_weight, 1.0),
         ] {
             if !(0.0..=top).contains(&value) {
-                return Err(EncoderError::Config(format!(
+                return Err(ConfigError(format!(
                     "attention pool: {key} must be within 0..={top}, got {value}"
                 )));
             }
         }
         if cfg.gate && cfg.mean_share > 0.0 {
-            return Err(EncoderError::Config(
+            return Err(ConfigError(
                 "attention pool: mean_share mixes mean pooling into a softmax, and a gated \
                  pool has none; set one of gate and mean_share"
                     .into(),
             ));
         }
         if !cfg.gate && cfg.unseen_weight > 0.0 && cfg.unseen_weight < 1.0 {
-            return Err(EncoderError::Config(format!(
+            return Err(ConfigError(format!(
                 "attention pool: unseen_weight = {} scales a gate, and this pool has none; \
                  set gate = true, or use 0 (leave unseen tokens out) or 1",
                 cfg.unseen_weight
             )));
         }
         if cfg.sense.as_ref().is_some_and(|s| s.layer == 0 || s.words.is_empty()) {
-            return Err(EncoderError::Config(
+            return Err(ConfigError(
                 "attention pool: sense needs a layer of at least 1 (layer 0 has no context) \
                  and the catalogue's location words"
                     .into(),
@@ -113,14 +135,6 @@ impl PoolConfig {
         cfg.train.check_joint("attention pool")?;
         Ok(cfg)
     }
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
-}
-
-fn is_one(x: &f64) -> bool {
-    *x == 1.0
 }
 
 #[cfg(test)]
@@ -174,5 +188,20 @@ mod tests {
         }
         let e = PoolConfig::parse("[train]\nbounded = true").unwrap_err().to_string();
         assert!(e.contains("attention pool: train.bounded"), "{e}");
+    }
+
+    #[test]
+    fn what_the_host_sends_reads_back_as_the_same_settings() {
+        let sense = SenseConfig { layer: 3, words: vec!["north".into(), "west".into()] };
+        let with = PoolConfig {
+            gate: true,
+            unseen_weight: 0.0,
+            sense: Some(sense),
+            train: ProbeConfig { blocks: 0, epochs: 7, ..Default::default() },
+            ..Default::default()
+        };
+        for cfg in [PoolConfig::default(), with] {
+            assert_eq!(PoolConfig::parse(&cfg.fit_toml()).unwrap(), cfg, "{}", cfg.fit_toml());
+        }
     }
 }

@@ -1,9 +1,9 @@
-//! The probe's settings (TOML from the host): the paper's decoder shape and its training.
+//! The probe's settings (`fit_probe`, and the `[train]` table of every joint training): the
+//! paper's decoder shape and its training schedule.
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::is_false;
-use crate::error::EncoderError;
+use crate::{is_false, ConfigError};
 
 /// Decoder shape and training schedule. Defaults: the paper's decoder (three
 /// Linear-LayerNorm-LeakyReLU blocks of 256, then a linear output) trained with AdamW on MSE;
@@ -65,9 +65,8 @@ impl Default for ProbeConfig {
 
 impl ProbeConfig {
     /// Parse and check.
-    pub fn parse(text: &str) -> Result<Self, EncoderError> {
-        let cfg: Self =
-            toml::from_str(text).map_err(|e| EncoderError::Config(format!("probe: {e}")))?;
+    pub fn parse(text: &str) -> Result<Self, ConfigError> {
+        let cfg: Self = toml::from_str(text).map_err(|e| ConfigError(format!("probe: {e}")))?;
         let positive = [
             ("hidden", cfg.hidden),
             ("epochs", cfg.epochs),
@@ -76,14 +75,14 @@ impl ProbeConfig {
             ("threads", cfg.threads),
         ];
         if let Some((k, _)) = positive.iter().find(|(_, v)| *v == 0) {
-            return Err(EncoderError::Config(format!("probe: {k} must be positive")));
+            return Err(ConfigError(format!("probe: {k} must be positive")));
         }
         let rates_ok = cfg.lr.is_finite()
             && cfg.lr > 0.0
             && cfg.weight_decay.is_finite()
             && cfg.weight_decay >= 0.0;
         if !rates_ok {
-            return Err(EncoderError::Config(format!(
+            return Err(ConfigError(format!(
                 "probe: lr {} must be positive and weight_decay {} non-negative",
                 cfg.lr, cfg.weight_decay
             )));
@@ -94,11 +93,11 @@ impl ProbeConfig {
     /// Check the `[train]` table of a decoder trained jointly with something else (`what`:
     /// an attention pool, fine-tuning): the probe's own checks, and no `bounded`, which only
     /// clamps predictions and so cannot shape what the joint training learns.
-    pub fn check_joint(&self, what: &str) -> Result<(), EncoderError> {
-        let text = toml::to_string(self).map_err(|e| EncoderError::Config(e.to_string()))?;
+    pub fn check_joint(&self, what: &str) -> Result<(), ConfigError> {
+        let text = toml::to_string(self).map_err(|e| ConfigError(e.to_string()))?;
         Self::parse(&text)?;
         if self.bounded {
-            return Err(EncoderError::Config(format!(
+            return Err(ConfigError(format!(
                 "{what}: train.bounded clamps a goal decoder's predictions and has no effect on \
                  joint training; set bounded on the goal decoders ([decoder] of the stage), not here"
             )));
