@@ -125,6 +125,12 @@ fn things_that_are_not_plugins_give_clear_errors() {
     assert!(e.to_string().ends_with("libmissing.so: no such file"), "{e}");
     let e = PluginLibrary::open(&fixture_lib("murmur_fixture_plugin_no_entry")).unwrap_err();
     assert!(e.to_string().contains("no `murmur_plugin_entry` symbol"), "{e}");
+    // The entry's name exported as data: refused by name before anything is called (calling
+    // it would crash this process).
+    let e = PluginLibrary::open(&fixture_lib("murmur_fixture_plugin_data_entry")).unwrap_err();
+    let LoadError::EntryNotCode { kind, .. } = &e else { panic!("{e}") };
+    assert_eq!(kind, "Data", "{e}");
+    assert!(e.to_string().contains("as Data, not as a function"), "{e}");
 }
 
 #[test]

@@ -31,6 +31,10 @@ pub enum LoadError {
     /// A library, but not a murmur plugin.
     #[error("{path}: not a murmur plugin (no `murmur_plugin_entry` symbol)")]
     NoEntry { path: PathBuf },
+    /// The entry symbol is not a function (data, or a symbol of another type): calling it
+    /// would crash the host.
+    #[error("{path}: exports `murmur_plugin_entry` as {kind}, not as a function: not a murmur plugin (plugins export it with `export_*!`)")]
+    EntryNotCode { path: PathBuf, kind: String },
     /// The entry returned null or a header without the magic number.
     #[error("{path}: exports `murmur_plugin_entry` but its header is not a murmur plugin header")]
     BadHeader { path: PathBuf },

@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use libloading::Library;
 
+use super::entry_symbol::check_entry_is_code;
 use super::{LoadError, Mismatch};
 use crate::abi::{EntryFn, PluginHeader, PluginKind, CONTRACT_VERSION, ENTRY_SYMBOL, MAGIC};
 
@@ -68,8 +69,10 @@ impl PluginLibrary {
             path: path_buf.clone(),
             reason: e.to_string(),
         })?;
-        // SAFETY: the symbol's type is fixed by the contract (`EntryFn`); a library that
-        // exports the name with another type is caught by the magic check below.
+        // Before the symbol is called: a data symbol of that name would crash the host.
+        check_entry_is_code(path)?;
+        // SAFETY: the symbol is a function (checked above) whose type the contract fixes
+        // (`EntryFn`); one with another signature is caught by the magic check below.
         let entry: EntryFn = match unsafe { lib.get::<EntryFn>(ENTRY_SYMBOL) } {
             Ok(sym) => *sym,
             Err(_) => return Err(LoadError::NoEntry { path: path_buf }),

@@ -3,6 +3,7 @@
 
 mod discover;
 mod encoder;
+mod entry_symbol;
 mod error;
 mod library;
 mod model;
