@@ -195,13 +195,29 @@ impl Default for StatusConfig {
     }
 }
 
-fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::Invalid { key: key.into(), why: format!("= {v} must be > 0") })
+/// `v` within `(0, max]`, or `[0, max]` when `zero` is allowed (off). The upper bounds keep
+/// every duration representable (a `Duration` of 1e300 s panics) and name what a fleet can
+/// use; the unit is in the message.
+fn within(key: &str, v: f64, max: f64, unit: &str, zero: bool) -> Result<(), ConfigError> {
+    let low_ok = if zero { v >= 0.0 } else { v > 0.0 };
+    if v.is_finite() && low_ok && v <= max {
+        return Ok(());
     }
+    let range = if zero {
+        format!("from 0 (off) to {max}")
+    } else {
+        format!("more than 0 and at most {max}")
+    };
+    Err(ConfigError::Invalid { key: key.into(), why: format!("= {v:?} must be {range} {unit}") })
 }
+
+/// [`within`] for a value that must be positive.
+fn positive(key: &str, v: f64, max: f64, unit: &str) -> Result<(), ConfigError> {
+    within(key, v, max, unit, false)
+}
+
+/// The fastest speed limit a config may set, m/s: far above any ground robot it drives.
+const MAX_SPEED: f64 = 10.0;
 
 impl BridgeConfig {
     /// Read and validate a file.
@@ -252,25 +268,15 @@ impl BridgeConfig {
                 why: "must be at least 1".into(),
             });
         }
-        positive("ros.discovery_interval", self.ros.discovery_interval)?;
-        positive("command.rate_hz", self.command.rate_hz)?;
-        positive("command.command_timeout", self.command.command_timeout)?;
-        positive("command.state_timeout", self.command.state_timeout)?;
-        positive("limits.max_speed", self.limits.max_speed)?;
-        positive("limits.arena_size", self.limits.arena_size)?;
-        positive("limits.lookahead", self.limits.lookahead)?;
-        if !(self.command.shutdown_grace.is_finite() && self.command.shutdown_grace >= 0.0) {
-            return Err(ConfigError::Invalid {
-                key: "command.shutdown_grace".into(),
-                why: "must be zero or positive".into(),
-            });
-        }
-        if !(self.status.interval.is_finite() && self.status.interval >= 0.0) {
-            return Err(ConfigError::Invalid {
-                key: "status.interval".into(),
-                why: "must be zero (off) or positive".into(),
-            });
-        }
+        positive("ros.discovery_interval", self.ros.discovery_interval, 60.0, "s")?;
+        positive("command.rate_hz", self.command.rate_hz, 1000.0, "Hz")?;
+        positive("command.command_timeout", self.command.command_timeout, 60.0, "s")?;
+        positive("command.state_timeout", self.command.state_timeout, 60.0, "s")?;
+        positive("limits.max_speed", self.limits.max_speed, MAX_SPEED, "m/s")?;
+        positive("limits.arena_size", self.limits.arena_size, 10_000.0, "m")?;
+        positive("limits.lookahead", self.limits.lookahead, 60.0, "s")?;
+        within("command.shutdown_grace", self.command.shutdown_grace, 60.0, "s", true)?;
+        within("status.interval", self.status.interval, 3600.0, "s", true)?;
         if !(self.limits.radius >= 0.0 && 2.0 * self.limits.radius < self.limits.arena_size) {
             return Err(ConfigError::Invalid {
                 key: "limits.radius".into(),
@@ -279,7 +285,7 @@ impl BridgeConfig {
         }
         for (name, v) in &self.limits.per_robot {
             RobotId::new(name)?;
-            positive(&format!("limits.per_robot.{name}"), *v)?;
+            positive(&format!("limits.per_robot.{name}"), *v, MAX_SPEED, "m/s")?;
         }
         self.robot_filter()?;
         Ok(())
@@ -350,6 +356,27 @@ mod tests {
         assert!(bad("[ros]\nrobots = [\"1x\"]").to_string().contains("1x"));
         assert!(bad("[ros]\nnamespace_pattern = \"(\"").to_string().contains("namespace_pattern"));
         assert!(bad("[limits.per_robot]\nrobomaster_1 = -1").to_string().contains("robomaster_1"));
+        // Numbers past what a fleet uses (and past what a duration holds) name key and bound.
+        for (table, key) in [
+            ("ros", "discovery_interval"),
+            ("command", "rate_hz"),
+            ("command", "command_timeout"),
+            ("command", "state_timeout"),
+            ("command", "shutdown_grace"),
+            ("status", "interval"),
+            ("limits", "max_speed"),
+            ("limits", "arena_size"),
+            ("limits", "lookahead"),
+        ] {
+            for v in ["1e300", "inf", "nan", "-1.0"] {
+                let e = bad(&format!("[{table}]\n{key} = {v}")).to_string();
+                assert!(e.contains(&format!("{table}.{key}")) && e.contains("must be"), "{e}");
+            }
+        }
+        let e = bad("[command]\ncommand_timeout = 1e300").to_string();
+        assert!(e.ends_with("= 1e300 must be more than 0 and at most 60 s"), "{e}");
+        let ok: BridgeConfig = toml::from_str("[status]\ninterval = 0.0").unwrap();
+        ok.validate().unwrap();
         let mode: BridgeConfig = toml::from_str("[command]\nmode = \"pos-vel\"").unwrap();
         assert_eq!(mode.command.mode, ControlMode::PosVel);
     }

@@ -10,8 +10,8 @@ use anyhow::{Context as _, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use murmur_bridge::bench::{self, BenchConfig};
 use murmur_bridge::core::ControlMode;
-use murmur_bridge::netguard;
 use murmur_bridge::sim::{Sim, SimConfig};
+use murmur_bridge::{netguard, numbers};
 use murmur_bridge::{Bridge, BridgeConfig};
 
 #[derive(Parser)]
@@ -38,7 +38,7 @@ enum Cmd {
     /// Simulated Freyja robots /robomaster_<i> over real DDS (run inside scripts/netns-run).
     Sim {
         /// Number of robots.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = numbers::robots)]
         robots: usize,
         /// Index of the first robot.
         #[arg(long, default_value_t = 1)]
@@ -47,7 +47,7 @@ enum Cmd {
         #[arg(long, default_value_t = 0)]
         domain: u16,
         /// CurrentState rate, Hz.
-        #[arg(long, default_value_t = 50.0)]
+        #[arg(long, default_value_t = 50.0, value_parser = numbers::rate_hz)]
         rate: f64,
         /// Freyja controller the robots run.
         #[arg(long, value_enum, default_value = "vel-only")]
@@ -56,7 +56,7 @@ enum Cmd {
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Stop after this many seconds (default: until Ctrl-C).
-        #[arg(long)]
+        #[arg(long, value_parser = numbers::seconds)]
         seconds: Option<f64>,
         /// Open DDS even though a non-loopback interface is up.
         #[arg(long)]
@@ -65,13 +65,13 @@ enum Cmd {
     /// Load benchmark: sim robots -> DDS -> bridge -> Zenoh subscriber (inside netns-run).
     Bench {
         /// Simulated robots.
-        #[arg(long, default_value_t = 50)]
+        #[arg(long, default_value_t = 50, value_parser = numbers::robots)]
         robots: usize,
         /// State rate per robot, Hz.
-        #[arg(long, default_value_t = 50.0)]
+        #[arg(long, default_value_t = 50.0, value_parser = numbers::rate_hz)]
         rate: f64,
         /// Measurement window, seconds.
-        #[arg(long, default_value_t = 60.0)]
+        #[arg(long, default_value_t = 60.0, value_parser = numbers::seconds)]
         seconds: f64,
         /// Zenoh port on 127.0.0.1.
         #[arg(long, default_value_t = 17447)]

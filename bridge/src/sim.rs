@@ -15,6 +15,7 @@ use ros2_client::{Publisher, Subscription};
 use crate::core::ControlMode;
 use crate::msg::{sv, CurrentState, Header, ReferenceState, Time};
 use crate::names::{NameError, RobotId, CURRENT_STATE, REFERENCE_STATE};
+use crate::numbers::{MAX_RATE_HZ, MAX_ROBOTS, MIN_RATE_HZ};
 use crate::ros::{self, RosError};
 
 /// Simulator settings.
@@ -117,9 +118,11 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 impl Sim {
     /// Start the robots; returns once every node, reader and writer exists.
     pub fn start(cfg: SimConfig) -> Result<Self, SimError> {
-        if cfg.robots == 0 || !(cfg.rate_hz.is_finite() && cfg.rate_hz > 0.0) {
+        let rate_ok = (MIN_RATE_HZ..=MAX_RATE_HZ).contains(&cfg.rate_hz);
+        if cfg.robots == 0 || cfg.robots > MAX_ROBOTS || !rate_ok {
             return Err(SimError::Invalid(format!(
-                "need at least one robot and a positive rate (robots {}, rate {} Hz)",
+                "need 1 to {MAX_ROBOTS} robots and a rate of {MIN_RATE_HZ} to {MAX_RATE_HZ} Hz \
+                 (robots {}, rate {} Hz)",
                 cfg.robots, cfg.rate_hz
             )));
         }

@@ -42,6 +42,19 @@ fn unknown_keys_and_bad_values_name_the_file() {
     std::fs::write(&bad, text.replace("updates = 25000", "updates = 0")).unwrap();
     let e = TrainConfig::load(&bad).unwrap_err().to_string();
     assert!(e.contains("bad.toml") && e.contains("updates"), "{e}");
+    // Sizes past what fits in memory, and penalties that are no number, are refused by key
+    // before anything is allocated.
+    for (from, to, key) in [
+        ("size = 64", "size = 1000000000000", "[batch] size"),
+        ("agents = 3\n# Centre", "agents = 1000000\n# Centre", "[batch] agents"),
+        ("collision_penalty = 1.0", "collision_penalty = nan", "collision_penalty"),
+        ("steps = 50", "steps = 1000000000", "[eval]"),
+    ] {
+        assert!(text.contains(from), "{from}");
+        std::fs::write(&bad, text.replacen(from, to, 1)).unwrap();
+        let e = TrainConfig::load(&bad).unwrap_err().to_string();
+        assert!(e.contains(key) && e.contains(" to "), "{to}: {e}");
+    }
     let e = TrainConfig::load(&dir.path().join("missing.toml")).unwrap_err().to_string();
     assert!(e.contains("missing.toml"), "{e}");
 }

@@ -3,6 +3,7 @@
 //! benchmark with fine-tuning writes ~90 MB per fold, so the cache grows without bound
 //! unless someone prunes it; everything in it can be computed again.
 
+use murmur_bridge::numbers;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -53,7 +54,7 @@ pub struct PruneArgs {
     #[command(flatten)]
     pub scope: Scope,
     /// Remove entries not used for this many days.
-    #[arg(long, value_name = "DAYS")]
+    #[arg(long, value_name = "DAYS", value_parser = numbers::days)]
     pub older_than_days: Option<f64>,
     /// Keep at most this much in total, e.g. 2G or 500M (powers of 1000).
     #[arg(long, value_name = "SIZE", value_parser = store::parse_bytes)]

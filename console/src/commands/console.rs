@@ -1,6 +1,7 @@
 //! `murmur console`: command robots in plain language. With a terminal, the TUI; with
 //! `--script FILE`, the same session headless (CI, tests, batch runs).
 
+use murmur_bridge::numbers;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -26,7 +27,7 @@ pub struct Args {
     pub fleet: FleetKind,
     /// Robots: how many to simulate (default 3), or how many to wait for over Zenoh (default:
     /// every robot that reports within a second of the first).
-    #[arg(long)]
+    #[arg(long, value_parser = numbers::robots)]
     pub robots: Option<usize>,
     /// `--fleet zenoh`: Zenoh endpoint to connect to (repeatable; default tcp/127.0.0.1:7447).
     #[arg(long, value_name = "ENDPOINT")]
@@ -36,7 +37,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub fleet_config: Option<PathBuf>,
     /// `--fleet zenoh`: seconds to wait for the robots' first states.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = numbers::seconds)]
     pub wait_robots: f64,
     /// Ask before moving when the stage's decoders disagree by more than this, metres.
     /// Default: the threshold the checkpoint's stage chose on validation folds when it was

@@ -16,6 +16,8 @@
 
 use std::fmt;
 
+use murmur_bridge::numbers::MAX_ROBOTS;
+
 /// Who a command is for.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Targets {
@@ -89,6 +91,9 @@ pub enum CommandError {
     /// A robot number that is not a number.
     #[error("\"{0}\" is not a robot number (robots are numbered 1, 2, ... as the table shows)")]
     BadNumber(String),
+    /// A robot number past the largest fleet (checked before a range is expanded).
+    #[error("there is no robot {0}: murmur drives at most {MAX_ROBOTS} robots")]
+    PastAnyFleet(usize),
     /// A robot the fleet does not have.
     #[error("there is no robot {robot}: the fleet has {fleet} (numbered 1 to {fleet})")]
     UnknownRobot { robot: usize, fleet: usize },
@@ -231,7 +236,11 @@ fn numbers(list: &str) -> Result<Vec<usize>, CommandError> {
 }
 
 fn number(tok: &str) -> Result<usize, CommandError> {
-    tok.parse::<usize>().map_err(|_| CommandError::BadNumber(tok.to_string()))
+    let n = tok.parse::<usize>().map_err(|_| CommandError::BadNumber(tok.to_string()))?;
+    if n > MAX_ROBOTS {
+        return Err(CommandError::PastAnyFleet(n));
+    }
+    Ok(n)
 }
 
 #[cfg(test)]
@@ -263,6 +272,10 @@ mod tests {
             parse("robots 1-3, go north").unwrap(),
             task(Targets::Robots(vec![1, 2, 3]), "go north")
         );
+        // A range past any fleet is refused before it is expanded (no 80 GB list).
+        let e = parse("robots 1-10000000000, go north").unwrap_err();
+        assert_eq!(e, CommandError::PastAnyFleet(10_000_000_000));
+        assert!(e.to_string().contains("at most 1000 robots"), "{e}");
         for line in ["all, go north", "everyone: go north", "all robots, go north"] {
             assert_eq!(parse(line).unwrap(), task(Targets::All, "go north"), "{line}");
         }

@@ -9,6 +9,7 @@
 //! wait 40
 //! ```
 
+use murmur_bridge::numbers::MAX_SECONDS;
 use std::time::Duration;
 
 use serde::Serialize;
@@ -64,7 +65,9 @@ pub struct ScriptReport {
 #[derive(Debug, thiserror::Error)]
 pub enum ScriptError {
     /// A `wait` with no valid number.
-    #[error("script line {line}: `{text}`: wait takes seconds, a number >= 0 (e.g. `wait 30`)")]
+    #[error(
+        "script line {line}: `{text}`: wait takes seconds, 0 to {MAX_SECONDS} (e.g. `wait 30`)"
+    )]
     BadWait { line: usize, text: String },
 }
 
@@ -91,7 +94,7 @@ fn wait_arg(line: &str) -> Option<&str> {
 }
 
 fn seconds(arg: &str) -> Option<f64> {
-    arg.trim_end_matches('s').trim().parse::<f64>().ok().filter(|s| s.is_finite() && *s >= 0.0)
+    murmur_bridge::numbers::seconds(arg.trim_end_matches('s')).ok()
 }
 
 /// Run `text` (checked first) with ticks of `tick` seconds; stops every robot at the end.
@@ -199,6 +202,7 @@ mod tests {
         let e = check("robot 1, go north\n\nwait soon\n").unwrap_err();
         assert!(e.to_string().contains("script line 3"), "{e}");
         assert!(check("wait -1").is_err() && check("wait").is_err());
+        assert!(check("wait 1e300").is_err() && check("wait inf").is_err());
         // "waiting room" is a sentence, not a wait.
         assert_eq!(wait_arg("waiting room"), None);
         assert_eq!(seconds("30"), Some(30.0));

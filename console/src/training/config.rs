@@ -176,22 +176,38 @@ impl TrainConfig {
     }
 
     fn check(&self) -> Result<(), String> {
+        const MAX_BATCH: usize = 65_536;
+        const MAX_AGENTS: usize = 64;
         let b = &self.batch;
         let s = &self.schedule;
         let e = &self.eval;
+        // Upper bounds before anything is allocated: a batch of 1e12 rows or 1e6 agents is a
+        // typo, and the allocation would abort the process instead of explaining.
         let rules = [
-            (b.size == 0, "[batch] size must be at least 1"),
-            (b.agents == 0, "[batch] agents must be at least 1"),
+            (!(1..=MAX_BATCH).contains(&b.size), "[batch] size must be 1 to 65536"),
+            (!(1..=MAX_AGENTS).contains(&b.agents), "[batch] agents must be 1 to 64"),
             (
-                b.collision_radius.is_nan() || b.collision_radius < 0.0,
-                "[batch] collision_radius must be >= 0",
+                !(0.0..=10.0).contains(&b.collision_radius),
+                "[batch] collision_radius must be 0 to 10 m",
+            ),
+            (
+                !(0.0..=1000.0).contains(&b.collision_penalty),
+                "[batch] collision_penalty must be 0 to 1000",
             ),
             (s.updates == 0, "[schedule] updates must be at least 1"),
             (s.checkpoint_every == 0, "[schedule] checkpoint_every must be at least 1"),
             (s.log_every == 0, "[schedule] log_every must be at least 1"),
             (s.keep == 0, "[schedule] keep must be at least 1"),
-            (e.agents == 0 || e.steps == 0, "[eval] agents and steps must be at least 1"),
-            (e.tau.is_nan() || e.tau < 0.0, "[eval] tau must be >= 0"),
+            (
+                !(1..=MAX_AGENTS).contains(&e.agents) || !(1..=100_000).contains(&e.steps),
+                "[eval] agents must be 1 to 64 and steps 1 to 100000",
+            ),
+            (e.episodes > 100_000, "[eval] episodes must be at most 100000"),
+            (!(0.0..=100.0).contains(&e.tau), "[eval] tau must be 0 to 100"),
+            (
+                !(e.success_distance > 0.0 && e.success_distance <= 10.0),
+                "[eval] success_distance must be more than 0 and at most 10 m",
+            ),
             (self.objective.name.trim().is_empty(), "[objective] name is empty"),
         ];
         match rules.iter().find(|(bad, _)| *bad) {

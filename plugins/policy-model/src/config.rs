@@ -135,20 +135,22 @@ impl ModelConfig {
     pub fn validate(&self) -> Result<(), ModelError> {
         let bad =
             |key: &str, why: &str| Err(ModelError::Config(format!("model config: `{key}` {why}")));
-        if self.obs_dim == 0 {
-            return bad("obs_dim", "must be at least 1");
+        // Upper bounds before any weight is allocated: `hidden = 100000000` would abort the
+        // process on the allocation instead of saying which key is wrong.
+        if !(1..=4096).contains(&self.obs_dim) {
+            return bad("obs_dim", "must be 1 to 4096");
         }
-        if self.task_dim == 0 {
-            return bad("task_dim", "must be at least 1");
+        if !(1..=16_384).contains(&self.task_dim) {
+            return bad("task_dim", "must be 1 to 16384");
         }
-        if self.actions < 2 {
-            return bad("actions", "must be at least 2");
+        if !(2..=1024).contains(&self.actions) {
+            return bad("actions", "must be 2 to 1024");
         }
-        if self.hidden < 2 {
-            return bad("hidden", "must be at least 2");
+        if !(2..=8192).contains(&self.hidden) {
+            return bad("hidden", "must be 2 to 8192");
         }
-        if self.ensemble == 0 {
-            return bad("ensemble", "must be at least 1");
+        if !(1..=32).contains(&self.ensemble) {
+            return bad("ensemble", "must be 1 to 32");
         }
         if !(0.0..1.0).contains(&self.gamma) {
             return bad("gamma", "must be in [0, 1)");
@@ -276,6 +278,20 @@ mod tests {
         assert!(c.differences(&theirs).is_empty(), "{:?}", c.differences(&theirs));
         let e = ModelConfig::parse("act_precision = \"f16\"").expect_err("unknown precision");
         assert!(e.to_string().contains("f16"), "{e}");
+    }
+
+    #[test]
+    fn sizes_past_memory_are_refused_by_key_before_anything_is_allocated() {
+        for (text, key) in [
+            ("hidden = 100000000", "`hidden` must be 2 to 8192"),
+            ("ensemble = 1000", "`ensemble` must be 1 to 32"),
+            ("task_dim = 0", "`task_dim` must be 1 to 16384"),
+            ("obs_dim = 100000", "`obs_dim`"),
+            ("actions = 1", "`actions`"),
+        ] {
+            let e = ModelConfig::parse(text).expect_err(text).to_string();
+            assert!(e.contains(key), "{text}: {e}");
+        }
     }
 
     #[test]

@@ -29,7 +29,7 @@ pub struct Args {
     #[arg(long, default_value = "all")]
     pub config: String,
     /// Timed seconds per configuration.
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, value_parser = murmur_bridge::numbers::seconds)]
     pub seconds: f64,
     /// Print one JSON object instead of text.
     #[arg(long)]
