@@ -108,6 +108,9 @@ fn prune_without_a_rule_or_with_a_bad_size_is_refused_and_removes_nothing() {
     assert!(!out.status.success() && err.contains("unknown unit"), "{err}");
     let out = murmur(tmp.path(), &["cache", "prune", "--older-than-days=-1"]);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("0 or more"), "{err}");
+    assert!(!out.status.success() && err.contains("use 0 to 36525 days"), "{err}");
+    let out = murmur(tmp.path(), &["cache", "prune", "--older-than-days", "1e300"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("out of range"), "{err}");
     assert!(kept.is_dir());
 }

@@ -219,6 +219,19 @@ fn a_killed_run_resumes_to_the_same_result() {
         r.iter().rev().find(|x| x["kind"] == "train").unwrap()["loss"].clone()
     };
     assert_eq!(last(&after), last(&records(&straight)));
+
+    // Resuming the finished run again: its final checkpoint is not rewritten (a kill during
+    // a rewrite would leave `latest` naming a removed one), no record is added twice, and
+    // what a killed save left behind is cleaned.
+    let final_ckpt = run.join("checkpoints/step-00000300/train.json");
+    let written = std::fs::metadata(&final_ckpt).unwrap().modified().unwrap();
+    let stale = run.join("checkpoints/.partial-step-00000200");
+    std::fs::create_dir_all(&stale).unwrap();
+    let resume = ["train", "--config", s(&cfg), "--dataset", s(&data), "--out", s(&run)];
+    ok(&[&resume[..], &["--resume", "--quiet"]].concat());
+    assert_eq!(records(&run), after, "the finished run's records are unchanged");
+    assert_eq!(std::fs::metadata(&final_ckpt).unwrap().modified().unwrap(), written);
+    assert!(!stale.exists(), "the stale partial save is removed");
 }
 
 #[test]

@@ -115,11 +115,18 @@ impl Transition {
             let v: f64 = fields[i].trim().parse().map_err(|_| {
                 format!("field {} ({}) is not a number: {:?}", i + 1, column(i), fields[i])
             })?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(format!("field {} ({}) is not finite", i + 1, column(i)))
+            if !v.is_finite() {
+                return Err(format!("field {} ({}) is not finite", i + 1, column(i)));
             }
+            let (limit, unit) = physical_limit(i);
+            if v.abs() > limit {
+                return Err(format!(
+                    "field {} ({}) = {v:?} is past what a ground robot records (at most {limit} {unit})",
+                    i + 1,
+                    column(i)
+                ));
+            }
+            Ok(v)
         };
         let a: u8 = fields[5]
             .trim()
@@ -135,6 +142,38 @@ impl Transition {
             next: [num(6)?, num(7)?, num(8)?, num(9)?],
         })
     }
+}
+
+/// The largest magnitude field `i` may hold: a position within 10 km of the origin, a
+/// velocity of at most 10 m/s, a time stamp within a year. A row past them is a corrupt
+/// file or a unit mix-up, and training on it diverges far from the row that caused it.
+fn physical_limit(i: usize) -> (f64, &'static str) {
+    match i {
+        0 => (366.0 * 86_400.0, "s"),
+        1 | 2 | 6 | 7 => (10_000.0, "m"),
+        _ => (10.0, "m/s"),
+    }
+}
+
+/// Check the header's numbers: a rate of 0 would make every robot stand still in
+/// evaluation, and a rate or arena past these is no recording of a ground robot.
+pub(crate) fn check_meta(meta: &Meta) -> Result<(), String> {
+    if !(0.01..=1000.0).contains(&meta.rate_hz) {
+        return Err(format!("rate_hz = {:?} must be 0.01 to 1000", meta.rate_hz));
+    }
+    if !(meta.arena_size > 0.0 && meta.arena_size <= 10_000.0) {
+        return Err(format!(
+            "arena_size = {:?} must be more than 0 and at most 10000 m",
+            meta.arena_size
+        ));
+    }
+    if !(meta.action_speed > 0.0 && meta.action_speed <= 10.0) {
+        return Err(format!(
+            "action_speed = {:?} must be more than 0 and at most 10 m/s",
+            meta.action_speed
+        ));
+    }
+    Ok(())
 }
 
 fn column(i: usize) -> &'static str {
@@ -155,5 +194,18 @@ mod tests {
         assert!(e.contains("action 9"), "{e}");
         let e = Transition::parse("0,x,0,0,0,1,0,0,0,0").unwrap_err();
         assert!(e.contains("p_north"), "{e}");
+        let e = Transition::parse("0,1e300,0,0,0,1,0,0,0,0").unwrap_err();
+        assert!(e.contains("p_north") && e.contains("at most 10000 m"), "{e}");
+        let e = Transition::parse("0,0,0,0,0,1,0,0,0,55").unwrap_err();
+        assert!(e.contains("next_v_east") && e.contains("10 m/s"), "{e}");
+    }
+
+    #[test]
+    fn a_header_with_a_rate_of_zero_is_refused() {
+        let ok = Meta::current(1.0, 3.8);
+        assert!(check_meta(&ok).is_ok());
+        let e = check_meta(&Meta { rate_hz: 0.0, ..ok.clone() }).unwrap_err();
+        assert!(e.contains("rate_hz = 0.0"), "{e}");
+        assert!(check_meta(&Meta { arena_size: f64::NAN, ..ok }).is_err());
     }
 }

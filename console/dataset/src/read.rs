@@ -80,6 +80,7 @@ fn parse(path: &Path, text: &str) -> Result<Parsed, DatasetError> {
             super::FORMAT_VERSION
         )));
     }
+    super::format::check_meta(&meta).map_err(|e| not(format!("line 2 metadata: {e}")))?;
     if lines.next() != Some(COLUMNS) {
         return Err(not(format!("line 3 should be the column header {COLUMNS:?}")));
     }

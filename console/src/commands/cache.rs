@@ -165,12 +165,8 @@ fn entry_line(out: &mut impl Write, e: &Entry) -> std::io::Result<()> {
 }
 
 fn prune(a: &PruneArgs) -> anyhow::Result<()> {
-    let older_than = match a.older_than_days {
-        Some(d) if !(d.is_finite() && d >= 0.0) => {
-            anyhow::bail!("--older-than-days {d}: give a number of days, 0 or more")
-        }
-        d => d.map(|d| Duration::from_secs_f64(d * 86_400.0)),
-    };
+    // The argument parser bounds the days (`numbers::days`), so the duration cannot overflow.
+    let older_than = a.older_than_days.map(|d| Duration::from_secs_f64(d * 86_400.0));
     let rule = PruneRule { older_than, max_bytes: a.max_size };
     anyhow::ensure!(
         rule.older_than.is_some() || rule.max_bytes.is_some(),

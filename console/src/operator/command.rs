@@ -97,6 +97,10 @@ pub enum CommandError {
     /// A robot the fleet does not have.
     #[error("there is no robot {robot}: the fleet has {fleet} (numbered 1 to {fleet})")]
     UnknownRobot { robot: usize, fleet: usize },
+    /// A control character inside the line (a pasted carriage return can hide a second
+    /// command inside the first).
+    #[error("the line holds a control character ({0:?}): type one command per line")]
+    ControlCharacter(char),
 }
 
 /// Parse one line.
@@ -104,6 +108,9 @@ pub fn parse(line: &str) -> Result<Command, CommandError> {
     let line = line.trim();
     if line.is_empty() {
         return Err(CommandError::Empty);
+    }
+    if let Some(c) = line.chars().find(|c| c.is_control() && *c != '\t') {
+        return Err(CommandError::ControlCharacter(c));
     }
     // ASCII lower-casing keeps byte offsets, so the original line is cut where `lower` is
     // (every keyword is ASCII; `to_lowercase` can change the length of other letters).
@@ -272,6 +279,9 @@ mod tests {
             parse("robots 1-3, go north").unwrap(),
             task(Targets::Robots(vec![1, 2, 3]), "go north")
         );
+        let e = parse("robot 2, go north\rrobot 3, go south").unwrap_err();
+        assert_eq!(e, CommandError::ControlCharacter('\r'));
+        assert!(parse("robot 2,\tgo north").is_ok(), "a tab is white space");
         // A range past any fleet is refused before it is expanded (no 80 GB list).
         let e = parse("robots 1-10000000000, go north").unwrap_err();
         assert_eq!(e, CommandError::PastAnyFleet(10_000_000_000));

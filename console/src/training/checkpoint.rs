@@ -57,7 +57,7 @@ pub fn save_checkpoint(
     std::fs::create_dir_all(&root).with_context(|| format!("creating {}", root.display()))?;
     let name = format!("step-{:08}", state.step);
     let tmp = root.join(format!(".partial-{name}"));
-    let _ = std::fs::remove_dir_all(&tmp);
+    remove_partials(out);
     std::fs::create_dir_all(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
     let tmp_str = tmp.to_str().ok_or_else(|| anyhow::anyhow!("{} is not UTF-8", tmp.display()))?;
     model.save(tmp_str).with_context(|| format!("saving the model into {}", tmp.display()))?;
@@ -83,6 +83,17 @@ pub fn save_checkpoint(
     murmur_language::files::replace_named(&out.join(LATEST), format!("{name}\n").as_bytes())?;
     prune(&root, keep);
     Ok(dir)
+}
+
+/// Delete what killed saves of run `out` left (`checkpoints/.partial-*`): only one save runs
+/// at a time, so every one found when a run or a save starts is stale.
+pub fn remove_partials(out: &Path) {
+    let Ok(entries) = std::fs::read_dir(out.join("checkpoints")) else { return };
+    for e in entries.filter_map(Result::ok) {
+        if e.file_name().to_str().is_some_and(|n| n.starts_with(".partial-")) {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
 }
 
 /// Delete all but the newest `keep` checkpoints (best effort: a failure only leaves files).
@@ -140,9 +151,13 @@ impl TrainState {
         serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
     }
 
-    /// The config the checkpoint was trained with.
+    /// The config the checkpoint was trained with, checked as a fresh one is (a checkpoint
+    /// whose `[eval] steps = 0` would report success for robots that never moved).
     pub fn config(&self) -> anyhow::Result<super::TrainConfig> {
-        toml::from_str(&self.config_toml).map_err(|e| anyhow::anyhow!("checkpoint config: {e}"))
+        let cfg: super::TrainConfig = toml::from_str(&self.config_toml)
+            .map_err(|e| anyhow::anyhow!("checkpoint config: {e}"))?;
+        cfg.check().map_err(|e| anyhow::anyhow!("checkpoint config: {e}"))?;
+        Ok(cfg)
     }
 
     /// The sampler position.

@@ -175,7 +175,8 @@ impl TrainConfig {
         self.eval.robot_config.as_mut().map(fix);
     }
 
-    fn check(&self) -> Result<(), String> {
+    /// Check every value; the first problem is reported by its key.
+    pub(crate) fn check(&self) -> Result<(), String> {
         const MAX_BATCH: usize = 65_536;
         const MAX_AGENTS: usize = 64;
         let b = &self.batch;

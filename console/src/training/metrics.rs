@@ -12,18 +12,26 @@ use anyhow::Context;
 pub struct MetricsLog {
     path: PathBuf,
     file: File,
+    /// The step of the last evaluation record kept when it was opened.
+    eval_kept: Option<u64>,
 }
 
 impl MetricsLog {
     /// Open for appending, first dropping every record after `keep_through` (the step a
     /// resumed run continues from) and any torn last line.
     pub fn open(path: &Path, keep_through: u64) -> anyhow::Result<Self> {
+        let mut eval_kept = None;
         if path.exists() {
-            let kept: String = read(path)?
-                .iter()
+            let records: Vec<_> = read(path)?
+                .into_iter()
                 .filter(|r| r["step"].as_u64().is_some_and(|s| s <= keep_through))
-                .map(|r| format!("{r}\n"))
                 .collect();
+            eval_kept = records
+                .iter()
+                .filter(|r| r["kind"] == "eval")
+                .filter_map(|r| r["step"].as_u64())
+                .max();
+            let kept: String = records.iter().map(|r| format!("{r}\n")).collect();
             murmur_language::files::replace_named(path, kept.as_bytes())?;
         }
         let file = OpenOptions::new()
@@ -31,7 +39,12 @@ impl MetricsLog {
             .append(true)
             .open(path)
             .with_context(|| format!("opening {}", path.display()))?;
-        Ok(Self { path: path.to_path_buf(), file })
+        Ok(Self { path: path.to_path_buf(), file, eval_kept })
+    }
+
+    /// The step of the newest evaluation record kept from an earlier run, if any.
+    pub fn eval_kept(&self) -> Option<u64> {
+        self.eval_kept
     }
 
     /// Append one record.

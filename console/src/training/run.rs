@@ -78,6 +78,7 @@ pub fn train(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<TrainSu
         &opts.out.join(super::TRANSITION_FILE),
         &serde_json::to_vec_pretty(&p.transition)?,
     )?;
+    super::checkpoint::remove_partials(&opts.out);
     let mut log = MetricsLog::open(&opts.out.join("metrics.jsonl"), p.step)?;
     let started = Instant::now();
     let sampler = Sampler::new(
@@ -94,7 +95,12 @@ pub fn train(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<TrainSu
     }
     bar.set_position(p.step);
     let mut batch = Batch::default();
-    let (mut window, mut saved_at, mut evaluated_at) = (Vec::new(), None, None);
+    // A resumed run starts at a saved checkpoint, and its evaluation at that step is in the
+    // log when it was made: a finished run resumed again is neither rewritten (a kill during
+    // the rewrite would leave `latest` naming a removed checkpoint) nor logged twice.
+    let resumed_at = (p.step > 0).then_some(p.step);
+    let logged_eval_at = log.eval_kept();
+    let (mut window, mut saved_at, mut evaluated_at) = (Vec::new(), resumed_at, None);
     let mut last_eval = Vec::new();
     while p.step < sched.updates {
         sampler.fill(&mut p.rng, &mut batch);
@@ -113,7 +119,7 @@ pub fn train(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<TrainSu
             window.clear();
         }
         if sched.eval_every > 0 && p.step % sched.eval_every == 0 {
-            last_eval = run_eval(&mut p, &mut log)?;
+            last_eval = run_eval(&mut p, Some(&mut log))?;
             evaluated_at = Some(p.step);
         }
         if p.step % sched.checkpoint_every == 0 {
@@ -124,7 +130,8 @@ pub fn train(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<TrainSu
     }
     bar.finish_and_clear();
     if evaluated_at != Some(p.step) {
-        last_eval = run_eval(&mut p, &mut log)?;
+        let log_it = logged_eval_at != Some(p.step);
+        last_eval = run_eval(&mut p, log_it.then_some(&mut log))?;
     }
     let dir = match saved_at {
         Some(s) if s == p.step => latest_checkpoint(&opts.out)?.unwrap_or_default(),
@@ -266,7 +273,8 @@ fn train_record(mut metrics: Value, step: u64, loss_avg: f64, wall_s: f64) -> Va
     metrics
 }
 
-fn run_eval(p: &mut Prepared, log: &mut MetricsLog) -> anyhow::Result<Vec<SplitReport>> {
+/// Evaluate `p` on the train and test tasks; the record goes to `log` when one is given.
+fn run_eval(p: &mut Prepared, log: Option<&mut MetricsLog>) -> anyhow::Result<Vec<SplitReport>> {
     let set = eval_settings(&p.cfg.eval, &p.robot, p.cfg.batch.collision_radius, p.cfg.eval.seed);
     let mut sim: Box<dyn Simulator> = match p.cfg.eval.sim {
         SimKind::Robot => {
@@ -286,7 +294,9 @@ fn run_eval(p: &mut Prepared, log: &mut MetricsLog) -> anyhow::Result<Vec<SplitR
         record[format!("{name}_collisions")] = json!(r.collisions_per_episode);
         reports.push(r);
     }
-    log.write(&record)?;
+    if let Some(log) = log {
+        log.write(&record)?;
+    }
     Ok(reports)
 }
 

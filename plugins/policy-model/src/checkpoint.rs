@@ -110,7 +110,16 @@ pub fn take_params(
                 format!("`{key}` is {:?}, expected {:?}", t.dims(), s.shape),
             ));
         }
-        out.insert(s.name.clone(), t.to_dtype(candle_core::DType::F32)?);
+        let t = t.to_dtype(candle_core::DType::F32)?;
+        // A diverged run saves NaN weights; acting on them drives robots anywhere.
+        if t.flatten_all()?.to_vec1::<f32>()?.iter().any(|x| !x.is_finite()) {
+            return Err(ck(
+                path,
+                "holds weights that are not finite numbers",
+                format!("`{key}` has NaN or infinite values (the run diverged): use an earlier checkpoint"),
+            ));
+        }
+        out.insert(s.name.clone(), t);
     }
     Ok(out)
 }

@@ -80,6 +80,25 @@ fn truncated_weights_are_a_clear_error() {
 }
 
 #[test]
+fn non_finite_weights_are_refused_and_nothing_changes() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut model = GraphQModel::new(small_config("")).expect("model");
+    model.save(dir.path()).expect("save");
+    let path = dir.path().join("model.safetensors");
+    let device = candle_core::Device::Cpu;
+    let mut tensors = candle_core::safetensors::load(&path, &device).expect("read");
+    let name = tensors.keys().min().cloned().expect("a tensor");
+    let t = &tensors[&name];
+    let nan = (t.ones_like().expect("ones") * f64::NAN).expect("nan");
+    tensors.insert(name.clone(), nan);
+    candle_core::safetensors::save(&tensors, &path).expect("write");
+    let before = probe_q(&mut model);
+    let e = model.load(dir.path()).expect_err("must refuse").to_string();
+    assert!(e.contains(&name) && e.contains("NaN or infinite"), "{e}");
+    assert_eq!(before, probe_q(&mut model), "a refused load changes nothing");
+}
+
+#[test]
 fn missing_checkpoint_names_the_file() {
     let dir = tempfile::tempdir().expect("tmp");
     let mut model = GraphQModel::new(small_config("")).expect("model");
