@@ -81,7 +81,7 @@ pub fn run(args: &Args, _registry: &murmur_policy_api::host::Registry) -> anyhow
                 fleet_config(args.fleet_config.as_deref(), &args.connect)?,
                 &args.robot,
             );
-            opts.first_state_timeout = std::time::Duration::from_secs_f64(args.wait_state.max(0.0));
+            opts.first_state_timeout = std::time::Duration::from_secs_f64(args.wait_state);
             Box::new(BridgeLink::open(opts)?)
         }
     };

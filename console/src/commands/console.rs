@@ -161,7 +161,7 @@ async fn open_fleet(args: &Args, loaded: &Loaded) -> anyhow::Result<Box<dyn Flee
         }
         FleetKind::Zenoh => {
             let cfg = super::collect::fleet_config(args.fleet_config.as_deref(), &args.connect)?;
-            let wait = Duration::from_secs_f64(args.wait_robots.max(0.0));
+            let wait = Duration::from_secs_f64(args.wait_robots);
             Box::new(ZenohFleet::open(cfg, args.robots, wait).await?)
         }
     })
