@@ -203,6 +203,87 @@ fn the_console_refuses_what_it_cannot_do_before_anything_moves() {
     let e =
         fails(&["console", "--checkpoint", s(&dir.path().join("nope")), "--script", s(&ok_script)]);
     assert!(e.contains("nope"), "{e}");
+    // A policy that reads sentence vectors takes no coordinates and no random goals.
+    let (success, r, _) = console(&run, "robot 1, go to 0.5, -0.3\nwait 1\n", &[]);
+    assert!(!success && r["robots"][0]["task"].is_null(), "{r}");
+    assert!(notes(&r, 0)[0].1.contains("reads sentence vectors, not goals"), "{r}");
+    let e = fails(&["eval", "--checkpoint", s(&run), "--episodes", "1", "--goals", "random"]);
+    assert!(e.contains("needs a policy that reads goals"), "{e}");
+}
+
+#[test]
+fn goals_stated_outright_go_where_they_say_and_what_cannot_be_done_changes_nothing() {
+    require_plugins();
+    let dir = tempfile::tempdir().unwrap();
+    let stage = "decoder = { lr = 3e-3, epochs = 20, seeds = 2 }\n";
+    let run = goal_stage_run_with(dir.path(), stage, "random_goals = { share = 0.5 }");
+    // Training scored the random goals too, and `eval --goals random` scores only them.
+    let evals: Vec<serde_json::Value> = std::fs::read_to_string(run.join("metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .filter(|v: &serde_json::Value| v["kind"] == "eval")
+        .collect();
+    assert!(evals.last().unwrap()["random_success"].is_number(), "{evals:?}");
+    let args = ["eval", "--checkpoint", s(&run), "--episodes", "3", "--json", "--goals", "random"];
+    let v: serde_json::Value = serde_json::from_str(&ok(&args)).unwrap();
+    assert_eq!(v["splits"].as_array().unwrap().len(), 1, "{v}");
+    assert_eq!(v["splits"][0]["split"], "random", "{v}");
+    let goals = v["episodes"][0][0]["agents"].as_array().unwrap();
+    assert!(goals.iter().all(|a| a["goal"][0].as_f64().unwrap().abs() <= 1.6 + 1e-9), "{v}");
+    let script = "\
+robot 1, go to 0.5, -0.3
+robot 2, move 0.4 m north
+robot 3, follow robot 1
+wait 4
+robot 1, go to 5, 0
+robot 2, follow robot 2
+robot 3, go to corner 2
+places
+robot 2, come back
+wait 1
+";
+    let (success, r, err) = console(&run, script, &[]);
+    assert!(!success, "three lines are refused: {err}");
+    assert_eq!(r["refused"], 3, "{r}");
+    let first = &notes(&r, 0)[0];
+    assert!(first.0 == "info" && first.1.contains("(+0.50 N, -0.30 E), as typed"), "{first:?}");
+    assert!(notes(&r, 1)[0].1.contains("0.40 m north of where it was"), "{:?}", notes(&r, 1));
+    assert!(notes(&r, 2)[0].1.contains("following robot 1"), "{:?}", notes(&r, 2));
+    // Refused: outside the arena, a robot following itself, a number in no stated form.
+    for (line, why) in [
+        (4, "outside the arena"),
+        (5, "cannot go to or follow itself"),
+        (6, "cannot read as a goal"),
+    ] {
+        let said = notes(&r, line);
+        assert!(said[0].0 == "error" && said[0].1.contains(why), "line {line}: {said:?}");
+    }
+    let places = notes(&r, 7);
+    assert!(
+        places[0].1.contains("NW corner") && places[1].1.contains("follow robot 2"),
+        "{places:?}"
+    );
+    // Robot 1 kept its goal; robot 2 went back to where its move started.
+    assert_eq!(r["robots"][0]["goal"], serde_json::json!([0.5, -0.3]), "{r}");
+    let start = positions(&r, 0)[1];
+    let back = r["robots"][1]["goal"].as_array().unwrap();
+    let back = [back[0].as_f64().unwrap(), back[1].as_f64().unwrap()];
+    assert!(moved(back, start) < 0.35, "robot 2 went back from {start:?} to {back:?}");
+    // The follower's goal moved with robot 1: 0.5 m from where robot 1 was at its last
+    // decision (robot 1 moves at most ~0.35 m a period).
+    let goal = r["robots"][2]["goal"].as_array().unwrap();
+    let goal = [goal[0].as_f64().unwrap(), goal[1].as_f64().unwrap()];
+    let leader = r["robots"][0]["position"].as_array().unwrap();
+    let leader = [leader[0].as_f64().unwrap(), leader[1].as_f64().unwrap()];
+    let d = moved(goal, leader);
+    assert!((0.1..0.9).contains(&d), "follower's goal {goal:?}, leader at {leader:?}");
+    // When robot 1 went somewhere, the follower's goal went along.
+    let at_assign = notes(&r, 2)[0].1.clone();
+    if moved(positions(&r, 0)[0], leader) > 0.5 {
+        let shown = format!("({:+.2} N, {:+.2} E)", goal[0], goal[1]);
+        assert!(!at_assign.contains(&shown), "{at_assign} still {shown}");
+    }
 }
 
 #[test]
@@ -428,8 +509,14 @@ fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
 /// A small run in `dir` trained with a goal stage (`[tasks.representation]` with
 /// `output = "goal"` and the keys in `stage`), on 5 minutes of collected driving.
 fn goal_stage_run(dir: &std::path::Path, stage: &str) -> std::path::PathBuf {
+    goal_stage_run_with(dir, stage, "")
+}
+
+/// [`goal_stage_run`] with `batch` appended to the `[batch]` table.
+fn goal_stage_run_with(dir: &std::path::Path, stage: &str, batch: &str) -> std::path::PathBuf {
     let data = collect(dir, "5");
     let tiny = std::fs::read_to_string(tiny_config(dir, 100)).unwrap();
+    let tiny = tiny.replace("[batch]\n", &format!("[batch]\n{batch}\n"));
     let stage = format!("\n[tasks.representation]\noutput = \"goal\"\n{stage}");
     let cfg = dir.join("goal.toml");
     std::fs::write(&cfg, format!("{}{stage}", set(&tiny, "task_dim", "3"))).unwrap();

@@ -13,15 +13,18 @@
 pub mod catalogue;
 pub mod embedding;
 pub mod files;
+mod goal_tasks;
 pub mod place_words;
 pub mod probe;
 mod reader;
 pub mod representation;
 mod standardise;
+pub mod stated;
 mod table;
 mod tasks_config;
 pub mod understanding;
 
+pub use goal_tasks::{GoalTasks, GOAL_DIM};
 pub use reader::{OtherReading, Reading, SentenceReader, REPRESENTATION_DIR};
 pub use standardise::TaskTransform;
 pub use table::TaskTable;

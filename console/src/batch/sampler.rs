@@ -5,7 +5,7 @@ use rand::seq::index::sample;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use murmur_language::TaskTable;
+use murmur_language::{GoalTasks, TaskTable};
 
 use super::{reward_row, RewardSettings};
 use murmur_dataset::Transition;
@@ -34,7 +34,7 @@ pub struct Batch {
     pub rewards: Vec<f32>,
     /// `[batch, agents]`.
     pub dones: Vec<f32>,
-    /// `[batch, agents]`: which task each agent got (for tests and diagnostics).
+    /// `[batch, agents]`: which task each agent got ([`RANDOM_GOAL`] for a random goal).
     pub task_ids: Vec<usize>,
 }
 
@@ -56,6 +56,20 @@ impl Batch {
     }
 }
 
+/// The task id of an agent given a random goal instead of a catalogue task.
+pub const RANDOM_GOAL: usize = usize::MAX;
+
+/// Goals drawn anywhere inside the arena for a share of the agents.
+#[derive(Debug, Clone)]
+pub struct GoalDraws {
+    /// How a goal becomes a task vector.
+    pub goals: GoalTasks,
+    /// Share of agents given a random goal, 0..1.
+    pub share: f64,
+    /// Goals are drawn with |north|, |east| at most this, metres.
+    pub limit: f64,
+}
+
 /// Makes batches from a dataset and a task table.
 #[derive(Debug)]
 pub struct Sampler {
@@ -64,6 +78,7 @@ pub struct Sampler {
     agents: usize,
     batch: usize,
     reward: RewardSettings,
+    random: Option<GoalDraws>,
 }
 
 impl Sampler {
@@ -90,7 +105,27 @@ impl Sampler {
                 tasks.len()
             );
         }
-        Ok(Self { rows, tasks, agents, batch, reward })
+        Ok(Self { rows, tasks, agents, batch, reward, random: None })
+    }
+
+    /// Give a share of the agents random goals (the same width as the task table's vectors).
+    pub fn with_random_goals(mut self, random: GoalDraws) -> anyhow::Result<Self> {
+        if self.tasks.dim != murmur_language::GOAL_DIM {
+            anyhow::bail!("random goals need goal task vectors, these are {}-d", self.tasks.dim);
+        }
+        self.random = Some(random);
+        Ok(self)
+    }
+
+    /// Agent's goal and task vector: its catalogue task's, or a random goal.
+    fn task(&self, task: usize, rng: &mut ChaCha8Rng) -> (usize, [f64; 2], Vec<f32>) {
+        match &self.random {
+            Some(r) if rng.gen_bool(r.share) => {
+                let (goal, v) = r.goals.draw(r.limit, rng);
+                (RANDOM_GOAL, goal, v)
+            }
+            _ => (task, self.tasks.goals[task], self.tasks.vector(task).to_vec()),
+        }
     }
 
     /// Fill `out` with a fresh batch drawn with `rng`.
@@ -113,14 +148,15 @@ impl Sampler {
             let picked = sample(rng, self.tasks.len(), n);
             for (i, task) in picked.iter().enumerate() {
                 let t = &self.rows[rng.gen_range(0..self.rows.len())];
+                let (id, goal, vector) = self.task(task, rng);
                 s[i] = t.s;
                 next[i] = t.next;
-                goals[i] = self.tasks.goals[task];
+                goals[i] = goal;
                 out.obs.extend(t.s.iter().map(|x| *x as f32));
                 out.next_obs.extend(t.next.iter().map(|x| *x as f32));
-                out.tasks.extend_from_slice(self.tasks.vector(task));
+                out.tasks.extend_from_slice(&vector);
                 out.actions.push(u32::from(t.a));
-                out.task_ids.push(task);
+                out.task_ids.push(id);
             }
             let span = row * n..(row + 1) * n;
             reward_row(
@@ -182,6 +218,49 @@ mod tests {
         firsts.dedup();
         assert!(firsts.len() < 64 * 5);
         assert!(Sampler::new(data.clone(), tasks.clone(), 6, 1, RewardSettings::default()).is_err());
+    }
+
+    #[test]
+    fn a_share_of_agents_get_random_goals_rewarded_as_their_own() {
+        let vectors: Vec<Vec<f32>> =
+            (0..4).map(|i| vec![1.1 * (i % 2) as f32, -1.1 * (i / 2) as f32, 0.02]).collect();
+        let goals: Vec<[f64; 2]> = vectors.iter().map(|v| [v[0].into(), v[1].into()]).collect();
+        let mut tasks = TaskTable::new(&vectors, goals).unwrap();
+        let transform = murmur_language::TaskTransform::fit(&tasks);
+        transform.apply_table(&mut tasks);
+        let goals = GoalTasks::of(&transform, &tasks).unwrap();
+        let draws = GoalDraws { goals: goals.clone(), share: 0.5, limit: 1.6 };
+        let s = Sampler::new(rows(), tasks, 2, 400, RewardSettings::default())
+            .unwrap()
+            .with_random_goals(draws)
+            .unwrap();
+        let mut b = Batch::default();
+        s.fill(&mut ChaCha8Rng::seed_from_u64(2), &mut b);
+        b.view().validate().unwrap();
+        let random: Vec<usize> = (0..800).filter(|k| b.task_ids[*k] == RANDOM_GOAL).collect();
+        assert!((300..500).contains(&random.len()), "about half: {}", random.len());
+        // A random agent's vector is its goal's, and its reward is progress toward that goal.
+        for &k in &random {
+            let v = &b.tasks[k * 3..k * 3 + 3];
+            let raw: Vec<f32> =
+                v.iter().zip(&transform.mean).map(|(x, m)| x * transform.scale + m).collect();
+            assert!(raw[0].abs() <= 1.6 + 1e-4 && raw[1].abs() <= 1.6 + 1e-4, "{raw:?}");
+            let (p, p2) =
+                ([b.obs[k * 4], b.obs[k * 4 + 1]], [b.next_obs[k * 4], b.next_obs[k * 4 + 1]]);
+            let d = |p: [f32; 2]| (p[0] - raw[0]).hypot(p[1] - raw[1]);
+            if b.dones[k] == 0.0 && (d(p) - d(p2)).abs() > 1e-3 {
+                assert_eq!((d(p) - d(p2)).signum(), b.rewards[k].signum(), "agent {k}");
+            }
+        }
+        let plain = Sampler::new(
+            rows(),
+            TaskTable::new(&vec![vec![0.0; 5]; 3], vec![[0.0; 2]; 3]).unwrap(),
+            2,
+            1,
+            RewardSettings::default(),
+        )
+        .unwrap();
+        assert!(plain.with_random_goals(GoalDraws { goals, share: 0.5, limit: 1.6 }).is_err());
     }
 
     #[test]

@@ -167,7 +167,8 @@ async fn open_fleet(args: &Args, loaded: &Loaded) -> anyhow::Result<Box<dyn Flee
     })
 }
 
-fn session(fleet: Box<dyn FleetBackend>, loaded: Loaded, unsure: Unsure, seed: u64) -> Session {
+/// A session over `fleet` with the checkpoint `loaded` (also what `murmur bench follow` drives).
+pub fn session(fleet: Box<dyn FleetBackend>, loaded: Loaded, unsure: Unsure, seed: u64) -> Session {
     let n = fleet.names().len();
     let set = SessionSettings {
         period: loaded.period,

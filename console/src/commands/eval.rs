@@ -10,8 +10,8 @@ use crate::evaluation::{
     SplitReport,
 };
 use crate::training::{
-    checkpoint_tasks, eval_settings, load_policy, load_transition, resolve_checkpoint,
-    robot_config_for, TrainState,
+    checkpoint_tasks, eval_settings, load_policy, load_transition, random_split,
+    resolve_checkpoint, robot_config_for, TrainState,
 };
 use murmur_language::catalogue::Task;
 use murmur_language::representation::Representation;
@@ -39,8 +39,9 @@ pub struct Args {
     /// Boltzmann temperature for acting (default: the training config's, 0.01; 0 = greedy).
     #[arg(long)]
     pub tau: Option<f64>,
-    /// How tasks are drawn: goals kept apart where the split allows, or any (default: the
-    /// training config's `[eval] goals`, distinct).
+    /// How tasks are drawn: goals kept apart where the split allows, or any, or goals drawn
+    /// anywhere inside the arena as one split, "random" (default: the training config's
+    /// `[eval] goals`, distinct).
     #[arg(long, value_enum)]
     pub goals: Option<GoalDraw>,
     /// Seed of starts, task draws and action sampling.
@@ -113,6 +114,9 @@ fn splits(
 ) -> anyhow::Result<(Vec<Split>, Vec<SplitUnderstanding>)> {
     let dir = args.checkpoint_dir()?;
     let t = checkpoint_tasks(registry, cfg, state, &dir)?;
+    if args.goals.unwrap_or(cfg.eval.goals) == GoalDraw::Random {
+        return Ok((vec![random(args, cfg, &t, &state.dataset)?], Vec::new()));
+    }
     let mut encoder = t.encoder;
     let mut understood = Vec::new();
     let splits = match &args.tasks {
@@ -138,6 +142,30 @@ fn splits(
         }
     };
     Ok((splits, understood))
+}
+
+/// `--goals random`: one split of goals drawn uniformly inside the arena.
+fn random(
+    args: &Args,
+    cfg: &crate::training::TrainConfig,
+    t: &crate::training::TaskTables,
+    dataset: &std::path::Path,
+) -> anyhow::Result<Split> {
+    if args.tasks.is_some() {
+        anyhow::bail!(
+            "--goals random draws its own goals: leave out --tasks, or use --goals distinct"
+        );
+    }
+    let data = murmur_dataset::load(dataset).ok();
+    let robot = robot_config_for(&cfg.eval, data.as_ref())?;
+    let count = (args.episodes.unwrap_or(cfg.eval.episodes) * 4).max(64);
+    let (table, names) = random_split(cfg, t, &robot, count, args.seed).ok_or_else(|| {
+        anyhow::anyhow!(
+            "--goals random needs a policy that reads goals (a stage with output = \"goal\"); this one reads {}-d sentence vectors",
+            t.train.dim
+        )
+    })?;
+    Ok(("random".into(), table, names))
 }
 
 fn decodes(encoder: &SentenceReader) -> bool {

@@ -51,6 +51,9 @@ pub enum GoalDraw {
     Distinct,
     /// Distinct tasks, uniformly, whatever their goals (goals may coincide).
     Any,
+    /// Goals drawn uniformly inside the arena, kept apart as `distinct` keeps them (`murmur
+    /// eval` scores them as one split, "random"; a goal-output stage only).
+    Random,
 }
 
 /// One episode's outcome.

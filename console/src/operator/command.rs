@@ -8,11 +8,13 @@
 //! estop | e-stop | emergency stop           stop everything until `release`
 //! release                                   end the e-stop (robots stay stopped)
 //! status                                    every robot's position and task, in the log
+//! places                                    the site's places and the goals stated outright
 //! help | ?      quit | exit
 //! ```
 //!
-//! Only the address is parsed here. What the robots are told is the sentence after it, which
-//! goes to the sentence encoder as it is: no word of it is interpreted by this module.
+//! Only the address is parsed here. What the robots are told is the sentence after it: a goal
+//! stated outright (`murmur_language::stated`: coordinates, moves, other robots), else a
+//! sentence for the encoder, as it is. No word of it is interpreted by this module.
 
 use std::fmt;
 
@@ -68,6 +70,8 @@ pub enum Command {
     Release,
     /// Say where every robot is and what it is doing.
     Status,
+    /// List the site's places and the forms of a goal stated outright.
+    Places,
     /// Show the help.
     Help,
     /// Leave the console (robots are stopped first).
@@ -120,6 +124,7 @@ pub fn parse(line: &str) -> Result<Command, CommandError> {
         "release" | "release estop" | "release e-stop" => return Ok(Command::Release),
         "help" | "?" => return Ok(Command::Help),
         "status" | "list" | "robots" => return Ok(Command::Status),
+        "places" | "where" => return Ok(Command::Places),
         "quit" | "exit" | ":q" => return Ok(Command::Quit),
         "stop" | "halt" => return Ok(Command::Stop(Targets::All)),
         _ => {}

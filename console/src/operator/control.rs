@@ -6,9 +6,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::fleet::State;
+use super::stated_goals::{behind, clamp, KEEP_DISTANCE};
 use crate::policy::{boltzmann, QPolicy};
 use murmur_dataset::actions;
 use murmur_language::understanding::Understood;
+use murmur_language::GoalTasks;
 
 /// A robot's task.
 #[derive(Debug, Clone, PartialEq)]
@@ -17,6 +19,8 @@ pub struct Assignment {
     pub instruction: String,
     /// What it was understood as.
     pub understood: Understood,
+    /// The robot it follows (0-based): its goal is made again from both robots' positions.
+    pub follow: Option<usize>,
 }
 
 /// Why a control request was refused (nothing changed).
@@ -108,6 +112,31 @@ impl Controller {
         act(&vectors, states, policy, |q| boltzmann(q, tau, rng))
     }
 
+    /// Move each follower's goal to [`KEEP_DISTANCE`] behind where its leader will be `lead`
+    /// seconds from now at its reported velocity (the goal is made once per decision, so a
+    /// goal behind where the leader is now would trail it by a period), kept inside
+    /// |north|, |east| <= `limit`. A follower whose leader or own state is missing keeps its
+    /// last goal.
+    pub fn retarget_followers(
+        &mut self,
+        states: &[Option<State>],
+        lead: f64,
+        goals: &GoalTasks,
+        limit: f64,
+    ) {
+        for (i, task) in self.tasks.iter_mut().enumerate() {
+            let Some(a) = task.as_mut() else { continue };
+            let Some(leader) = a.follow else { continue };
+            let (Some(l), Some(me)) = (states.get(leader).copied().flatten(), states[i]) else {
+                continue;
+            };
+            let ahead = [l[0] + l[2] * lead, l[1] + l[3] * lead];
+            let goal = clamp(behind(ahead, [me[0], me[1]], KEEP_DISTANCE), limit);
+            a.understood.goal = goal;
+            a.understood.vector = goals.stated(goal);
+        }
+    }
+
     /// Each robot's task vector and goal (`None`: idle), as a plan rolls them forward.
     pub fn goals(&self) -> Vec<Option<(Vec<f32>, [f64; 2])>> {
         self.tasks
@@ -163,6 +192,7 @@ mod tests {
                 refused: None,
                 set_aside: vec![],
             },
+            follow: None,
         }
     }
 
@@ -182,6 +212,36 @@ mod tests {
         c.stop(&[2]);
         assert!(c.task(2).is_none());
         assert_eq!(c.decide(&states, &mut Towards).unwrap()[2], [0.0; 2]);
+    }
+
+    #[test]
+    fn a_follower_goal_is_made_again_behind_its_leader() {
+        let raw = vec![vec![1.1, 0.0, 0.02], vec![-1.1, 0.0, 0.04]];
+        let mut train =
+            murmur_language::TaskTable::new(&raw, vec![[1.1, 0.0], [-1.1, 0.0]]).unwrap();
+        let transform = murmur_language::TaskTransform::fit(&train);
+        transform.apply_table(&mut train);
+        let goals = GoalTasks::of(&transform, &train).unwrap();
+        let mut c = Controller::new(3, 0.0, 0);
+        let mut follower = task([0.0, 0.0]);
+        follower.follow = Some(0);
+        c.assign(&[1], &follower).unwrap();
+        c.assign(&[2], &task([0.3, 0.3])).unwrap();
+        let at = |n: f64, e: f64| Some([n, e, 0.0, 0.0]);
+        c.retarget_followers(&[at(1.0, 0.0), at(0.0, 0.0), at(0.0, 1.0)], 1.0, &goals, 1.7);
+        let t = c.task(1).unwrap();
+        assert!((t.understood.goal[0] - 0.5).abs() < 1e-12 && t.understood.goal[1].abs() < 1e-12);
+        assert_eq!(t.understood.vector, goals.stated([0.5, 0.0]));
+        assert_eq!(c.task(2).unwrap().understood.goal, [f64::from(0.3f32); 2], "not a follower");
+        // A leader driving east at 0.3 m/s: the goal is behind where it will be in 1 s.
+        c.retarget_followers(&[Some([1.0, 0.0, 0.0, 0.3]), at(0.0, 0.3), None], 1.0, &goals, 1.7);
+        let g = c.task(1).unwrap().understood.goal;
+        assert!((g[0] - 0.5).abs() < 1e-12 && (g[1] - 0.3).abs() < 1e-12, "{g:?}");
+        // The leader by the north wall: the spot behind it stays inside; no leader state: kept.
+        c.retarget_followers(&[at(1.7, 0.0), at(1.7, 0.0), None], 1.0, &goals, 1.7);
+        assert_eq!(c.task(1).unwrap().understood.goal, [1.2, 0.0]);
+        c.retarget_followers(&[None, at(0.0, 0.0), None], 1.0, &goals, 1.7);
+        assert_eq!(c.task(1).unwrap().understood.goal, [1.2, 0.0]);
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! [`Session`]: the terminal UI and headless scripts.
 //!
 //! ```text
-//! typed line -> command::parse -> Interpreter (encoder, stage, standardisation) -> Understood
+//! typed line -> command::parse -> stated goal (coordinates, moves, robots) -> Understood
+//!                                 or Interpreter (encoder, stage, standardisation) -> Understood
 //!            -> Controller (tasks, e-stop) -> policy (Boltzmann) -> FleetBackend::send, every tick
 //! ```
 
@@ -17,6 +18,7 @@ pub mod link_health;
 pub mod preview;
 pub mod script;
 pub mod session;
+pub mod stated_goals;
 pub mod ui;
 pub mod zenoh_fleet;
 

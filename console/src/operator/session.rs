@@ -14,6 +14,7 @@ pub use super::fleet_view::{Arrival, FleetView, LinkView, RobotStatus, RobotView
 use super::journal::Journal;
 use super::link_health::LinkMeter;
 use super::preview::{self, Plan, PlanSettings};
+use super::stated_goals::{self, Fleet};
 use crate::policy::QPolicy;
 use murmur_language::place_words::place_named;
 use murmur_language::understanding::Interpreter;
@@ -115,10 +116,13 @@ struct ShownPlan {
     robots: Vec<usize>,
 }
 
+/// What a task line tells each robot it names: one assignment per robot (a sentence gives
+/// them all the same one; a stated goal can differ per robot).
+type Orders = Vec<(usize, Assignment)>;
+
 struct Pending {
     targets: Targets,
-    idx: Vec<usize>,
-    assignment: Assignment,
+    orders: Orders,
 }
 
 /// A running session.
@@ -147,6 +151,7 @@ pub struct Session {
     took: Vec<Option<f64>>,
     meter: LinkMeter,
     speeds: Vec<Option<f64>>,
+    origins: Vec<Option<[f64; 2]>>,
 }
 
 /// A simulated fleet's sub-steps per policy period.
@@ -195,6 +200,7 @@ impl Session {
             took: vec![None; n],
             meter: LinkMeter::default(),
             speeds: vec![None; n],
+            origins: vec![None; n],
         }
     }
 
@@ -229,7 +235,7 @@ impl Session {
         if let Some(p) = self.pending.take() {
             notes.push(Note::new(
                 Level::Info,
-                format!("not asked any more: \"{}\" for {}", p.assignment.instruction, p.targets),
+                format!("not asked any more: \"{}\" for {}", instruction(&p.orders), p.targets),
             ));
         }
         match command::parse(line) {
@@ -243,6 +249,7 @@ impl Session {
             Ok(Command::EStop) => notes.extend(self.engage_estop()),
             Ok(Command::Release) => notes.push(self.release()),
             Ok(Command::Status) => notes.extend(self.status()),
+            Ok(Command::Places) => notes.extend(self.places()),
             Ok(Command::Stop(t)) => notes.push(self.stop(&t)),
             Ok(Command::Task { targets, instruction }) => {
                 notes.extend(self.task(targets, &instruction));
@@ -265,26 +272,43 @@ impl Session {
             self.plan = None;
             return vec![Note::new(Level::Info, format!("{}: not moved", p.targets))];
         }
-        vec![self.apply(&p.targets, &p.idx, &p.assignment)]
+        vec![self.apply(&p.targets, &p.orders)]
     }
 
     /// The question waiting for an answer, if any.
     pub fn question(&self) -> Option<String> {
         self.pending.as_ref().map(|p| {
+            let why = p.orders.first().and_then(|(_, a)| a.understood.unsure.as_deref());
             format!(
                 "{}: {}. Move? y / n",
-                self.seen(&p.targets, &p.assignment),
-                p.assignment.understood.unsure.as_deref().unwrap_or("unsure")
+                self.seen(&p.targets, &p.orders),
+                why.unwrap_or("unsure")
             )
         })
     }
 
     /// `robot 2 "..." -> south edge (-1.08 N, +0.00 E) +- 0.01 m, arrives in ~7 s (path on the
     /// map)`, with a predicted near-collision named.
-    fn seen(&self, targets: &Targets, a: &Assignment) -> String {
-        let name = self.place_name(a.understood.goal).map_or(String::new(), |n| format!("{n} "));
+    fn seen(&self, targets: &Targets, orders: &Orders) -> String {
         let plan = self.plan.as_ref().map_or(String::new(), |p| self.describe_plan(p));
-        format!("{targets} \"{}\" -> {name}{}{plan}", a.instruction, a.understood.describe())
+        let goal = |a: &Assignment| {
+            let name =
+                self.place_name(a.understood.goal).map_or(String::new(), |n| format!("{n} "));
+            format!("{name}{}", a.understood.describe())
+        };
+        let first = orders.first().map(|(_, a)| a);
+        let same = orders
+            .iter()
+            .all(|(_, a)| Some(&a.understood.goal) == first.map(|f| &f.understood.goal));
+        let goals = match first {
+            Some(a) if same => goal(a),
+            _ => {
+                let each: Vec<String> =
+                    orders.iter().map(|(i, a)| format!("robot {} {}", i + 1, goal(a))).collect();
+                each.join("; ")
+            }
+        };
+        format!("{targets} \"{}\" -> {goals}{plan}", instruction(orders))
     }
 
     /// ", arrives in ~7 s (path on the map)" and any near-collision.
@@ -315,11 +339,12 @@ impl Session {
         place_named(&self.set.places, goal, NAMED_WITHIN)
     }
 
-    /// Roll the policy forward with robots `idx` given `a`, the others keeping their tasks.
-    fn make_plan(&mut self, idx: &[usize], a: &Assignment) -> Result<ShownPlan, String> {
+    /// Roll the policy forward with the robots of `orders` given theirs, the others keeping
+    /// their tasks.
+    fn make_plan(&mut self, orders: &Orders) -> Result<ShownPlan, String> {
         let mut tasks = self.controller.goals();
-        for &i in idx {
-            tasks[i] = Some((a.understood.vector.clone(), a.understood.goal));
+        for (i, a) in orders {
+            tasks[*i] = Some((a.understood.vector.clone(), a.understood.goal));
         }
         let set = PlanSettings {
             period: self.set.period,
@@ -331,7 +356,8 @@ impl Session {
         };
         let plan = preview::plan(&self.states, &tasks, self.policy.as_mut(), &self.set.robot, set)
             .map_err(|e| format!("no plan: {e:#}"))?;
-        Ok(ShownPlan { plan, made_at: self.clock, robots: idx.to_vec() })
+        let robots = orders.iter().map(|(i, _)| *i).collect();
+        Ok(ShownPlan { plan, made_at: self.clock, robots })
     }
 
     fn task(&mut self, targets: Targets, instruction: &str) -> Vec<Note> {
@@ -343,49 +369,89 @@ impl Session {
             let e = super::control::ControlError::EStopped;
             return vec![Note::new(Level::Error, e.to_string())];
         }
-        let understood = match self.interpreter.understand(instruction) {
-            Ok(u) => u,
-            Err(e) => return vec![Note::new(Level::Error, format!("not understood: {e:#}"))],
+        let orders = match self.orders(&idx, instruction) {
+            Ok(o) => o,
+            Err(why) => {
+                let text = format!("{targets} \"{instruction}\": not moved, {why}");
+                return vec![Note::new(Level::Error, text)];
+            }
         };
-        if let Some(why) = &understood.refused {
-            return vec![Note::new(
-                Level::Error,
-                format!("{targets} \"{instruction}\": not moved, {why}"),
-            )];
-        }
-        let assignment = Assignment { instruction: instruction.to_string(), understood };
         let mut notes = Vec::new();
-        match self.make_plan(&idx, &assignment) {
+        match self.make_plan(&orders) {
             Ok(p) => self.plan = Some(p),
             Err(e) => {
                 self.plan = None;
                 notes.push(Note::new(Level::Warn, e));
             }
         }
-        let Some(why) = assignment.understood.unsure.clone() else {
-            notes.push(self.apply(&targets, &idx, &assignment));
+        let unsure = orders.first().and_then(|(_, a)| a.understood.unsure.clone());
+        let Some(why) = unsure else {
+            notes.push(self.apply(&targets, &orders));
             return notes;
         };
-        let seen = self.seen(&targets, &assignment);
+        let seen = self.seen(&targets, &orders);
         notes.extend(match self.set.unsure {
             Unsure::Refuse => vec![Note::new(Level::Error, format!("{seen}: not moved, {why}"))],
             Unsure::Go => vec![
                 Note::new(Level::Warn, format!("{seen}: {why}; moving anyway (--unsure go)")),
-                self.apply(&targets, &idx, &assignment),
+                self.apply(&targets, &orders),
             ],
             Unsure::Ask => {
-                self.pending = Some(Pending { targets, idx, assignment });
+                self.pending = Some(Pending { targets, orders });
                 vec![Note::new(Level::Ask, self.question().unwrap_or_default())]
             }
         });
         notes
     }
 
-    fn apply(&mut self, targets: &Targets, idx: &[usize], a: &Assignment) -> Note {
-        if let Err(e) = self.controller.assign(idx, a) {
-            return Note::new(Level::Error, e.to_string());
+    /// Each robot's assignment for `instruction`: a stated goal made concrete for it, else
+    /// what the sentence was understood as. `Err`: why nothing moves.
+    fn orders(&mut self, idx: &[usize], instruction: &str) -> Result<Orders, String> {
+        let stated = murmur_language::stated::parse(instruction).map_err(|e| e.to_string())?;
+        let Some(goal) = stated else {
+            let understood = self
+                .interpreter
+                .understand(instruction)
+                .map_err(|e| format!("not understood: {e:#}"))?;
+            if let Some(why) = understood.refused {
+                return Err(why);
+            }
+            let a = Assignment { instruction: instruction.to_string(), understood, follow: None };
+            return Ok(idx.iter().map(|&i| (i, a.clone())).collect());
+        };
+        let positions = self.positions();
+        let fleet =
+            Fleet { positions: &positions, origins: &self.origins, limit: self.goal_limit() };
+        let mut orders = Vec::with_capacity(idx.len());
+        for o in stated_goals::resolve(goal, idx, &fleet)? {
+            let understood = self.interpreter.stated(instruction, o.goal, o.what)?;
+            let a =
+                Assignment { instruction: instruction.to_string(), understood, follow: o.follow };
+            orders.push((o.robot, a));
         }
-        for &i in idx {
+        Ok(orders)
+    }
+
+    fn positions(&self) -> Vec<Option<[f64; 2]>> {
+        self.states.iter().map(|s| s.map(|s| [s[0], s[1]])).collect()
+    }
+
+    /// Where a robot's centre can be: the arena less the robot's radius.
+    fn goal_limit(&self) -> f64 {
+        self.set.arena_half - self.set.robot.radius
+    }
+
+    fn apply(&mut self, targets: &Targets, orders: &Orders) -> Note {
+        if self.controller.engaged() {
+            return Note::new(Level::Error, super::control::ControlError::EStopped.to_string());
+        }
+        for (i, a) in orders {
+            if let Err(e) = self.controller.assign(&[*i], a) {
+                return Note::new(Level::Error, e.to_string());
+            }
+        }
+        for &(i, _) in orders {
+            self.origins[i] = self.states[i].map(|s| [s[0], s[1]]);
             self.arrived[i] = false;
             self.told_to_stop[i] = false;
             self.started[i] = self.clock;
@@ -393,7 +459,7 @@ impl Session {
         }
         // Decide at the next tick rather than a period later.
         self.decide_now = true;
-        Note::new(Level::Info, self.seen(targets, a))
+        Note::new(Level::Info, self.seen(targets, orders))
     }
 
     fn stop(&mut self, targets: &Targets) -> Note {
@@ -463,6 +529,27 @@ impl Session {
             notes.push(Note::new(Level::Warn, "the e-stop is engaged"));
         }
         notes
+    }
+
+    /// The site's places by name, and the goals that can be stated outright.
+    fn places(&self) -> Vec<Note> {
+        let named: Vec<String> = self
+            .set
+            .places
+            .iter()
+            .map(|(n, g)| format!("{n} ({:+.2} N, {:+.2} E)", g[0], g[1]))
+            .collect();
+        let lim = self.goal_limit();
+        vec![
+            Note::new(Level::Info, format!("places: {}", named.join(" · "))),
+            Note::new(
+                Level::Info,
+                format!(
+                    "or state a goal: {} (inside +-{lim:.2} m)",
+                    murmur_language::stated::FORMS
+                ),
+            ),
+        ]
     }
 
     fn release(&mut self) -> Note {
@@ -541,6 +628,10 @@ impl Session {
 
     fn decide(&mut self) -> Vec<Note> {
         let mut notes = self.watch_states();
+        if let Some(goals) = self.interpreter.goal_tasks() {
+            let (lead, limit) = (self.set.period, self.goal_limit());
+            self.controller.retarget_followers(&self.states, lead, goals, limit);
+        }
         match self.controller.decide(&self.states, self.policy.as_mut()) {
             Ok(v) => self.commands = v,
             Err(e) => {
@@ -649,6 +740,11 @@ impl Session {
     }
 }
 
+/// What the robots of `orders` were told (the same line for all).
+fn instruction(orders: &Orders) -> &str {
+    orders.first().map_or("", |(_, a)| a.instruction.as_str())
+}
+
 /// Whether the policy acts now, `since` seconds after its last decision (`due`: a new task
 /// wants one at once), and if so the time since that decision to carry on from. A regular
 /// decision keeps the phase (the period is subtracted, so a real fleet's tick jitter does
@@ -663,8 +759,9 @@ fn next_phase(since: f64, period: f64, due: bool) -> Option<f64> {
 
 /// The one-line help a `help` command prints (the TUI's `?` shows the full screen).
 pub const HELP_LINE: &str =
-    "\"robot 2, go to the north west corner\" · \"robots 1 and 3, ...\" · \"all, ...\" · \
-     \"stop [robot N]\" · \"estop\" / Esc · \"release\" · \"status\" · \"quit\"";
+    "\"robot 2, go to the north west corner\" · \"robot 1, go to 0.5, -0.3\" · \"robot 1, follow \
+     robot 2\" · \"robots 1 and 3, ...\" · \"all, ...\" · \"stop [robot N]\" · \"estop\" / Esc · \
+     \"release\" · \"status\" · \"places\" · \"quit\"";
 
 #[cfg(test)]
 mod tests {

@@ -59,6 +59,31 @@ pub struct BatchConfig {
     /// Collision / arena-exit penalty scale.
     #[serde(default = "default_penalty")]
     pub collision_penalty: f64,
+    /// Goals drawn anywhere in the arena besides the catalogue's (a goal-output stage only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random_goals: Option<RandomGoals>,
+}
+
+/// `[batch] random_goals`: a share of the agents get a goal drawn uniformly inside the arena
+/// instead of a catalogue task, so the policy learns to reach any point, not only the places.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomGoals {
+    /// Share of agents with a random goal, 0..1.
+    pub share: f64,
+    /// Random goals keep at least this far inside the walls, metres.
+    #[serde(default = "default_margin")]
+    pub margin: f64,
+}
+
+fn default_margin() -> f64 {
+    RandomGoals::DEFAULT_MARGIN
+}
+
+impl RandomGoals {
+    /// The margin when none is configured (also `murmur eval --goals random`'s on a run
+    /// trained without random goals).
+    pub const DEFAULT_MARGIN: f64 = 0.3;
 }
 
 fn default_radius() -> f64 {
@@ -194,6 +219,14 @@ impl TrainConfig {
             (
                 !(0.0..=1000.0).contains(&b.collision_penalty),
                 "[batch] collision_penalty must be 0 to 1000",
+            ),
+            (
+                b.random_goals.is_some_and(|r| !(0.0..=1.0).contains(&r.share)),
+                "[batch] random_goals.share must be 0 to 1",
+            ),
+            (
+                b.random_goals.is_some_and(|r| !(0.0..=10.0).contains(&r.margin)),
+                "[batch] random_goals.margin must be 0 to 10 m",
             ),
             (s.updates == 0, "[schedule] updates must be at least 1"),
             (s.checkpoint_every == 0, "[schedule] checkpoint_every must be at least 1"),

@@ -12,10 +12,11 @@ pub use checkpoint::{
     TrainState, TASK_TRANSFORM_FILE, TRAIN_STATE_FILE, TRANSITION_FILE,
 };
 pub use config::{
-    BatchConfig, DataConfig, EvalConfig, ObjectiveConfig, ScheduleConfig, TrainConfig,
+    BatchConfig, DataConfig, EvalConfig, ObjectiveConfig, RandomGoals, ScheduleConfig, TrainConfig,
 };
 pub use metrics::{read as read_metrics, MetricsLog};
 pub use run::{train, TrainOptions, TrainSummary};
 pub use setup::{
-    checkpoint_tasks, eval_settings, load_policy, robot_config_for, task_tables, TaskTables,
+    checkpoint_tasks, eval_settings, load_policy, random_split, robot_config_for, task_tables,
+    TaskTables,
 };

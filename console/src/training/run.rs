@@ -16,11 +16,12 @@ use super::{
     eval_settings, latest_checkpoint, robot_config_for, save_checkpoint, task_tables, MetricsLog,
     TaskTables, TrainConfig, TrainState,
 };
-use crate::batch::{Batch, RewardSettings, Sampler};
+use crate::batch::{Batch, GoalDraws, RewardSettings, Sampler};
 use crate::evaluation::{
     evaluate, LearnedSim, LinearDynamics, RobotSim, SimKind, Simulator, SplitReport,
 };
 use murmur_dataset::{self as dataset, Dataset};
+use murmur_language::GoalTasks;
 use murmur_policy_api::host::Registry;
 
 /// What `murmur train` was asked to do.
@@ -88,6 +89,10 @@ pub fn train(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<TrainSu
         p.cfg.batch.size,
         reward(&p),
     )?;
+    let sampler = match random_goals(&p)? {
+        Some(draws) => sampler.with_random_goals(draws)?,
+        None => sampler,
+    };
     let sched = p.cfg.schedule.clone();
     let mut bar = crate::progress::bar(sched.updates, "train");
     if opts.quiet {
@@ -195,7 +200,11 @@ fn prepare(opts: &TrainOptions, registry: &Registry) -> anyhow::Result<Prepared>
         step = st.step;
         eprintln!("murmur: resuming {} at update {step}", dir.display());
     }
-    Ok(Prepared { cfg, dataset, objective, model, describe, tables, robot, transition, rng, step })
+    let p =
+        Prepared { cfg, dataset, objective, model, describe, tables, robot, transition, rng, step };
+    // Checked here, before the run directory is written.
+    random_goals(&p)?;
+    Ok(p)
 }
 
 /// The checkpoint to resume from; refuses to reuse a run directory without `--resume`.
@@ -255,6 +264,27 @@ fn check_dims(describe: &Value, task_dim: usize, file: &Path) -> anyhow::Result<
     Ok(())
 }
 
+/// `[batch] random_goals` as the sampler takes it; refused for a policy that reads sentence
+/// vectors (a random point has no sentence).
+fn random_goals(p: &Prepared) -> anyhow::Result<Option<GoalDraws>> {
+    let Some(r) = p.cfg.batch.random_goals else { return Ok(None) };
+    let goals = GoalTasks::of(&p.tables.transform, &p.tables.train).ok_or_else(|| {
+        anyhow::anyhow!(
+            "[batch] random_goals needs a stage whose output is a goal ([tasks.representation] output = \"goal\"): this policy reads {}-d sentence vectors",
+            p.tables.train.dim
+        )
+    })?;
+    let limit = p.robot.arena.half() - r.margin;
+    if limit <= 0.0 {
+        anyhow::bail!(
+            "[batch] random_goals.margin = {} m leaves no room in a {} m arena",
+            r.margin,
+            p.robot.arena.size
+        );
+    }
+    Ok(Some(GoalDraws { goals, share: r.share, limit }))
+}
+
 fn reward(p: &Prepared) -> RewardSettings {
     RewardSettings {
         collision_radius: p.cfg.batch.collision_radius,
@@ -274,6 +304,9 @@ fn train_record(mut metrics: Value, step: u64, loss_avg: f64, wall_s: f64) -> Va
 }
 
 /// Evaluate `p` on the train and test tasks; the record goes to `log` when one is given.
+/// Goals in the "random" split (episodes draw theirs from these, kept apart).
+const RANDOM_SPLIT_GOALS: usize = 256;
+
 fn run_eval(p: &mut Prepared, log: Option<&mut MetricsLog>) -> anyhow::Result<Vec<SplitReport>> {
     let set = eval_settings(&p.cfg.eval, &p.robot, p.cfg.batch.collision_radius, p.cfg.eval.seed);
     let mut sim: Box<dyn Simulator> = match p.cfg.eval.sim {
@@ -284,7 +317,15 @@ fn run_eval(p: &mut Prepared, log: Option<&mut MetricsLog>) -> anyhow::Result<Ve
     };
     let mut reports = Vec::new();
     let mut record = json!({"kind": "eval", "step": p.step, "sim": p.cfg.eval.sim});
-    for (name, table) in [("train", &p.tables.train), ("test", &p.tables.test)] {
+    // A run that trains on random goals is scored on them too (the same goals every time).
+    let random = p.cfg.batch.random_goals.and_then(|_| {
+        super::random_split(&p.cfg, &p.tables, &p.robot, RANDOM_SPLIT_GOALS, p.cfg.eval.seed)
+    });
+    let mut splits = vec![("train", &p.tables.train), ("test", &p.tables.test)];
+    if let Some((table, _)) = &random {
+        splits.push(("random", table));
+    }
+    for (name, table) in splits {
         let mut agents = set;
         agents.agents = set.agents.min(table.len());
         let (r, _) = evaluate(sim.as_mut(), &mut p.model, table, name, &agents)?;

@@ -8,13 +8,17 @@ use murmur_policy_api::host::ModelInstance;
 use murmur_policy_api::PluginKind;
 use murmur_robot_model::RobotConfig;
 
-use super::{load_task_transform, EvalConfig, TrainConfig, TrainState, TASK_TRANSFORM_FILE};
+use super::{
+    load_task_transform, EvalConfig, RandomGoals, TrainConfig, TrainState, TASK_TRANSFORM_FILE,
+};
 use crate::collect::load_robot_config;
 use crate::evaluation::EvalSettings;
 use murmur_dataset::Dataset;
+use murmur_language::{GoalTasks, TaskTable, TaskTransform};
 use murmur_language::{SentenceReader, TasksConfig, REPRESENTATION_DIR};
-use murmur_language::{TaskTable, TaskTransform};
 use murmur_policy_api::host::Registry;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 /// Train and test tasks with their vectors.
 #[derive(Debug)]
@@ -126,4 +130,20 @@ pub fn eval_settings(
         seed,
         goals: eval.goals,
     }
+}
+
+/// The "random" split: `count` goals drawn uniformly inside the arena, at least the margin of
+/// `[batch] random_goals` (else [`RandomGoals::DEFAULT_MARGIN`]) inside the walls, seeded.
+/// `None` for a policy that reads sentence vectors: a random point has no sentence.
+pub fn random_split(
+    cfg: &TrainConfig,
+    tables: &TaskTables,
+    robot: &RobotConfig,
+    count: usize,
+    seed: u64,
+) -> Option<(TaskTable, Vec<String>)> {
+    let goals = GoalTasks::of(&tables.transform, &tables.train)?;
+    let margin = cfg.batch.random_goals.map_or(RandomGoals::DEFAULT_MARGIN, |r| r.margin);
+    let limit = (robot.arena.half() - margin).max(0.0);
+    Some(goals.random_table(count, limit, &mut ChaCha8Rng::seed_from_u64(seed)))
 }

@@ -10,7 +10,7 @@ use crate::catalogue::Task;
 use crate::place_words::{place_named, PlaceVerdict, PlaceWords};
 use crate::representation::Representation;
 use crate::SentenceReader;
-use crate::{TaskTable, TaskTransform};
+use crate::{GoalTasks, TaskTable, TaskTransform};
 
 /// A sentence this close (cosine of task vectors) to a training task is that task.
 const SAME_TASK_COSINE: f64 = 0.9999;
@@ -86,6 +86,9 @@ pub enum Basis {
     /// The most similar training task (cosine of the policy's task vectors), which the robots
     /// then drive.
     Nearest { task: String, cosine: f64 },
+    /// Stated outright (coordinates, a move from where the robot is, another robot): `what`
+    /// says how, e.g. "0.50 m north of where it was".
+    Stated { what: String },
 }
 
 /// One sentence, understood.
@@ -128,6 +131,7 @@ impl Understood {
             Basis::Nearest { task, cosine } => {
                 format!("{g}, as the training task \"{task}\" (cosine {cosine:.2})")
             }
+            Basis::Stated { what } => format!("{g}, {what}"),
         }
     }
 }
@@ -150,6 +154,8 @@ pub struct Interpreter {
     /// The site's places by name.
     place_names: Vec<(String, [f64; 2])>,
     half: f64,
+    /// Goals as task vectors, when the policy reads goals.
+    goals: Option<GoalTasks>,
 }
 
 /// What an [`Interpreter`] is built from.
@@ -189,6 +195,7 @@ impl Interpreter {
             .and_then(|c| c.unseen_share)
             .map(|u| (u, "the stage's calibrated limit")));
         let flag = FlagThreshold::resolve(p.flag_spread, calibrated);
+        let goals = GoalTasks::of(&p.transform, &p.train).filter(|_| decodes);
         Self {
             encoder: p.encoder,
             transform: p.transform,
@@ -201,7 +208,37 @@ impl Interpreter {
             places,
             place_names: p.place_names,
             half: p.arena_half,
+            goals,
         }
+    }
+
+    /// A goal stated outright, as the policy's task: `what` says how it was stated. Refused
+    /// (with what to type instead) when this policy reads sentence vectors, not goals.
+    pub fn stated(
+        &self,
+        instruction: &str,
+        goal: [f64; 2],
+        what: String,
+    ) -> Result<Understood, String> {
+        let goals = self.goals.as_ref().ok_or_else(|| {
+            "this policy reads sentence vectors, not goals, so it can be sent only to the places its \
+             catalogue names (train with a stage whose output is a goal to use coordinates)"
+                .to_string()
+        })?;
+        Ok(Understood {
+            sentence: instruction.trim().to_string(),
+            vector: goals.stated(goal),
+            goal,
+            basis: Basis::Stated { what },
+            unsure: None,
+            refused: None,
+            set_aside: Vec::new(),
+        })
+    }
+
+    /// Goals as task vectors, when the policy reads goals.
+    pub fn goal_tasks(&self) -> Option<&GoalTasks> {
+        self.goals.as_ref()
     }
 
     /// When a decoded sentence is asked about (`None`: this policy's stage does not decode).

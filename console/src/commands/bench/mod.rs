@@ -1,6 +1,7 @@
 //! `murmur bench`: benchmarks that print numbers (`--json` for tools).
 
 pub mod encoder;
+pub mod follow;
 pub mod latency;
 pub mod preview;
 pub mod representation;
@@ -21,6 +22,8 @@ pub enum Bench {
     Representation(representation::Args),
     /// The console's plan before a task moves: its time and how well it predicts.
     Preview(preview::Args),
+    /// `follow robot N` through the console's session: distance kept, collisions.
+    Follow(follow::Args),
 }
 
 /// Run the chosen benchmark.
@@ -31,6 +34,7 @@ pub fn run(bench: &Bench, registry: &murmur_policy_api::host::Registry) -> anyho
         Bench::Encoder(a) => encoder::run(a, registry),
         Bench::Representation(a) => representation::run(a, registry),
         Bench::Preview(a) => preview::run(a, registry),
+        Bench::Follow(a) => follow::run(a, registry),
     }
 }
 

@@ -287,21 +287,23 @@ fn hint_line(app: &App) -> Paragraph<'static> {
 }
 
 /// The help, over the middle of the screen.
-pub const HELP: [&str; 15] = [
+pub const HELP: [&str; 17] = [
     "robot 2, go to the north west corner   one robot, any sentence",
     "robots 1 and 3, reach the top edge     several (1, 3 / 1-3)",
     "all, navigate to the SW corner         every robot",
+    "robot 1, go to 0.5, -0.3               a point: north, east in m",
+    "robot 1, move 0.5 m north | 30 cm left from where it is",
+    "robot 1, come back                     to where its task started",
+    "robot 1, go to robot 2 | follow robot 2",
     "stop | robot 2, stop                   stop and drop the task",
     "estop (or Esc, any time)               stop everything",
     "release                                end the e-stop",
-    "status                                 each robot's place and task",
+    "status | places                        the robots | the places",
     "",
     "Each task shows where it was understood to point and the plan:",
     "paths on the map, arrival time. Unsure readings ask: y / n.",
-    "",
     "Tab  complete     Up/Down  history    Ctrl-U  clear line",
     "?    this help    q  quit (stops every robot)",
-    "",
     "? or Enter closes this help (Esc: e-stop, closes it too)",
 ];
 
