@@ -34,6 +34,11 @@ pub fn days(text: &str) -> Result<f64, String> {
 /// See [`days`].
 pub const MAX_DAYS: f64 = 36_525.0;
 
+/// A clearance or distance within `0..=10` m (0: off).
+pub fn clearance_m(text: &str) -> Result<f64, String> {
+    in_range(text, 0.0, 10.0, "m")
+}
+
 /// The most robots one fleet, simulation or command addresses.
 pub const MAX_ROBOTS: usize = 1000;
 

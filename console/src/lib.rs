@@ -11,4 +11,5 @@ pub mod evaluation;
 pub mod operator;
 pub mod policy;
 pub mod progress;
+pub mod shield;
 pub mod training;

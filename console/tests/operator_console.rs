@@ -284,6 +284,7 @@ wait 1
         let shown = format!("({:+.2} N, {:+.2} E)", goal[0], goal[1]);
         assert!(!at_assign.contains(&shown), "{at_assign} still {shown}");
     }
+    team_orders_sequences_and_undo(&run);
 }
 
 #[test]
@@ -504,6 +505,63 @@ fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
             .any(|n| n.1.contains("read without \"") && n.1.contains("(used in another sense)")),
         "{shown:?} {err}"
     );
+}
+
+/// Team orders, sequences and `undo` through a headless session (the tiny policy does not
+/// reach goals: what is checked is what each robot was given).
+fn team_orders_sequences_and_undo(run: &std::path::Path) {
+    let script = "\
+robots 1 and 2: go to 0.5, 0.5
+all, spread out
+robots 1-3, line up along the north edge
+robot 1, go to 0.5, 0.5, then wait 2 s, then -0.5, -0.5
+robot 2, patrol between the NW corner and the SE corner
+swap robots 3 and 3
+robot 3, patrol the NE corner
+robot 3, go to the SW corner then
+robot 2, cancel
+robot 3, go to -0.5, 0.5
+undo
+wait 1
+";
+    let (success, r, err) = console(run, script, &["--flag-spread", "50"]);
+    assert!(!success, "three lines are refused: {err}");
+    assert_eq!(r["refused"], 3, "{r}");
+    // One place, two robots: the log says so and each gets its own spot, 0.5 m apart.
+    let said = notes(&r, 0);
+    assert!(said[0].1.contains("2 robots told one place"), "{said:?}");
+    assert!(said[1].1.contains("robot 1") && said[1].1.contains("robot 2"), "{said:?}");
+    // Spread out: three distinct catalogue places.
+    let spread = &notes(&r, 1)[0].1;
+    assert_eq!(spread.matches("one place each").count(), 3, "{spread}");
+    // Line up: three spots on the north edge.
+    let line = &notes(&r, 2)[0].1;
+    assert_eq!(line.matches("on the edge").count(), 3, "{line}");
+    // A sequence is legs, never one averaged goal; its first leg is the first place.
+    let seq = notes(&r, 3);
+    assert!(seq[0].1.contains("a sequence of 3 legs"), "{seq:?}");
+    assert!(
+        seq[1].1.contains("(+0.50 N, +0.50 E), as typed") && seq[1].1.contains("(leg 1/3)"),
+        "{seq:?}"
+    );
+    let patrol = notes(&r, 4);
+    assert!(
+        patrol[0].1.contains("a patrol between") && patrol[1].1.contains("(lap 1, leg 1/2)"),
+        "{patrol:?}"
+    );
+    for (line, why) in [
+        (5, "cannot swap with itself"),
+        (6, "a patrol needs two places"),
+        (7, "\"then\" with nothing after it"),
+    ] {
+        let said = notes(&r, line);
+        assert!(said[0].0 == "error" && said[0].1.contains(why), "line {line}: {said:?}");
+    }
+    assert!(notes(&r, 8)[0].1.contains("queue dropped for robot 2"), "{:?}", notes(&r, 8));
+    // Undo puts robot 3 back on the line-up spot it had before its last command.
+    assert!(notes(&r, 10)[0].1.contains("undone: robots 3"), "{:?}", notes(&r, 10));
+    assert_eq!(r["robots"][2]["task"], "line up along the north edge", "{r}");
+    assert!(r["robots"][0]["task"].as_str().unwrap().starts_with("[leg "), "queued: {r}");
 }
 
 /// A small run in `dir` trained with a goal stage (`[tasks.representation]` with

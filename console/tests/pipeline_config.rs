@@ -27,7 +27,11 @@ fn shipped_configs_parse_with_paths_relative_to_the_file() {
     let rep = lang.tasks.representation.as_ref().expect("a representation stage");
     assert_eq!(rep.output, murmur_language::representation::Output::Goal);
     assert_eq!(lang.model["task_dim"].as_integer(), Some(3));
-    assert_eq!((lang.batch.clone(), lang.objective.clone()), (ci.batch, ci.objective));
+    // ... and goals drawn anywhere in the arena for half the agents.
+    let mut batch = lang.batch.clone();
+    let random = batch.random_goals.take().expect("random goals");
+    assert_eq!((random.share, random.margin), (0.5, 0.3));
+    assert_eq!((batch, lang.objective.clone()), (ci.batch, ci.objective));
     assert_eq!(lang.model["gamma"], ci.model["gamma"], "the same discount as ci.toml");
 }
 

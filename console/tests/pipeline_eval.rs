@@ -72,6 +72,7 @@ fn settings() -> EvalSettings {
         start_limit: 1.5,
         seed: 7,
         goals: GoalDraw::Distinct,
+        shield: None,
     }
 }
 

@@ -18,10 +18,12 @@ pub mod place_words;
 pub mod probe;
 mod reader;
 pub mod representation;
+pub mod sequence;
 mod standardise;
 pub mod stated;
 mod table;
 mod tasks_config;
+pub mod team_forms;
 pub mod understanding;
 
 pub use goal_tasks::{GoalTasks, GOAL_DIM};

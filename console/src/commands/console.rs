@@ -50,6 +50,11 @@ pub struct Args {
     /// (`unseen_weight` below 1). Default: the limit its calibration chose, if it chose one.
     #[arg(long, value_name = "SHARE")]
     pub flag_unseen: Option<f64>,
+    /// The safety layer's clearance, metres: each period, a robot whose action would bring it
+    /// this close to another's predicted place takes its best clear action instead (0: off;
+    /// default: the checkpoint's `[eval] shield`, 0.45).
+    #[arg(long, value_name = "METRES", value_parser = numbers::clearance_m)]
+    pub shield: Option<f64>,
     /// What to do with a sentence it is unsure of (default: ask in the TUI, refuse in a script).
     #[arg(long, value_enum)]
     pub unsure: Option<Unsure>,
@@ -114,7 +119,8 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
             anyhow::bail!("--flag-unseen must be a share between 0 and 1, got {u}");
         }
     }
-    let flags = launch::Flags { spread: args.flag_spread, unseen: args.flag_unseen };
+    let flags =
+        launch::Flags { spread: args.flag_spread, unseen: args.flag_unseen, shield: args.shield };
     let loaded = launch::load(registry, &args.checkpoint, flags)?;
     // Zenoh needs a multi-threaded runtime; two workers are plenty for a console.
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -178,7 +184,7 @@ pub fn session(fleet: Box<dyn FleetBackend>, loaded: Loaded, unsure: Unsure, see
         robot: loaded.robot.clone(),
         places: loaded.places.clone(),
     };
-    let controller = Controller::new(n, loaded.tau, seed);
+    let controller = Controller::new(n, loaded.tau, seed).with_shield(loaded.shield);
     Session::new(fleet, loaded.interpreter, Box::new(loaded.policy), controller, set)
 }
 

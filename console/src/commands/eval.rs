@@ -44,6 +44,10 @@ pub struct Args {
     /// `[eval] goals`, distinct).
     #[arg(long, value_enum)]
     pub goals: Option<GoalDraw>,
+    /// The safety layer's clearance, metres (0: off; default: the training config's `[eval]
+    /// shield`, 0.45).
+    #[arg(long, value_parser = murmur_bridge::numbers::clearance_m)]
+    pub shield: Option<f64>,
     /// Seed of starts, task draws and action sampling.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
@@ -69,12 +73,13 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
     eval.sim = args.sim.unwrap_or(eval.sim);
     eval.tau = args.tau.unwrap_or(eval.tau);
     eval.goals = args.goals.unwrap_or(eval.goals);
+    eval.shield = args.shield.unwrap_or(eval.shield);
     let mut model = load_policy(registry, &cfg, &dir)?;
     let dataset = murmur_dataset::load(&state.dataset).ok();
     let robot = robot_config_for(&eval, dataset.as_ref())?;
-    let set = eval_settings(&eval, &robot, cfg.batch.collision_radius, args.seed);
     // The policy runs at the rate its data was recorded at (1 Hz unless the dataset says).
     let period = dataset.as_ref().map_or(1.0, |d| 1.0 / d.meta.rate_hz);
+    let set = eval_settings(&eval, &robot, cfg.batch.collision_radius, period, args.seed);
     let mut sim: Box<dyn Simulator> = match eval.sim {
         SimKind::Robot => Box::new(RobotSim::new(robot.clone(), period, set.seed)?),
         SimKind::Learned => Box::new(LearnedSim::new(load_transition(&dir)?)),

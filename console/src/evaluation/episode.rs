@@ -16,6 +16,7 @@ use murmur_language::TaskTable;
 
 use crate::batch::colliding_pairs;
 use crate::policy::{boltzmann, QPolicy};
+use crate::shield::Shield;
 
 /// How to evaluate (the paper: 5 episodes of 50 steps, tau 0.01, radius 0.4 m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -39,6 +40,8 @@ pub struct EvalSettings {
     pub seed: u64,
     /// How agents' tasks are drawn.
     pub goals: GoalDraw,
+    /// The safety layer between the policy and the robots, when on.
+    pub shield: Option<Shield>,
 }
 
 /// How an episode's tasks are drawn from a split.
@@ -101,8 +104,14 @@ pub fn run_episode(
     for _ in 0..set.steps {
         let obs: Vec<f32> = sim.observe().iter().flat_map(|s| s.map(|x| x as f32)).collect();
         policy.q_values(&obs, &task_buf, n, &mut q)?;
-        let acts: Vec<usize> =
-            q.chunks(actions::COUNT).map(|row| boltzmann(row, set.tau, rng)).collect();
+        let mut acts: Vec<Option<usize>> =
+            q.chunks(actions::COUNT).map(|row| Some(boltzmann(row, set.tau, rng))).collect();
+        if let Some(shield) = &set.shield {
+            let states = sim.observe();
+            let rows: Vec<Option<&[f32]>> = q.chunks(actions::COUNT).map(Some).collect();
+            shield.apply(&states, &rows, &mut acts);
+        }
+        let acts: Vec<usize> = acts.into_iter().map(|a| a.unwrap_or(0)).collect();
         sim.step(&acts);
         let p = sim.positions();
         last = mean_distance(&p, &goals);
@@ -232,6 +241,7 @@ mod tests {
             start_limit: 1.55,
             seed: 7,
             goals,
+            shield: None,
         }
     }
 

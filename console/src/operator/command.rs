@@ -9,6 +9,9 @@
 //! release                                   end the e-stop (robots stay stopped)
 //! status                                    every robot's position and task, in the log
 //! places                                    the site's places and the goals stated outright
+//! swap robots 1 and 2                       each to where the other is
+//! cancel | robot 2, cancel                  drop queued legs (sequences, patrols)
+//! undo                                      the tasks and queues before the last command
 //! help | ?      quit | exit
 //! ```
 //!
@@ -72,6 +75,12 @@ pub enum Command {
     Status,
     /// List the site's places and the forms of a goal stated outright.
     Places,
+    /// Drop these robots' queues (sequences, patrols); their current legs go on.
+    Cancel(Targets),
+    /// Put back the tasks and queues from before the last command.
+    Undo,
+    /// Robots `a` and `b` (1-based, distinct) trade places.
+    Swap(usize, usize),
     /// Show the help.
     Help,
     /// Leave the console (robots are stopped first).
@@ -101,6 +110,12 @@ pub enum CommandError {
     /// A robot the fleet does not have.
     #[error("there is no robot {robot}: the fleet has {fleet} (numbered 1 to {fleet})")]
     UnknownRobot { robot: usize, fleet: usize },
+    /// `swap` names one robot twice.
+    #[error("robot {0} cannot swap with itself: name two robots, \"swap robots 1 and 2\"")]
+    SwapSelf(usize),
+    /// `swap` without two robots.
+    #[error("\"swap {0}\": name two robots, \"swap robots 1 and 2\"")]
+    SwapForm(String),
     /// A control character inside the line (a pasted carriage return can hide a second
     /// command inside the first).
     #[error("the line holds a control character ({0:?}): type one command per line")]
@@ -125,9 +140,21 @@ pub fn parse(line: &str) -> Result<Command, CommandError> {
         "help" | "?" => return Ok(Command::Help),
         "status" | "list" | "robots" => return Ok(Command::Status),
         "places" | "where" => return Ok(Command::Places),
+        "undo" => return Ok(Command::Undo),
+        "cancel" => return Ok(Command::Cancel(Targets::All)),
         "quit" | "exit" | ":q" => return Ok(Command::Quit),
         "stop" | "halt" => return Ok(Command::Stop(Targets::All)),
         _ => {}
+    }
+    if let Some(rest) = strip_word(&lower, "swap") {
+        return swap(rest);
+    }
+    if let Some(rest) = strip_word(&lower, "cancel") {
+        if let Some((targets, tail)) = address(rest)? {
+            if tail.is_empty() {
+                return Ok(Command::Cancel(targets));
+            }
+        }
     }
     if let Some(rest) = strip_word(&lower, "stop").or_else(|| strip_word(&lower, "halt")) {
         if let Some((targets, tail)) = address(rest)? {
@@ -148,6 +175,9 @@ pub fn parse(line: &str) -> Result<Command, CommandError> {
     if is_stop(instruction) {
         return Ok(Command::Stop(targets));
     }
+    if instruction.eq_ignore_ascii_case("cancel") {
+        return Ok(Command::Cancel(targets));
+    }
     Ok(Command::Task { targets, instruction: instruction.to_string() })
 }
 
@@ -158,6 +188,19 @@ pub fn instruction_start(line: &str) -> Option<usize> {
     let (_, tail) = address(&lower).ok()??;
     let rest = tail.trim_start().strip_prefix([',', ':', ';'])?.trim_start();
     Some(line.len() - rest.len())
+}
+
+/// `swap robots 1 and 2` (after "swap").
+fn swap(rest: &str) -> Result<Command, CommandError> {
+    match address(rest)? {
+        Some((Targets::Robots(ids), tail)) if tail.trim().is_empty() && ids.len() == 2 => {
+            Ok(Command::Swap(ids[0], ids[1]))
+        }
+        Some((Targets::Robots(ids), tail)) if tail.trim().is_empty() && ids.len() == 1 => {
+            Err(CommandError::SwapSelf(ids[0]))
+        }
+        _ => Err(CommandError::SwapForm(rest.to_string())),
+    }
 }
 
 fn is_stop(s: &str) -> bool {

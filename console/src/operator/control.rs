@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use super::fleet::State;
 use super::stated_goals::{behind, clamp, KEEP_DISTANCE};
 use crate::policy::{boltzmann, QPolicy};
+use crate::shield::Shield;
 use murmur_dataset::actions;
 use murmur_language::understanding::Understood;
 use murmur_language::GoalTasks;
@@ -40,12 +41,25 @@ pub struct Controller {
     estop: bool,
     tau: f64,
     rng: ChaCha8Rng,
+    shield: Option<Shield>,
 }
 
 impl Controller {
     /// `n` idle robots, acting with Boltzmann temperature `tau` (seeded).
     pub fn new(n: usize, tau: f64, seed: u64) -> Self {
-        Self { tasks: vec![None; n], estop: false, tau, rng: ChaCha8Rng::seed_from_u64(seed) }
+        let rng = ChaCha8Rng::seed_from_u64(seed);
+        Self { tasks: vec![None; n], estop: false, tau, rng, shield: None }
+    }
+
+    /// Keep robots apart with `shield` between the policy and the robots (`None`: off).
+    pub fn with_shield(mut self, shield: Option<Shield>) -> Self {
+        self.shield = shield;
+        self
+    }
+
+    /// The safety layer, when on.
+    pub fn shield(&self) -> Option<Shield> {
+        self.shield
     }
 
     /// Give robots `idx` (0-based, in range) the task `a`.
@@ -91,6 +105,18 @@ impl Controller {
         self.estop
     }
 
+    /// Every robot's task (for `undo`).
+    pub fn all_tasks(&self) -> Vec<Option<Assignment>> {
+        self.tasks.clone()
+    }
+
+    /// Put back tasks from [`Self::all_tasks`] (refused while the e-stop is engaged).
+    pub fn restore(&mut self, tasks: Vec<Option<Assignment>>) {
+        if !self.estop && tasks.len() == self.tasks.len() {
+            self.tasks = tasks;
+        }
+    }
+
     /// Robot `i`'s task.
     pub fn task(&self, i: usize) -> Option<&Assignment> {
         self.tasks.get(i).and_then(Option::as_ref)
@@ -109,7 +135,7 @@ impl Controller {
         let vectors: Vec<Option<&[f32]>> =
             self.tasks.iter().map(|t| t.as_ref().map(|a| a.understood.vector.as_slice())).collect();
         let (tau, rng) = (self.tau, &mut self.rng);
-        act(&vectors, states, policy, |q| boltzmann(q, tau, rng))
+        act(&vectors, states, policy, |q| boltzmann(q, tau, rng), self.shield.as_ref())
     }
 
     /// Move each follower's goal to [`KEEP_DISTANCE`] behind where its leader will be `lead`
@@ -147,12 +173,14 @@ impl Controller {
 }
 
 /// One velocity per robot from `policy`: for each robot with a task vector and a state, the
-/// action `pick` chooses from its Q-values; zero for the rest.
+/// action `pick` chooses from its Q-values, kept clear of every other robot with a state by
+/// `shield` when on; zero for the rest.
 pub fn act(
     tasks: &[Option<&[f32]>],
     states: &[Option<State>],
     policy: &mut dyn QPolicy,
     mut pick: impl FnMut(&[f32]) -> usize,
+    shield: Option<&Shield>,
 ) -> anyhow::Result<Vec<[f64; 2]>> {
     let mut out = vec![[0.0; 2]; tasks.len()];
     let active: Vec<(usize, State, &[f32])> = tasks
@@ -168,10 +196,37 @@ pub fn act(
     let vectors: Vec<f32> = active.iter().flat_map(|(_, _, v)| v.iter().copied()).collect();
     let mut q = vec![0.0f32; active.len() * actions::COUNT];
     policy.q_values(&obs, &vectors, active.len(), &mut q)?;
+    let mut chosen: Vec<Option<usize>> = vec![None; tasks.len()];
+    let mut rows: Vec<Option<&[f32]>> = vec![None; tasks.len()];
     for ((i, _, _), row) in active.iter().zip(q.chunks(actions::COUNT)) {
-        out[*i] = actions::velocity(pick(row)).unwrap_or([0.0; 2]);
+        chosen[*i] = Some(pick(row));
+        rows[*i] = Some(row);
+    }
+    if let Some(shield) = shield {
+        keep_clear(shield, states, &rows, &mut chosen);
+    }
+    for (o, c) in out.iter_mut().zip(&chosen) {
+        *o = c.and_then(actions::velocity).unwrap_or([0.0; 2]);
     }
     Ok(out)
+}
+
+/// [`Shield::apply`] over the robots that have a state (a robot without one cannot be
+/// avoided where it is not known to be).
+fn keep_clear(
+    shield: &Shield,
+    states: &[Option<State>],
+    rows: &[Option<&[f32]>],
+    chosen: &mut [Option<usize>],
+) {
+    let known: Vec<usize> = (0..states.len()).filter(|&i| states[i].is_some()).collect();
+    let s: Vec<[f64; 4]> = known.iter().filter_map(|&i| states[i]).collect();
+    let r: Vec<Option<&[f32]>> = known.iter().map(|&i| rows[i]).collect();
+    let mut c: Vec<Option<usize>> = known.iter().map(|&i| chosen[i]).collect();
+    shield.apply(&s, &r, &mut c);
+    for (k, &i) in known.iter().enumerate() {
+        chosen[i] = c[k];
+    }
 }
 
 #[cfg(test)]

@@ -6,8 +6,9 @@ use std::path::Path;
 use murmur_policy_api::host::ModelInstance;
 use murmur_robot_model::RobotConfig;
 
+use crate::shield::Shield;
 use crate::training::{
-    checkpoint_tasks, load_policy, resolve_checkpoint, robot_config_for, TrainState,
+    checkpoint_tasks, load_policy, resolve_checkpoint, robot_config_for, shield, TrainState,
 };
 use murmur_language::understanding::{Interpreter, InterpreterParts};
 use murmur_policy_api::host::Registry;
@@ -32,6 +33,8 @@ pub struct Loaded {
     pub phrases: Vec<String>,
     /// The catalogue's places, each by its shortest phrase.
     pub places: Vec<(String, [f64; 2])>,
+    /// The safety layer between the policy and the robots (`[eval] shield`, or `--shield`).
+    pub shield: Option<Shield>,
 }
 
 /// The operator's own flag limits (`None`: the stage's calibrated ones).
@@ -41,6 +44,8 @@ pub struct Flags {
     pub spread: Option<f64>,
     /// `--flag-unseen`, a share.
     pub unseen: Option<f64>,
+    /// `--shield`, metres (0: off).
+    pub shield: Option<f64>,
 }
 
 /// Load `checkpoint` (a checkpoint directory or a run directory) for the console; a spread
@@ -75,6 +80,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         arena_half: robot.arena.half(),
         place_names: places.clone(),
     });
+    let shield = shield(flags.shield.unwrap_or(cfg.eval.shield), &robot, period);
     let mut phrases: Vec<String> = cat
         .templates()
         .iter()
@@ -90,6 +96,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         arrive_distance: cfg.eval.success_distance,
         phrases,
         places,
+        shield,
     })
 }
 

@@ -16,9 +16,11 @@ pub mod journal;
 pub mod launch;
 pub mod link_health;
 pub mod preview;
+pub mod queue;
 pub mod script;
 pub mod session;
 pub mod stated_goals;
+pub mod team;
 pub mod ui;
 pub mod zenoh_fleet;
 

@@ -9,6 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use super::control::act;
 use super::fleet::State;
 use crate::policy::{boltzmann, QPolicy};
+use crate::shield::Shield;
 
 /// How far ahead and how finely a plan looks.
 #[derive(Debug, Clone, Copy)]
@@ -26,6 +27,8 @@ pub struct PlanSettings {
     pub samples: usize,
     /// The console's acting temperature, for those rollouts.
     pub tau: f64,
+    /// The safety layer the console acts through, when on.
+    pub shield: Option<Shield>,
 }
 
 /// Two robots predicted to come close.
@@ -133,7 +136,7 @@ fn rollout(
     let steps = (set.horizon / set.period).ceil().max(1.0) as usize;
     for step in 1..=steps {
         // The policy keeps acting on an arrived robot, as the console's control does.
-        let v = act(&vectors, &now, policy, |q| boltzmann(q, tau, &mut rng))?;
+        let v = act(&vectors, &now, policy, |q| boltzmann(q, tau, &mut rng), set.shield.as_ref())?;
         for (i, r) in robots.iter_mut().enumerate() {
             let Some(r) = r else { continue };
             r.command(v[i]);
@@ -189,6 +192,7 @@ mod tests {
             near_distance: 0.4,
             samples: 0,
             tau: 0.01,
+            shield: None,
         }
     }
 

@@ -124,6 +124,10 @@ fn default_keep() -> usize {
     3
 }
 
+/// The safety layer's clearance by default, metres: the collision radius (0.4 m) and room
+/// for a period's noise.
+pub const DEFAULT_SHIELD: f64 = 0.45;
+
 /// `[eval]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -146,6 +150,9 @@ pub struct EvalConfig {
     pub seed: u64,
     /// `distinct` (goals kept a collision radius apart where the split allows) or `any`.
     pub goals: GoalDraw,
+    /// The safety layer's clearance, metres: predicted centres are kept this far apart
+    /// (`crate::shield`); 0 turns it off.
+    pub shield: f64,
 }
 
 impl Default for EvalConfig {
@@ -160,6 +167,7 @@ impl Default for EvalConfig {
             robot_config: None,
             seed: 1,
             goals: GoalDraw::Distinct,
+            shield: DEFAULT_SHIELD,
         }
     }
 }
@@ -237,6 +245,7 @@ impl TrainConfig {
                 "[eval] agents must be 1 to 64 and steps 1 to 100000",
             ),
             (e.episodes > 100_000, "[eval] episodes must be at most 100000"),
+            (!(0.0..=10.0).contains(&e.shield), "[eval] shield must be 0 (off) to 10 m"),
             (!(0.0..=100.0).contains(&e.tau), "[eval] tau must be 0 to 100"),
             (
                 !(e.success_distance > 0.0 && e.success_distance <= 10.0),

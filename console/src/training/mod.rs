@@ -17,6 +17,6 @@ pub use config::{
 pub use metrics::{read as read_metrics, MetricsLog};
 pub use run::{train, TrainOptions, TrainSummary};
 pub use setup::{
-    checkpoint_tasks, eval_settings, load_policy, random_split, robot_config_for, task_tables,
-    TaskTables,
+    checkpoint_tasks, eval_settings, load_policy, random_split, robot_config_for, shield,
+    task_tables, TaskTables,
 };

@@ -308,7 +308,9 @@ fn train_record(mut metrics: Value, step: u64, loss_avg: f64, wall_s: f64) -> Va
 const RANDOM_SPLIT_GOALS: usize = 256;
 
 fn run_eval(p: &mut Prepared, log: Option<&mut MetricsLog>) -> anyhow::Result<Vec<SplitReport>> {
-    let set = eval_settings(&p.cfg.eval, &p.robot, p.cfg.batch.collision_radius, p.cfg.eval.seed);
+    let period = 1.0 / p.dataset.meta.rate_hz;
+    let radius = p.cfg.batch.collision_radius;
+    let set = eval_settings(&p.cfg.eval, &p.robot, radius, period, p.cfg.eval.seed);
     let mut sim: Box<dyn Simulator> = match p.cfg.eval.sim {
         SimKind::Robot => {
             Box::new(RobotSim::new(p.robot.clone(), 1.0 / p.dataset.meta.rate_hz, set.seed)?)

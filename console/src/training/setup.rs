@@ -13,6 +13,7 @@ use super::{
 };
 use crate::collect::load_robot_config;
 use crate::evaluation::EvalSettings;
+use crate::shield::Shield;
 use murmur_dataset::Dataset;
 use murmur_language::{GoalTasks, TaskTable, TaskTransform};
 use murmur_language::{SentenceReader, TasksConfig, REPRESENTATION_DIR};
@@ -112,11 +113,13 @@ pub fn robot_config_for(
     Ok(recorded.unwrap_or_default())
 }
 
-/// Evaluation settings from `[eval]` and the robot (starts keep a body's clearance).
+/// Evaluation settings from `[eval]` and the robot (starts keep a body's clearance), for a
+/// policy acting every `period` seconds.
 pub fn eval_settings(
     eval: &EvalConfig,
     robot: &RobotConfig,
     collision_radius: f64,
+    period: f64,
     seed: u64,
 ) -> EvalSettings {
     EvalSettings {
@@ -129,7 +132,13 @@ pub fn eval_settings(
         start_limit: robot.arena.half() - robot.radius - 0.1,
         seed,
         goals: eval.goals,
+        shield: shield(eval.shield, robot, period),
     }
+}
+
+/// The safety layer for a robot acting every `period` seconds (`None`: clearance 0, off).
+pub fn shield(clearance: f64, robot: &RobotConfig, period: f64) -> Option<Shield> {
+    (clearance > 0.0).then_some(Shield { clearance, period, time_constant: robot.time_constant })
 }
 
 /// The "random" split: `count` goals drawn uniformly inside the arena, at least the margin of

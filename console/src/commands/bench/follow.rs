@@ -29,6 +29,9 @@ pub struct Args {
     /// Seed of the fleet, the legs and acting.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The safety layer's clearance, metres (0: off; default: the checkpoint's).
+    #[arg(long, value_parser = murmur_bridge::numbers::clearance_m)]
+    pub shield: Option<f64>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -48,7 +51,8 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
         (CLOSE_AT..=600.0).contains(&args.leg_seconds),
         "--leg-seconds must be {CLOSE_AT} to 600"
     );
-    let loaded = launch::load(registry, &args.checkpoint, launch::Flags::default())?;
+    let flags = launch::Flags { shield: args.shield, ..launch::Flags::default() };
+    let loaded = launch::load(registry, &args.checkpoint, flags)?;
     let (period, limit) = (loaded.period, loaded.robot.arena.half() - 0.5);
     let fleet = Box::new(SimFleet::new(&loaded.robot, 2, args.seed)?);
     let mut s = session(fleet, loaded, Unsure::Refuse, args.seed);

@@ -5,6 +5,7 @@ pub mod follow;
 pub mod latency;
 pub mod preview;
 pub mod representation;
+pub mod team;
 pub mod train;
 
 use std::time::Instant;
@@ -24,6 +25,8 @@ pub enum Bench {
     Preview(preview::Args),
     /// `follow robot N` through the console's session: distance kept, collisions.
     Follow(follow::Args),
+    /// Team orders through the console's session: spread out, line up, sequences, patrols.
+    Team(team::Args),
 }
 
 /// Run the chosen benchmark.
@@ -35,6 +38,7 @@ pub fn run(bench: &Bench, registry: &murmur_policy_api::host::Registry) -> anyho
         Bench::Representation(a) => representation::run(a, registry),
         Bench::Preview(a) => preview::run(a, registry),
         Bench::Follow(a) => follow::run(a, registry),
+        Bench::Team(a) => team::run(a, registry),
     }
 }
 

@@ -110,6 +110,7 @@ fn settings(loaded: &Loaded) -> PlanSettings {
         near_distance: 0.4,
         samples: PLAN_SAMPLES,
         tau: loaded.tau,
+        shield: loaded.shield,
     }
 }
 
@@ -122,9 +123,13 @@ fn one_call_ms(
     let vectors: Vec<Option<&[f32]>> =
         goals.iter().map(|g| g.as_ref().map(|(v, _)| v.as_slice())).collect();
     let t = Instant::now();
-    act(&vectors, states, &mut loaded.policy, |q| {
-        boltzmann(q, 0.0, &mut ChaCha8Rng::seed_from_u64(0))
-    })?;
+    act(
+        &vectors,
+        states,
+        &mut loaded.policy,
+        |q| boltzmann(q, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
+        loaded.shield.as_ref(),
+    )?;
     Ok(t.elapsed().as_secs_f64() * 1e3)
 }
 
@@ -151,7 +156,14 @@ fn drive_and_compare(
         if arrived.iter().all(|a| *a) {
             break;
         }
-        let v = act(&vectors, &states, &mut loaded.policy, |q| boltzmann(q, loaded.tau, rng))?;
+        let shield = loaded.shield;
+        let v = act(
+            &vectors,
+            &states,
+            &mut loaded.policy,
+            |q| boltzmann(q, loaded.tau, rng),
+            shield.as_ref(),
+        )?;
         fleet.send(&v)?;
         fleet.advance(loaded.period);
     }

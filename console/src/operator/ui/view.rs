@@ -287,7 +287,7 @@ fn hint_line(app: &App) -> Paragraph<'static> {
 }
 
 /// The help, over the middle of the screen.
-pub const HELP: [&str; 17] = [
+pub const HELP: [&str; 20] = [
     "robot 2, go to the north west corner   one robot, any sentence",
     "robots 1 and 3, reach the top edge     several (1, 3 / 1-3)",
     "all, navigate to the SW corner         every robot",
@@ -295,13 +295,16 @@ pub const HELP: [&str; 17] = [
     "robot 1, move 0.5 m north | 30 cm left from where it is",
     "robot 1, come back                     to where its task started",
     "robot 1, go to robot 2 | follow robot 2",
+    "all, spread out | gather at <place> | line up along the north edge",
+    "robot 1, go to <place>, then <place>   legs (also: wait 5 s, then)",
+    "robot 2, patrol between <place> and <place>     until stopped",
+    "swap robots 1 and 2 | cancel (queues) | undo (the last command)",
     "stop | robot 2, stop                   stop and drop the task",
     "estop (or Esc, any time)               stop everything",
     "release                                end the e-stop",
     "status | places                        the robots | the places",
     "",
-    "Each task shows where it was understood to point and the plan:",
-    "paths on the map, arrival time. Unsure readings ask: y / n.",
+    "Each task shows its goal and plan (paths, arrival); unsure: y / n.",
     "Tab  complete     Up/Down  history    Ctrl-U  clear line",
     "?    this help    q  quit (stops every robot)",
     "? or Enter closes this help (Esc: e-stop, closes it too)",

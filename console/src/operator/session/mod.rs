@@ -14,9 +14,10 @@ pub use super::fleet_view::{Arrival, FleetView, LinkView, RobotStatus, RobotView
 use super::journal::Journal;
 use super::link_health::LinkMeter;
 use super::preview::{self, Plan, PlanSettings};
-use super::stated_goals::{self, Fleet};
+use super::queue::Queue;
 use crate::policy::QPolicy;
 use murmur_language::place_words::place_named;
+use murmur_language::sequence::{self, Sequence};
 use murmur_language::understanding::Interpreter;
 
 /// How important a note is (the TUI colours it; a script prints it with this tag).
@@ -123,7 +124,14 @@ type Orders = Vec<(usize, Assignment)>;
 struct Pending {
     targets: Targets,
     orders: Orders,
+    /// A sequence waiting for the answer (its robots and legs) instead of `orders`.
+    sequence: Option<(Vec<usize>, Sequence)>,
+    /// The question, when it is not made from `orders`.
+    text: Option<String>,
 }
+
+mod orders;
+mod sequences;
 
 /// A running session.
 pub struct Session {
@@ -152,6 +160,9 @@ pub struct Session {
     meter: LinkMeter,
     speeds: Vec<Option<f64>>,
     origins: Vec<Option<[f64; 2]>>,
+    queues: Vec<Option<Queue>>,
+    /// Per command, the robots it changed with their tasks and queues before it.
+    history: Vec<Vec<(usize, Option<Assignment>, Option<Queue>)>>,
 }
 
 /// A simulated fleet's sub-steps per policy period.
@@ -201,6 +212,8 @@ impl Session {
             meter: LinkMeter::default(),
             speeds: vec![None; n],
             origins: vec![None; n],
+            queues: vec![None; n],
+            history: Vec::new(),
         }
     }
 
@@ -251,6 +264,9 @@ impl Session {
             Ok(Command::Status) => notes.extend(self.status()),
             Ok(Command::Places) => notes.extend(self.places()),
             Ok(Command::Stop(t)) => notes.push(self.stop(&t)),
+            Ok(Command::Cancel(t)) => notes.push(self.cancel(&t)),
+            Ok(Command::Undo) => notes.push(self.undo()),
+            Ok(Command::Swap(a, b)) => notes.extend(self.swap(a, b)),
             Ok(Command::Task { targets, instruction }) => {
                 notes.extend(self.task(targets, &instruction));
             }
@@ -272,12 +288,18 @@ impl Session {
             self.plan = None;
             return vec![Note::new(Level::Info, format!("{}: not moved", p.targets))];
         }
+        if let Some((idx, seq)) = &p.sequence {
+            return self.start_sequence(&p.targets, idx, seq);
+        }
         vec![self.apply(&p.targets, &p.orders)]
     }
 
     /// The question waiting for an answer, if any.
     pub fn question(&self) -> Option<String> {
         self.pending.as_ref().map(|p| {
+            if let Some(t) = &p.text {
+                return t.clone();
+            }
             let why = p.orders.first().and_then(|(_, a)| a.understood.unsure.as_deref());
             format!(
                 "{}: {}. Move? y / n",
@@ -353,6 +375,7 @@ impl Session {
             near_distance: NEAR_DISTANCE,
             samples: PLAN_SAMPLES,
             tau: self.controller.tau(),
+            shield: self.controller.shield(),
         };
         let plan = preview::plan(&self.states, &tasks, self.policy.as_mut(), &self.set.robot, set)
             .map_err(|e| format!("no plan: {e:#}"))?;
@@ -369,14 +392,24 @@ impl Session {
             let e = super::control::ControlError::EStopped;
             return vec![Note::new(Level::Error, e.to_string())];
         }
-        let orders = match self.orders(&idx, instruction) {
-            Ok(o) => o,
-            Err(why) => {
-                let text = format!("{targets} \"{instruction}\": not moved, {why}");
-                return vec![Note::new(Level::Error, text)];
-            }
+        let refuse = |why: String| {
+            vec![Note::new(Level::Error, format!("{targets} \"{instruction}\": not moved, {why}"))]
         };
-        let mut notes = Vec::new();
+        match sequence::parse(instruction) {
+            Err(e) => return refuse(e.to_string()),
+            Ok(Some(seq)) => return self.sequence(targets, idx, seq),
+            Ok(None) => {}
+        }
+        let planned = match self.plan_orders(&idx, instruction) {
+            Ok(p) => p,
+            Err(why) => return refuse(why),
+        };
+        let orders = planned.orders;
+        let mut notes: Vec<Note> = planned
+            .note
+            .map(|n| Note::new(Level::Info, format!("{targets}: {n}")))
+            .into_iter()
+            .collect();
         match self.make_plan(&orders) {
             Ok(p) => self.plan = Some(p),
             Err(e) => {
@@ -397,51 +430,42 @@ impl Session {
                 self.apply(&targets, &orders),
             ],
             Unsure::Ask => {
-                self.pending = Some(Pending { targets, orders });
+                self.pending = Some(Pending { targets, orders, sequence: None, text: None });
                 vec![Note::new(Level::Ask, self.question().unwrap_or_default())]
             }
         });
         notes
     }
 
-    /// Each robot's assignment for `instruction`: a stated goal made concrete for it, else
-    /// what the sentence was understood as. `Err`: why nothing moves.
-    fn orders(&mut self, idx: &[usize], instruction: &str) -> Result<Orders, String> {
-        let stated = murmur_language::stated::parse(instruction).map_err(|e| e.to_string())?;
-        let Some(goal) = stated else {
-            let understood = self
-                .interpreter
-                .understand(instruction)
-                .map_err(|e| format!("not understood: {e:#}"))?;
-            if let Some(why) = understood.refused {
-                return Err(why);
-            }
-            let a = Assignment { instruction: instruction.to_string(), understood, follow: None };
-            return Ok(idx.iter().map(|&i| (i, a.clone())).collect());
-        };
-        let positions = self.positions();
-        let fleet =
-            Fleet { positions: &positions, origins: &self.origins, limit: self.goal_limit() };
-        let mut orders = Vec::with_capacity(idx.len());
-        for o in stated_goals::resolve(goal, idx, &fleet)? {
-            let understood = self.interpreter.stated(instruction, o.goal, o.what)?;
-            let a =
-                Assignment { instruction: instruction.to_string(), understood, follow: o.follow };
-            orders.push((o.robot, a));
+    /// An operator's new command for the robots of `orders`: their queues go.
+    fn apply(&mut self, _targets: &Targets, orders: &Orders) -> Note {
+        let idx: Vec<usize> = orders.iter().map(|(i, _)| *i).collect();
+        self.remember(&idx);
+        self.assign_orders(orders, false)
+    }
+
+    /// `swap robots a and b` (1-based).
+    fn swap(&mut self, a: usize, b: usize) -> Vec<Note> {
+        let targets = Targets::Robots(vec![a.min(b), a.max(b)]);
+        if let Err(e) = targets.resolve(self.names.len()) {
+            return vec![Note::new(Level::Error, e.to_string())];
         }
-        Ok(orders)
+        match self.swap_orders(a - 1, b - 1) {
+            Ok(orders) => vec![self.apply(&targets, &orders)],
+            Err(why) => {
+                vec![Note::new(Level::Error, format!("swap robots {a} and {b}: not moved, {why}"))]
+            }
+        }
     }
 
-    fn positions(&self) -> Vec<Option<[f64; 2]>> {
-        self.states.iter().map(|s| s.map(|s| [s[0], s[1]])).collect()
+    /// Stand robot `i` still, keeping its queue (a wait leg).
+    fn hold(&mut self, i: usize) {
+        self.controller.stop(&[i]);
+        self.commands[i] = [0.0; 2];
     }
 
-    /// Where a robot's centre can be: the arena less the robot's radius.
-    fn goal_limit(&self) -> f64 {
-        self.set.arena_half - self.set.robot.radius
-    }
-
-    fn apply(&mut self, targets: &Targets, orders: &Orders) -> Note {
+    /// Give the robots of `orders` their assignments; `keep_queue`: a leg of their own queue.
+    fn assign_orders(&mut self, orders: &Orders, keep_queue: bool) -> Note {
         if self.controller.engaged() {
             return Note::new(Level::Error, super::control::ControlError::EStopped.to_string());
         }
@@ -451,6 +475,9 @@ impl Session {
             }
         }
         for &(i, _) in orders {
+            if !keep_queue {
+                self.queues[i] = None;
+            }
             self.origins[i] = self.states[i].map(|s| [s[0], s[1]]);
             self.arrived[i] = false;
             self.told_to_stop[i] = false;
@@ -459,7 +486,13 @@ impl Session {
         }
         // Decide at the next tick rather than a period later.
         self.decide_now = true;
-        Note::new(Level::Info, self.seen(targets, orders))
+        let robots: Vec<usize> = orders.iter().map(|(i, _)| i + 1).collect();
+        let targets = match robots.as_slice() {
+            [one] => Targets::Robots(vec![*one]),
+            _ if robots.len() == self.names.len() => Targets::All,
+            _ => Targets::Robots(robots),
+        };
+        Note::new(Level::Info, self.seen(&targets, orders))
     }
 
     fn stop(&mut self, targets: &Targets) -> Note {
@@ -469,6 +502,7 @@ impl Session {
         };
         self.controller.stop(&idx);
         for &i in &idx {
+            self.queues[i] = None;
             self.commands[i] = [0.0; 2];
             self.told_to_stop[i] = true;
         }
@@ -531,6 +565,11 @@ impl Session {
         notes
     }
 
+    /// The site's places by name.
+    pub fn site_places(&self) -> &[(String, [f64; 2])] {
+        &self.set.places
+    }
+
     /// The site's places by name, and the goals that can be stated outright.
     fn places(&self) -> Vec<Note> {
         let named: Vec<String> = self
@@ -564,6 +603,7 @@ impl Session {
 
     fn stop_all(&mut self, why: &str) -> Vec<Note> {
         self.controller.stop(&(0..self.names.len()).collect::<Vec<_>>());
+        self.queues.iter_mut().for_each(|q| *q = None);
         self.commands.iter_mut().for_each(|c| *c = [0.0; 2]);
         match self.fleet.send(&self.commands) {
             Ok(()) => vec![Note::new(Level::Info, format!("{why}: every robot commanded to zero"))],
@@ -599,6 +639,7 @@ impl Session {
         self.states = self.fleet.states();
         self.ages = self.fleet.state_ages();
         self.smooth_speeds(dt);
+        notes.extend(self.end_waits());
         let due = std::mem::take(&mut self.decide_now);
         let decided = next_phase(self.since_decision, self.set.period, due);
         if let Some(since) = decided {
@@ -646,6 +687,7 @@ impl Session {
     /// Arrivals and robots going stale or coming back, each said once.
     fn watch_states(&mut self) -> Vec<Note> {
         let mut notes = Vec::new();
+        let mut reached = Vec::new();
         for i in 0..self.names.len() {
             let stale = self.states[i].is_none();
             if stale != self.stale[i] {
@@ -671,7 +713,11 @@ impl Session {
                         t.instruction
                     ),
                 ));
+                reached.push(i);
             }
+        }
+        for i in reached {
+            notes.extend(self.next_leg(i));
         }
         notes
     }
@@ -701,7 +747,12 @@ impl Session {
     }
 
     fn robot_view(&self, i: usize) -> RobotView {
-        let task = self.controller.task(i).map(|t| (t.instruction.clone(), t.understood.goal));
+        // A queued robot's task says where in its queue it is: "[2/3] the SW corner".
+        let queued = |text: &str| match &self.queues[i] {
+            Some(q) => format!("[{}] {text}", q.position()),
+            None => text.to_string(),
+        };
+        let task = self.controller.task(i).map(|t| (queued(&t.instruction), t.understood.goal));
         let mut view = RobotView {
             number: i + 1,
             name: self.names[i].clone(),
