@@ -562,6 +562,22 @@ wait 1
     assert!(notes(&r, 10)[0].1.contains("undone: robots 3"), "{:?}", notes(&r, 10));
     assert_eq!(r["robots"][2]["task"], "line up along the north edge", "{r}");
     assert!(r["robots"][0]["task"].as_str().unwrap().starts_with("[leg "), "queued: {r}");
+    // One record per task given: nine assignments (the refused lines gave none).
+    let tasks = r["tasks"].as_array().unwrap();
+    assert_eq!(tasks.len(), 2 + 3 + 3 + 1 + 1 + 1, "{tasks:?}");
+    for t in tasks {
+        assert!(
+            t["robot"].is_u64() && t["reached"].is_boolean() && t["collisions"].is_u64(),
+            "{t}"
+        );
+        assert!(t["final_distance"].is_number(), "every task ended somewhere: {t}");
+    }
+    assert_eq!(tasks[2]["instruction"], "spread out");
+    // --min-success gates a script on the share of its tasks reached.
+    // (0.67 m from robot 1's start: out of reach in 1 s at 0.3 m/s.)
+    let (success, _, err) =
+        console(run, "robot 1, go to 0.5, 0.5\nwait 1\n", &["--min-success", "1"]);
+    assert!(!success && err.contains("0 of 1 tasks reached (0 %), below --min-success 1"), "{err}");
 }
 
 /// A small run in `dir` trained with a goal stage (`[tasks.representation]` with

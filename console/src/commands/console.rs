@@ -50,6 +50,10 @@ pub struct Args {
     /// (`unseen_weight` below 1). Default: the limit its calibration chose, if it chose one.
     #[arg(long, value_name = "SHARE")]
     pub flag_unseen: Option<f64>,
+    /// With --script: exit non-zero when fewer than this share (0..1) of the tasks given were
+    /// reached (each task's record is in the report: reached, time, final distance, collisions).
+    #[arg(long, value_name = "SHARE", requires = "script", value_parser = share)]
+    pub min_success: Option<f64>,
     /// The safety layer's clearance, metres: each period, a robot whose action would bring it
     /// this close to another's predicted place takes its best clear action instead (0: off;
     /// default: the checkpoint's `[eval] shield`, 0.45).
@@ -137,7 +141,7 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
             session.set_journal(Journal::open(path)?);
         }
         match script_text {
-            Some(text) => run_script(&mut session, &text, args.json),
+            Some(text) => run_script(&mut session, &text, args.json, args.min_success),
             None => {
                 let color = std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
                 let mut app = App::new(session.view(), phrases, color);
@@ -188,7 +192,12 @@ pub fn session(fleet: Box<dyn FleetBackend>, loaded: Loaded, unsure: Unsure, see
     Session::new(fleet, loaded.interpreter, Box::new(loaded.policy), controller, set)
 }
 
-fn run_script(session: &mut Session, text: &str, json: bool) -> anyhow::Result<()> {
+fn run_script(
+    session: &mut Session,
+    text: &str,
+    json: bool,
+    min_success: Option<f64>,
+) -> anyhow::Result<()> {
     let report = script::run(session, text, TICK)?;
     super::print_report(json, &report, |out, r| {
         use std::io::Write as _;
@@ -200,5 +209,23 @@ fn run_script(session: &mut Session, text: &str, json: bool) -> anyhow::Result<(
             report.refused
         );
     }
+    let (reached, all) = report.reached();
+    if let Some(min) = min_success {
+        let share = if all == 0 { 0.0 } else { reached as f64 / all as f64 };
+        if share < min {
+            anyhow::bail!(
+                "{reached} of {all} tasks reached ({:.0} %), below --min-success {min}",
+                share * 100.0
+            );
+        }
+    }
     Ok(())
+}
+
+/// A share, 0 to 1.
+fn share(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("`{text}` is not a share: use 0 to 1")),
+    }
 }

@@ -20,6 +20,7 @@ pub mod queue;
 pub mod script;
 pub mod session;
 pub mod stated_goals;
+pub mod task_log;
 pub mod team;
 pub mod ui;
 pub mod zenoh_fleet;

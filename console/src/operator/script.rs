@@ -15,6 +15,7 @@ use std::time::Duration;
 use serde::Serialize;
 
 use super::session::{Flow, Level, Note, Session};
+use super::task_log::TaskRecord;
 
 /// One script line and what the console said to it.
 #[derive(Debug, Clone, Serialize)]
@@ -59,6 +60,8 @@ pub struct ScriptReport {
     pub refused: usize,
     /// Session time at the end, seconds.
     pub seconds: f64,
+    /// Every task a robot was given: reached or not, time, final distance, collisions.
+    pub tasks: Vec<TaskRecord>,
 }
 
 /// Why a script could not run at all.
@@ -132,9 +135,10 @@ pub fn run(session: &mut Session, text: &str, tick: f64) -> Result<ScriptReport,
         }
     }
     let robots = robots(session);
+    let tasks = session.task_records();
     session.shutdown();
     let refused = out.iter().filter(|l| l.notes.iter().any(|n| n.level == Level::Error)).count();
-    Ok(ScriptReport { lines: out, robots, refused, seconds: clock })
+    Ok(ScriptReport { lines: out, robots, refused, seconds: clock, tasks })
 }
 
 fn positions(session: &Session) -> Vec<Option<[f64; 2]>> {
@@ -188,7 +192,27 @@ impl ScriptReport {
             };
             s.push_str(&format!("  robot {} ({}): at {pos}, {task}\n", r.robot, r.name));
         }
+        let (reached, all) = self.reached();
+        s.push_str(&format!("tasks: {reached} / {all} reached\n"));
+        for t in &self.tasks {
+            let how = match (t.reached, t.time_s) {
+                (true, Some(secs)) => format!("reached in {secs:.1} s"),
+                _ => "not reached".into(),
+            };
+            let off = t.final_distance.map_or(String::new(), |d| format!(", ended {d:.2} m off"));
+            let hits = if t.collisions > 0 {
+                format!(", {} collision periods", t.collisions)
+            } else {
+                String::new()
+            };
+            s.push_str(&format!("  robot {} \"{}\": {how}{off}{hits}\n", t.robot, t.instruction));
+        }
         s
+    }
+
+    /// Tasks reached, and tasks given.
+    pub fn reached(&self) -> (usize, usize) {
+        (self.tasks.iter().filter(|t| t.reached).count(), self.tasks.len())
     }
 }
 

@@ -15,6 +15,7 @@ use super::journal::Journal;
 use super::link_health::LinkMeter;
 use super::preview::{self, Plan, PlanSettings};
 use super::queue::Queue;
+use super::task_log::{TaskLog, TaskRecord};
 use crate::policy::QPolicy;
 use murmur_language::place_words::place_named;
 use murmur_language::sequence::{self, Sequence};
@@ -121,6 +122,9 @@ struct ShownPlan {
 /// them all the same one; a stated goal can differ per robot).
 type Orders = Vec<(usize, Assignment)>;
 
+/// A robot's task and queue as they were, for `undo`.
+type Kept = (usize, Option<Assignment>, Option<Queue>);
+
 struct Pending {
     targets: Targets,
     orders: Orders,
@@ -161,8 +165,9 @@ pub struct Session {
     speeds: Vec<Option<f64>>,
     origins: Vec<Option<[f64; 2]>>,
     queues: Vec<Option<Queue>>,
+    task_log: TaskLog,
     /// Per command, the robots it changed with their tasks and queues before it.
-    history: Vec<Vec<(usize, Option<Assignment>, Option<Queue>)>>,
+    history: Vec<Vec<Kept>>,
 }
 
 /// A simulated fleet's sub-steps per policy period.
@@ -213,6 +218,7 @@ impl Session {
             speeds: vec![None; n],
             origins: vec![None; n],
             queues: vec![None; n],
+            task_log: TaskLog::new(n),
             history: Vec::new(),
         }
     }
@@ -458,8 +464,32 @@ impl Session {
         }
     }
 
+    /// How far robot `i` is from its open task's goal.
+    fn open_distance(&self, i: usize) -> Option<f64> {
+        let (g, s) = (self.task_log.open_goal(i)?, self.states.get(i).copied().flatten()?);
+        Some((s[0] - g[0]).hypot(s[1] - g[1]))
+    }
+
+    /// Robots `idx`'s open tasks end where they stand.
+    fn end_tasks(&mut self, idx: &[usize]) {
+        for &i in idx {
+            let off = self.open_distance(i);
+            self.task_log.ended(i, off);
+        }
+    }
+
+    /// Every task so far; open ones with their distance now.
+    pub fn task_records(&self) -> Vec<TaskRecord> {
+        let mut log = self.task_log.clone();
+        for i in 0..self.names.len() {
+            log.ended(i, self.open_distance(i));
+        }
+        log.records().to_vec()
+    }
+
     /// Stand robot `i` still, keeping its queue (a wait leg).
     fn hold(&mut self, i: usize) {
+        self.end_tasks(&[i]);
         self.controller.stop(&[i]);
         self.commands[i] = [0.0; 2];
     }
@@ -473,6 +503,10 @@ impl Session {
             if let Err(e) = self.controller.assign(&[*i], a) {
                 return Note::new(Level::Error, e.to_string());
             }
+        }
+        for (i, a) in orders {
+            let off = self.open_distance(*i);
+            self.task_log.started(*i, &a.instruction, a.understood.goal, self.clock, off);
         }
         for &(i, _) in orders {
             if !keep_queue {
@@ -501,6 +535,7 @@ impl Session {
             Err(e) => return Note::new(Level::Error, e.to_string()),
         };
         self.controller.stop(&idx);
+        self.end_tasks(&idx);
         for &i in &idx {
             self.queues[i] = None;
             self.commands[i] = [0.0; 2];
@@ -602,7 +637,9 @@ impl Session {
     }
 
     fn stop_all(&mut self, why: &str) -> Vec<Note> {
-        self.controller.stop(&(0..self.names.len()).collect::<Vec<_>>());
+        let all: Vec<usize> = (0..self.names.len()).collect();
+        self.end_tasks(&all);
+        self.controller.stop(&all);
         self.queues.iter_mut().for_each(|q| *q = None);
         self.commands.iter_mut().for_each(|c| *c = [0.0; 2]);
         match self.fleet.send(&self.commands) {
@@ -669,6 +706,7 @@ impl Session {
 
     fn decide(&mut self) -> Vec<Note> {
         let mut notes = self.watch_states();
+        self.task_log.collided(&close_pairs(&self.positions(), COLLISION_RADIUS));
         if let Some(goals) = self.interpreter.goal_tasks() {
             let (lead, limit) = (self.set.period, self.goal_limit());
             self.controller.retarget_followers(&self.states, lead, goals, limit);
@@ -704,6 +742,7 @@ impl Session {
             if !self.arrived[i] && d < self.set.arrive_distance {
                 self.arrived[i] = true;
                 self.took[i] = Some(self.clock - self.started[i]);
+                self.task_log.reached(i, self.clock);
                 notes.push(Note::new(
                     Level::Info,
                     format!(
@@ -789,6 +828,24 @@ impl Session {
         let notes = self.stop_all("shutdown");
         self.record(notes)
     }
+}
+
+/// Robots closer than this have collided (a task record counts it), metres.
+const COLLISION_RADIUS: f64 = 0.4;
+
+/// Pairs of robots (0-based) with states closer than `r`.
+fn close_pairs(p: &[Option<[f64; 2]>], r: f64) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            if let (Some(a), Some(b)) = (p[i], p[j]) {
+                if (a[0] - b[0]).hypot(a[1] - b[1]) < r {
+                    out.push((i, j));
+                }
+            }
+        }
+    }
+    out
 }
 
 /// What the robots of `orders` were told (the same line for all).
