@@ -285,6 +285,7 @@ wait 1
         assert!(!at_assign.contains(&shown), "{at_assign} still {shown}");
     }
     team_orders_sequences_and_undo(&run);
+    site_places_by_name(&run);
 }
 
 #[test]
@@ -504,6 +505,27 @@ fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
             .iter()
             .any(|n| n.1.contains("read without \"") && n.1.contains("(used in another sense)")),
         "{shown:?} {err}"
+    );
+}
+
+/// The shipped site's places are read by name or alias; a bad site is refused by file and line.
+fn site_places_by_name(run: &std::path::Path) {
+    let site = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/site.toml");
+    let script = "robot 1, head over to the Charger please\nrobot 2, go to the loading dock\n\
+                  robot 3, go from the charger to the tool rack\nwait 1\n";
+    let (success, r, _) = console(run, script, &["--site", s(&site)]);
+    assert!(!success && r["refused"] == 1, "{r}");
+    assert_eq!(r["robots"][0]["goal"], serde_json::json!([0.5, -1.5]), "{r}");
+    assert_eq!(r["robots"][1]["goal"], serde_json::json!([-1.5, 0.5]), "{r}");
+    assert!(notes(&r, 2)[0].1.contains("names two places"), "{:?}", notes(&r, 2));
+    let bad = run.with_extension("site.toml");
+    let text =
+        std::fs::read_to_string(&site).unwrap().replace("at = [0.5, 0.5]", "at = [0.5, 2.5]");
+    std::fs::write(&bad, text).unwrap();
+    let e = fails(&["console", "--checkpoint", s(run), "--site", s(&bad), "--script", s(&site)]);
+    assert!(
+        e.contains("site.toml:") && e.contains("\"parking\" at (0.5, 2.5) is outside the arena"),
+        "{e}"
     );
 }
 

@@ -19,6 +19,7 @@ pub mod probe;
 mod reader;
 pub mod representation;
 pub mod sequence;
+pub mod site;
 mod standardise;
 pub mod stated;
 mod table;

@@ -50,6 +50,10 @@ pub struct Args {
     /// (`unseen_weight` below 1). Default: the limit its calibration chose, if it chose one.
     #[arg(long, value_name = "SHARE")]
     pub flag_unseen: Option<f64>,
+    /// The site: its arena (the policy's own) and named places beside the catalogue's
+    /// (`configs/site.toml` documents the format). Default: the catalogue's eight places.
+    #[arg(long, value_name = "FILE")]
+    pub site: Option<PathBuf>,
     /// With --script: exit non-zero when fewer than this share (0..1) of the tasks given were
     /// reached (each task's record is in the report: reached, time, final distance, collisions).
     #[arg(long, value_name = "SHARE", requires = "script", value_parser = share)]
@@ -123,8 +127,12 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
             anyhow::bail!("--flag-unseen must be a share between 0 and 1, got {u}");
         }
     }
-    let flags =
-        launch::Flags { spread: args.flag_spread, unseen: args.flag_unseen, shield: args.shield };
+    let flags = launch::Flags {
+        spread: args.flag_spread,
+        unseen: args.flag_unseen,
+        shield: args.shield,
+        site: args.site.clone(),
+    };
     let loaded = launch::load(registry, &args.checkpoint, flags)?;
     // Zenoh needs a multi-threaded runtime; two workers are plenty for a console.
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -187,6 +195,7 @@ pub fn session(fleet: Box<dyn FleetBackend>, loaded: Loaded, unsure: Unsure, see
         unsure,
         robot: loaded.robot.clone(),
         places: loaded.places.clone(),
+        site: loaded.site.clone(),
     };
     let controller = Controller::new(n, loaded.tau, seed).with_shield(loaded.shield);
     Session::new(fleet, loaded.interpreter, Box::new(loaded.policy), controller, set)

@@ -150,6 +150,10 @@ pub struct FleetView {
     pub link: LinkView,
     /// The predicted paths of the plan on show, per robot (empty: none).
     pub paths: Vec<Vec<[f64; 2]>>,
+    /// The site's places.
+    pub places: Vec<[f64; 2]>,
+    /// Where each robot was at its last few decisions, oldest first.
+    pub trails: Vec<Vec<[f64; 2]>>,
 }
 
 #[cfg(test)]

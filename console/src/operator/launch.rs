@@ -10,6 +10,7 @@ use crate::shield::Shield;
 use crate::training::{
     checkpoint_tasks, load_policy, resolve_checkpoint, robot_config_for, shield, TrainState,
 };
+use murmur_language::site::Site;
 use murmur_language::understanding::{Interpreter, InterpreterParts};
 use murmur_policy_api::host::Registry;
 
@@ -31,14 +32,16 @@ pub struct Loaded {
     /// What an operator might type after an address, for Tab completion: every catalogue
     /// template filled with every location phrase, then the phrases alone.
     pub phrases: Vec<String>,
-    /// The catalogue's places, each by its shortest phrase.
+    /// The site's places: the catalogue's, each by its shortest phrase, then the site file's.
     pub places: Vec<(String, [f64; 2])>,
+    /// The site (the default: the arena and the catalogue's places).
+    pub site: Site,
     /// The safety layer between the policy and the robots (`[eval] shield`, or `--shield`).
     pub shield: Option<Shield>,
 }
 
 /// The operator's own flag limits (`None`: the stage's calibrated ones).
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct Flags {
     /// `--flag-spread`, metres.
     pub spread: Option<f64>,
@@ -46,6 +49,8 @@ pub struct Flags {
     pub unseen: Option<f64>,
     /// `--shield`, metres (0: off).
     pub shield: Option<f64>,
+    /// `--site FILE`: the site's places beside the catalogue's.
+    pub site: Option<std::path::PathBuf>,
 }
 
 /// Load `checkpoint` (a checkpoint directory or a run directory) for the console; a spread
@@ -68,7 +73,18 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
              checkpoint's does not: drop --flag-unseen"
         );
     }
-    let places = place_names(&cat);
+    let site = match &flags.site {
+        Some(path) => Site::load(path, &place_names(&cat))?,
+        None => Site::of_catalogue(robot.arena.size, &place_names(&cat)),
+    };
+    if (site.arena_size - robot.arena.size).abs() > 1e-9 {
+        anyhow::bail!(
+            "the site's arena is {} m across, but this policy was trained in a {} m arena: use a site of the same arena",
+            site.arena_size,
+            robot.arena.size
+        );
+    }
+    let places = site.names();
     let interpreter = Interpreter::new(InterpreterParts {
         encoder: t.encoder,
         transform: t.transform,
@@ -78,7 +94,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         flag_spread: flags.spread,
         flag_unseen: flags.unseen,
         arena_half: robot.arena.half(),
-        place_names: places.clone(),
+        place_names: place_names(&cat),
     });
     let shield = shield(flags.shield.unwrap_or(cfg.eval.shield), &robot, period);
     let mut phrases: Vec<String> = cat
@@ -96,6 +112,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         arrive_distance: cfg.eval.success_distance,
         phrases,
         places,
+        site,
         shield,
     })
 }

@@ -19,6 +19,7 @@ use super::task_log::{TaskLog, TaskRecord};
 use crate::policy::QPolicy;
 use murmur_language::place_words::place_named;
 use murmur_language::sequence::{self, Sequence};
+use murmur_language::site::Site;
 use murmur_language::understanding::Interpreter;
 
 /// How important a note is (the TUI colours it; a script prints it with this tag).
@@ -97,6 +98,8 @@ pub struct SessionSettings {
     pub robot: RobotConfig,
     /// The site's named places (a goal this close to one is shown by its name).
     pub places: Vec<(String, [f64; 2])>,
+    /// The site: its own places are read by name before the encoder.
+    pub site: Site,
 }
 
 /// A plan look this far ahead at most, seconds.
@@ -166,6 +169,8 @@ pub struct Session {
     origins: Vec<Option<[f64; 2]>>,
     queues: Vec<Option<Queue>>,
     task_log: TaskLog,
+    /// Each robot's place at its last [`TRAIL`] decisions.
+    trails: Vec<std::collections::VecDeque<[f64; 2]>>,
     /// Per command, the robots it changed with their tasks and queues before it.
     history: Vec<Vec<Kept>>,
 }
@@ -219,6 +224,7 @@ impl Session {
             origins: vec![None; n],
             queues: vec![None; n],
             task_log: TaskLog::new(n),
+            trails: vec![std::collections::VecDeque::new(); n],
             history: Vec::new(),
         }
     }
@@ -614,8 +620,21 @@ impl Session {
             .map(|(n, g)| format!("{n} ({:+.2} N, {:+.2} E)", g[0], g[1]))
             .collect();
         let lim = self.goal_limit();
+        let aliases: Vec<String> = self
+            .set
+            .site
+            .own()
+            .iter()
+            .filter(|p| !p.aliases.is_empty())
+            .map(|p| format!("{} = {}", p.name, p.aliases.join(" = ")))
+            .collect();
+        let aliases = if aliases.is_empty() {
+            String::new()
+        } else {
+            format!(" (also: {})", aliases.join("; "))
+        };
         vec![
-            Note::new(Level::Info, format!("places: {}", named.join(" · "))),
+            Note::new(Level::Info, format!("places: {}{aliases}", named.join(" · "))),
             Note::new(
                 Level::Info,
                 format!(
@@ -706,7 +725,16 @@ impl Session {
 
     fn decide(&mut self) -> Vec<Note> {
         let mut notes = self.watch_states();
-        self.task_log.collided(&close_pairs(&self.positions(), COLLISION_RADIUS));
+        let positions = self.positions();
+        self.task_log.collided(&close_pairs(&positions, COLLISION_RADIUS));
+        for (trail, p) in self.trails.iter_mut().zip(&positions) {
+            if let Some(p) = p {
+                if trail.len() == TRAIL {
+                    trail.pop_front();
+                }
+                trail.push_back(*p);
+            }
+        }
         if let Some(goals) = self.interpreter.goal_tasks() {
             let (lead, limit) = (self.set.period, self.goal_limit());
             self.controller.retarget_followers(&self.states, lead, goals, limit);
@@ -775,6 +803,8 @@ impl Session {
             question: self.question(),
             link: self.meter.view(&self.ages),
             paths,
+            places: self.set.places.iter().map(|(_, g)| *g).collect(),
+            trails: self.trails.iter().map(|t| t.iter().copied().collect()).collect(),
         }
     }
 
@@ -829,6 +859,9 @@ impl Session {
         self.record(notes)
     }
 }
+
+/// Decisions a robot's trail on the map goes back.
+const TRAIL: usize = 8;
 
 /// Robots closer than this have collided (a task record counts it), metres.
 const COLLISION_RADIUS: f64 = 0.4;

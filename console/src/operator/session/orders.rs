@@ -40,12 +40,28 @@ impl Session {
     pub(super) fn orders(&mut self, idx: &[usize], instruction: &str) -> Result<Orders, String> {
         let stated = murmur_language::stated::parse(instruction).map_err(|e| e.to_string())?;
         let Some(goal) = stated else {
+            if let Some(place) = self.set.site.find(instruction)? {
+                let (at, what) = (place.at, format!("the site's {}", place.name));
+                let lim = self.goal_limit();
+                if at.iter().any(|x| x.abs() > lim) {
+                    return Err(format!(
+                        "the site's {} ({:+.2} N, {:+.2} E) is closer to the wall than a robot's centre can be (+-{lim:.2} m)",
+                        place.name, at[0], at[1]
+                    ));
+                }
+                let understood = self.interpreter.stated(instruction, at, what)?;
+                let a =
+                    Assignment { instruction: instruction.to_string(), understood, follow: None };
+                return Ok(idx.iter().map(|&i| (i, a.clone())).collect());
+            }
             let understood = self
                 .interpreter
                 .understand(instruction)
                 .map_err(|e| format!("not understood: {e:#}"))?;
             if let Some(why) = understood.refused {
-                return Err(why);
+                return Err(format!(
+                    "{why} (`places` lists the site's places and the other forms)"
+                ));
             }
             let a = Assignment { instruction: instruction.to_string(), understood, follow: None };
             return Ok(idx.iter().map(|&i| (i, a.clone())).collect());
@@ -174,6 +190,9 @@ impl Session {
 
     /// Where `place` (a sentence naming a place) was understood to be; refused when doubtful.
     fn place_of(&mut self, place: &str) -> Result<[f64; 2], String> {
+        if let Some(p) = self.set.site.find(place)? {
+            return Ok(p.at);
+        }
         let u = self.interpreter.understand(place).map_err(|e| format!("not understood: {e:#}"))?;
         if let Some(why) = u.refused.or(u.unsure) {
             return Err(format!("\"{place}\": {why}"));

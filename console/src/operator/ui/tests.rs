@@ -52,6 +52,8 @@ fn fleet(estop: bool) -> FleetView {
         question: None,
         link: LinkView { state_age: Some(0.02), rate_hz: Some(1.0), latency_ms: Some(1.4) },
         paths: vec![vec![[1.0, -0.3], [1.05, -0.7]], vec![], vec![]],
+        places: vec![[1.1, -1.1], [-1.1, 1.1], [0.0, 1.1], [-0.5, -0.5]],
+        trails: vec![vec![[0.55, 0.0], [0.75, 0.0]], vec![], vec![]],
     }
 }
 

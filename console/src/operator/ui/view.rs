@@ -117,7 +117,8 @@ fn status_line(f: &mut Frame, app: &App, area: Rect) {
     f.render_widget(Paragraph::new(Span::styled(label, style)), r);
 }
 
-/// The arena, north up: robots as their digit, goals as `+`.
+/// The arena, north up: robots as their digit, goals as `+`, the site's places as `o`, the
+/// plan's paths as `·` and each robot's last few places as `.`.
 fn arena_map(app: &App, area: Rect) -> Paragraph<'static> {
     let (w, h) = (area.width.saturating_sub(2) as usize, area.height.saturating_sub(2) as usize);
     let mut grid = vec![vec![' '; w]; h];
@@ -131,9 +132,13 @@ fn arena_map(app: &App, area: Rect) -> Paragraph<'static> {
         let col = ((p[1] + half) / (2.0 * half) * (w - 1) as f64).round();
         (row >= 0.0 && col >= 0.0).then(|| ((row as usize).min(h - 1), (col as usize).min(w - 1)))
     };
-    for p in v.paths.iter().flatten() {
-        if let Some((row, col)) = cell(*p) {
-            grid[row][col] = '·';
+    // Later marks draw over earlier ones: places, trails, the plan, goals, then robots.
+    let places = v.places.iter().map(|p| (*p, 'o'));
+    let trails = v.trails.iter().flatten().map(|p| (*p, '.'));
+    let paths = v.paths.iter().flatten().map(|p| (*p, '·'));
+    for (p, mark) in places.chain(trails).chain(paths) {
+        if let Some((row, col)) = cell(p) {
+            grid[row][col] = mark;
         }
     }
     for r in &v.robots {
@@ -148,8 +153,14 @@ fn arena_map(app: &App, area: Rect) -> Paragraph<'static> {
     }
     let lines: Vec<Line> =
         grid.into_iter().map(|row| Line::raw(row.into_iter().collect::<String>())).collect();
-    let title =
-        if v.paths.iter().any(|p| !p.is_empty()) { " N ^ arena · plan " } else { " N ^ arena " };
+    // The legend in the title, as much of it as the map's width holds.
+    let plan = v.paths.iter().any(|p| !p.is_empty());
+    let title = match (w >= 30, plan) {
+        (true, true) => " N ^  o place + goal · plan ",
+        (true, false) => " N ^  o place + goal . trail ",
+        (false, true) => " N ^ arena · plan ",
+        (false, false) => " N ^ arena ",
+    };
     Paragraph::new(lines).block(Block::bordered().title(title))
 }
 
@@ -303,8 +314,8 @@ pub const HELP: [&str; 20] = [
     "estop (or Esc, any time)               stop everything",
     "release                                end the e-stop",
     "status | places                        the robots | the places",
-    "",
     "Each task shows its goal and plan (paths, arrival); unsure: y / n.",
+    "Map: 1-9 robots  + goals  o places  · plan  . trails (north up)",
     "Tab  complete     Up/Down  history    Ctrl-U  clear line",
     "?    this help    q  quit (stops every robot)",
     "? or Enter closes this help (Esc: e-stop, closes it too)",
