@@ -21,6 +21,8 @@ pub mod ros;
 #[cfg(feature = "ros2")]
 pub mod sim;
 pub mod status;
+#[cfg(feature = "ros2")]
+pub mod watchdog;
 pub mod zsession;
 
 #[cfg(feature = "ros2")]

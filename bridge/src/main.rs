@@ -11,6 +11,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use murmur_bridge::bench::{self, BenchConfig};
 use murmur_bridge::core::ControlMode;
 use murmur_bridge::sim::{Sim, SimConfig};
+use murmur_bridge::watchdog::{Watchdog, WatchdogConfig};
+use murmur_bridge::RobotId;
 use murmur_bridge::{netguard, numbers};
 use murmur_bridge::{Bridge, BridgeConfig};
 
@@ -58,7 +60,28 @@ enum Cmd {
         /// Stop after this many seconds (default: until Ctrl-C).
         #[arg(long, value_parser = numbers::seconds)]
         seconds: Option<f64>,
+        /// Run the robot-side watchdog beside the robots, as on real ones: a moving reference
+        /// unrepeated for this many seconds gets one stop (`watchdog` below).
+        #[arg(long, value_name = "SECONDS", value_parser = numbers::seconds)]
+        watchdog: Option<f64>,
         /// Open DDS even though a non-loopback interface is up.
+        #[arg(long)]
+        allow_network: bool,
+    },
+    /// The robot-side watchdog, beside Freyja on each robot: one stop reference when the
+    /// bridge's references stop coming while the robot moves (the bridge died).
+    Watchdog {
+        /// The robots' names (`robomaster_1`; several with commas).
+        #[arg(long, value_delimiter = ',', required = true)]
+        robots: Vec<String>,
+        /// DDS domain id.
+        #[arg(long, default_value_t = 0)]
+        domain: u16,
+        /// A moving reference unrepeated for this long is stopped, seconds (the bridge
+        /// republishes every 0.1 s).
+        #[arg(long, default_value_t = 0.5, value_parser = numbers::seconds)]
+        timeout: f64,
+        /// Open DDS even though a non-loopback interface is up (on a robot, it is).
         #[arg(long)]
         allow_network: bool,
     },
@@ -97,7 +120,17 @@ fn main() -> Result<()> {
     rt.block_on(async {
         match cli.cmd {
             Cmd::Run { config } => run(config).await,
-            Cmd::Sim { robots, first_index, domain, rate, mode, seed, seconds, allow_network } => {
+            Cmd::Sim {
+                robots,
+                first_index,
+                domain,
+                rate,
+                mode,
+                seed,
+                seconds,
+                watchdog,
+                allow_network,
+            } => {
                 guard(allow_network)?;
                 let mode = match mode {
                     Mode::VelOnly => ControlMode::VelOnly,
@@ -112,7 +145,13 @@ fn main() -> Result<()> {
                     seed,
                     ..SimConfig::default()
                 };
-                sim(cfg, seconds).await
+                sim(cfg, seconds, watchdog).await
+            }
+            Cmd::Watchdog { robots, domain, timeout, allow_network } => {
+                guard(allow_network)?;
+                let robots =
+                    robots.iter().map(|r| RobotId::new(r)).collect::<Result<Vec<_>, _>>()?;
+                watch(WatchdogConfig { robots, domain_id: domain, timeout }).await
             }
             Cmd::Bench { robots, rate, seconds, port, domain, json, allow_network } => {
                 guard(allow_network)?;
@@ -176,16 +215,41 @@ async fn run(config: Option<PathBuf>) -> Result<()> {
     Ok(())
 }
 
-async fn sim(cfg: SimConfig, seconds: Option<f64>) -> Result<()> {
+async fn sim(cfg: SimConfig, seconds: Option<f64>, watchdog: Option<f64>) -> Result<()> {
     let n = cfg.robots;
+    let robots = (0..n)
+        .map(|i| RobotId::new(&format!("robomaster_{}", cfg.first_index + i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let domain_id = cfg.domain_id;
     let sim = tokio::task::spawn_blocking(move || Sim::start(cfg)).await??;
-    eprintln!("murmur-bridge sim: {n} robots ready");
+    let dog = match watchdog {
+        Some(timeout) => {
+            let wcfg = WatchdogConfig { robots, domain_id, timeout };
+            Some(tokio::task::spawn_blocking(move || Watchdog::start(wcfg)).await??)
+        }
+        None => None,
+    };
+    let with = if dog.is_some() { ", each with its watchdog" } else { "" };
+    eprintln!("murmur-bridge sim: {n} robots ready{with}");
     match seconds {
         Some(s) => tokio::time::sleep(Duration::from_secs_f64(s)).await,
         None => {
             stop_signal().await?;
         }
     }
-    tokio::task::spawn_blocking(move || sim.stop()).await?;
+    tokio::task::spawn_blocking(move || {
+        drop(dog);
+        sim.stop();
+    })
+    .await?;
+    Ok(())
+}
+
+async fn watch(cfg: WatchdogConfig) -> Result<()> {
+    let names: Vec<String> = cfg.robots.iter().map(ToString::to_string).collect();
+    let dog = tokio::task::spawn_blocking(move || Watchdog::start(cfg)).await??;
+    eprintln!("murmur-bridge watchdog: watching {}", names.join(", "));
+    stop_signal().await?;
+    tokio::task::spawn_blocking(move || dog.stop()).await?;
     Ok(())
 }

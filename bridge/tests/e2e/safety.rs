@@ -272,3 +272,75 @@ async fn malformed_cdr_on_either_side_is_counted_and_dropped() {
     fleet.close().await;
     bridge.shutdown().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_killed_bridge_leaves_no_robot_driving_under_the_robot_side_watchdog() {
+    require_netns();
+    let (domain, port) = (39, 17639);
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("bridge.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "[ros]\ndomain_id = {domain}\ndiscovery_interval = 0.2\n[zenoh]\nlisten = [\"{}\"]\n",
+            endpoint(port)
+        ),
+    )
+    .unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_murmur-bridge"));
+    cmd.arg("run").arg("--config").arg(&config);
+    let bridge = Proc::spawn("murmur-bridge run", cmd);
+    // Freyja holds its last reference; the watchdog beside it is what stops the robot.
+    let sim =
+        Sim::start(SimConfig { robots: 1, domain_id: domain, ..SimConfig::default() }).unwrap();
+    let dog = murmur_bridge::watchdog::Watchdog::start(murmur_bridge::watchdog::WatchdogConfig {
+        robots: vec![id("robomaster_1")],
+        domain_id: domain,
+        timeout: 0.5,
+    })
+    .unwrap();
+    let fleet = fleet(&endpoint(port), ZenohMode::Peer).await;
+    assert!(
+        wait_until(Duration::from_secs(30), || fleet.robots().len() == 1).await,
+        "bridge stderr:\n{}",
+        bridge.stderr()
+    );
+    let speed = |sim: &Sim| sim.robots()[0].truth.v[0].hypot(sim.robots()[0].truth.v[1]);
+    let robot = id("robomaster_1");
+    let mut moving = false;
+    for _ in 0..100 {
+        fleet.send_velocity(&robot, [0.0, 0.25]).unwrap();
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        if speed(&sim) > 0.2 {
+            moving = true;
+            break;
+        }
+    }
+    assert!(moving, "the robot never drove: {:?}", sim.robots());
+    assert_eq!(dog.stops(), vec![0], "no stop while the bridge republishes");
+    bridge.signal("KILL");
+    let killed = std::time::Instant::now();
+    // The console goes on commanding; nothing reaches the robot any more.
+    let mut stopped_after = None;
+    while killed.elapsed() < Duration::from_secs(6) {
+        let _ = fleet.send_velocity(&robot, [0.0, 0.25]);
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        if speed(&sim) < 0.02 {
+            stopped_after = Some(killed.elapsed());
+            break;
+        }
+    }
+    let after = stopped_after
+        .unwrap_or_else(|| panic!("still driving 6 s after the kill: {:?}", sim.robots()));
+    assert!(after <= Duration::from_secs(2), "below 0.02 m/s only after {after:?}");
+    assert_eq!(dog.stops(), vec![1], "one stop");
+    let last = sim.robots()[0].last_reference.clone().unwrap();
+    assert_eq!((last.vn, last.ve), (0.0, 0.0));
+    eprintln!(
+        "watchdog: robot below 0.02 m/s {:.2} s after SIGKILL of the bridge",
+        after.as_secs_f64()
+    );
+    fleet.close().await;
+    dog.stop();
+    sim.stop();
+}
