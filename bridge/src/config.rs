@@ -224,7 +224,12 @@ impl BridgeConfig {
     pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path)
             .map_err(|source| ConfigError::Read { path: path.into(), source })?;
-        let cfg: Self = toml::from_str(&text)
+        Self::parse(&text, path)
+    }
+
+    /// Parse and validate `text` (the contents of `path`, which errors name).
+    pub fn parse(text: &str, path: &std::path::Path) -> Result<Self, ConfigError> {
+        let cfg: Self = toml::from_str(text)
             .map_err(|e| ConfigError::Parse { path: path.into(), source: Box::new(e) })?;
         cfg.validate()?;
         Ok(cfg)

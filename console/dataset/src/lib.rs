@@ -25,5 +25,5 @@ mod write;
 
 pub use error::DatasetError;
 pub use format::{Meta, Session, Transition, COLUMNS, FORMAT_VERSION, MAGIC};
-pub use read::{load, Dataset};
+pub use read::{load, parse_text, Dataset};
 pub use write::DatasetWriter;

@@ -59,6 +59,12 @@ pub fn load(path: &Path) -> Result<Dataset, DatasetError> {
 
 type Parsed = (Meta, Vec<Session>, Vec<Transition>);
 
+/// Check the text of a dataset file (`path` names it in errors): its header, sessions and
+/// rows, as [`load`] does.
+pub fn parse_text(path: &Path, text: &str) -> Result<Parsed, DatasetError> {
+    parse(path, text)
+}
+
 fn parse(path: &Path, text: &str) -> Result<Parsed, DatasetError> {
     let not = |why: String| DatasetError::NotDataset { path: path.to_path_buf(), why };
     let mut lines = text.lines();

@@ -188,7 +188,13 @@ impl TrainConfig {
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| anyhow::anyhow!("training config {}: {e}", path.display()))?;
-        let mut cfg: Self = toml::from_str(&text)
+        Self::parse(&text, path)
+    }
+
+    /// Parse and check `text` (the contents of `path`: errors name it, relative paths are
+    /// resolved against its directory).
+    pub fn parse(text: &str, path: &Path) -> anyhow::Result<Self> {
+        let mut cfg: Self = toml::from_str(text)
             .map_err(|e| anyhow::anyhow!("training config {}: {e}", path.display()))?;
         let base = path.parent().unwrap_or(Path::new("."));
         cfg.rebase(base);
