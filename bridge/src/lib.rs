@@ -10,6 +10,8 @@ pub mod bench;
 pub mod bridge;
 pub mod config;
 pub mod core;
+#[cfg(feature = "ros2")]
+pub mod dds_thread;
 pub mod fleet;
 pub mod frames;
 pub mod msg;

@@ -5,14 +5,14 @@
 
 use std::f64::consts::TAU;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{mpsc, Arc, Mutex, PoisonError};
-use std::thread::JoinHandle;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 use murmur_robot_model::{ModelError, Robot, RobotConfig, RobotState};
 use ros2_client::{Publisher, Subscription};
 
 use crate::core::ControlMode;
+use crate::dds_thread::{DdsThread, StartError};
 use crate::msg::{sv, CurrentState, Header, ReferenceState, Time};
 use crate::names::{NameError, RobotId, CURRENT_STATE, REFERENCE_STATE};
 use crate::numbers::{MAX_RATE_HZ, MAX_ROBOTS, MIN_RATE_HZ};
@@ -75,9 +75,6 @@ pub enum SimError {
     /// Robot name.
     #[error(transparent)]
     Name(#[from] NameError),
-    /// The simulator thread died.
-    #[error("sim thread ended unexpectedly")]
-    Thread,
 }
 
 /// What the simulator shows about one robot.
@@ -105,8 +102,7 @@ struct SimRobot {
 
 /// A running simulator.
 pub struct Sim {
-    stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
+    worker: DdsThread,
     views: Arc<Mutex<Vec<SimRobotView>>>,
     stamps: Arc<Mutex<Vec<Vec<f64>>>>,
 }
@@ -143,26 +139,22 @@ impl Sim {
                 .collect(),
         ));
         let stamps = Arc::new(Mutex::new(vec![Vec::new(); cfg.robots]));
-        let stop = Arc::new(AtomicBool::new(false));
-        let (ready_tx, ready_rx) = mpsc::channel();
-        let (v, s, st) = (views.clone(), stamps.clone(), stop.clone());
-        // DDS entities are created and used on one thread: no Send requirements on them.
-        let thread = std::thread::Builder::new()
-            .name("freyja-sim".into())
-            .spawn(move || match build(&cfg, &ids) {
-                Ok((ctx, nodes, robots)) => {
-                    let _ = ready_tx.send(Ok(()));
-                    run(&cfg, robots, &v, &s, &st);
-                    drop(nodes);
-                    drop(ctx);
-                }
-                Err(e) => {
-                    let _ = ready_tx.send(Err(e));
-                }
-            })
-            .map_err(|e| SimError::Invalid(format!("cannot start the sim thread: {e}")))?;
-        ready_rx.recv().map_err(|_| SimError::Thread)??;
-        Ok(Self { stop, thread: Some(thread), views, stamps })
+        let (v, s) = (views.clone(), stamps.clone());
+        let run_cfg = cfg.clone();
+        let worker = DdsThread::start(
+            "freyja-sim",
+            move || build(&cfg, &ids),
+            move |(ctx, nodes, robots), stop| {
+                run(&run_cfg, robots, &v, &s, stop);
+                drop(nodes);
+                drop(ctx);
+            },
+        )
+        .map_err(|e| match e {
+            StartError::Build(e) => e,
+            StartError::Thread(why) => SimError::Invalid(why),
+        })?;
+        Ok(Self { worker, views, stamps })
     }
 
     /// Every robot's view.
@@ -178,20 +170,7 @@ impl Sim {
 
     /// Stop publishing and close DDS.
     pub fn stop(mut self) {
-        self.halt();
-    }
-
-    fn halt(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
-
-impl Drop for Sim {
-    fn drop(&mut self) {
-        self.halt();
+        self.worker.halt();
     }
 }
 

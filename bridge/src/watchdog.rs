@@ -6,13 +6,13 @@
 //! stops. `murmur-bridge sim --watchdog` runs the same nodes beside the simulated robots.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{mpsc, Arc, Mutex, PoisonError};
-use std::thread::JoinHandle;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 use ros2_client::{Publisher, Subscription};
 
 use crate::core::Watch;
+use crate::dds_thread::{DdsThread, StartError};
 use crate::msg::{Header, ReferenceState, Time};
 use crate::names::{NameError, RobotId, REFERENCE_STATE};
 use crate::ros::{self, RosError};
@@ -43,9 +43,6 @@ pub enum WatchdogError {
     /// Robot name.
     #[error(transparent)]
     Name(#[from] NameError),
-    /// The watchdog thread died.
-    #[error("watchdog thread ended unexpectedly")]
-    Thread,
 }
 
 struct Watched {
@@ -57,8 +54,7 @@ struct Watched {
 
 /// Running watchdog nodes.
 pub struct Watchdog {
-    stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
+    worker: DdsThread,
     stops: Arc<Mutex<Vec<u64>>>,
 }
 
@@ -72,28 +68,22 @@ impl Watchdog {
             )));
         }
         let stops = Arc::new(Mutex::new(vec![0; cfg.robots.len()]));
-        let stop = Arc::new(AtomicBool::new(false));
-        let (ready_tx, ready_rx) = mpsc::channel();
-        let (st, counts) = (stop.clone(), stops.clone());
-        // DDS entities are created and used on one thread, as in the simulator.
-        let thread = std::thread::Builder::new()
-            .name("watchdog".into())
-            .spawn(move || match build(&cfg) {
-                Ok((ctx, nodes, watched)) => {
-                    let _ = ready_tx.send(Ok(()));
-                    run(&cfg, watched, &counts, &st);
-                    drop(nodes);
-                    drop(ctx);
-                }
-                Err(e) => {
-                    let _ = ready_tx.send(Err(e));
-                }
-            })
-            .map_err(|e| {
-                WatchdogError::Invalid(format!("cannot start the watchdog thread: {e}"))
-            })?;
-        ready_rx.recv().map_err(|_| WatchdogError::Thread)??;
-        Ok(Self { stop, thread: Some(thread), stops })
+        let counts = stops.clone();
+        let run_cfg = cfg.clone();
+        let worker = DdsThread::start(
+            "watchdog",
+            move || build(&cfg),
+            move |(ctx, nodes, watched), stop| {
+                run(&run_cfg, watched, &counts, stop);
+                drop(nodes);
+                drop(ctx);
+            },
+        )
+        .map_err(|e| match e {
+            StartError::Build(e) => e,
+            StartError::Thread(why) => WatchdogError::Invalid(why),
+        })?;
+        Ok(Self { worker, stops })
     }
 
     /// Stop references published, per robot.
@@ -103,20 +93,7 @@ impl Watchdog {
 
     /// Stop watching and close DDS.
     pub fn stop(mut self) {
-        self.halt();
-    }
-
-    fn halt(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
-
-impl Drop for Watchdog {
-    fn drop(&mut self) {
-        self.halt();
+        self.worker.halt();
     }
 }
 
