@@ -12,11 +12,17 @@ pub fn action(key: KeyEvent, mode: Mode) -> Option<Action> {
         return None;
     }
     let ctrl = key.modifiers.contains(KeyModifiers::CONTROL);
-    match key.code {
+    // A line feed is Enter too: lines typed ahead while the console was still loading reach
+    // it as "text, LF" (the terminal was not raw yet), and some terminals send LF for Enter.
+    let code = match key.code {
+        KeyCode::Char('j') if ctrl => KeyCode::Enter,
+        other => other,
+    };
+    match code {
         KeyCode::Esc => Some(Action::EStop),
         KeyCode::Char('c' | 'd') if ctrl => Some(Action::Quit),
         KeyCode::Char('u') if ctrl => Some(Action::ClearLine),
-        _ if mode.help => help_key(key.code),
+        _ if mode.help => help_key(code),
         KeyCode::Enter => Some(Action::Submit),
         KeyCode::Backspace => Some(Action::Backspace),
         KeyCode::Up => Some(Action::HistoryUp),
@@ -53,6 +59,13 @@ mod tests {
 
     const EMPTY: Mode = Mode { input_empty: true, help: false, asking: false };
     const TYPING: Mode = Mode { input_empty: false, help: false, asking: false };
+
+    #[test]
+    fn a_line_feed_submits_like_enter() {
+        let lf = KeyEvent::new(KeyCode::Char('j'), KeyModifiers::CONTROL);
+        assert_eq!(action(lf, TYPING), Some(Action::Submit));
+        assert_eq!(action(key(KeyCode::Char('j')), TYPING), Some(Action::Insert('j')));
+    }
 
     #[test]
     fn shortcuts_only_on_an_empty_line_and_esc_always_stops() {

@@ -181,7 +181,8 @@ fn robot_table(app: &App, width: u16) -> Table<'static> {
         Constraint::Length(5),
         Constraint::Length(11),
         Constraint::Length(5),
-        Constraint::Length(if named { 17 } else { 10 }),
+        // A place name, or coordinates as wide as the "at" column's.
+        Constraint::Length(if named { 17 } else { at_w.max(10) }),
         Constraint::Min(4),
     ]);
     header.extend(["at N,E", "to go", "status", "ETA", "goal", "task"]);
