@@ -15,6 +15,7 @@ use crate::training::{
 };
 use murmur_language::catalogue::Task;
 use murmur_language::representation::Representation;
+use murmur_language::site::Site;
 use murmur_language::understanding::SplitUnderstanding;
 use murmur_language::{Reading, SentenceReader};
 
@@ -48,6 +49,10 @@ pub struct Args {
     /// shield`, 0.45).
     #[arg(long, value_parser = murmur_bridge::numbers::clearance_m)]
     pub shield: Option<f64>,
+    /// With --tasks: a site file; sentences naming its own places go there, as in the
+    /// console (`murmur console --site`).
+    #[arg(long, requires = "tasks")]
+    pub site: Option<PathBuf>,
     /// Seed of starts, task draws and action sampling.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
@@ -122,15 +127,20 @@ fn splits(
     if args.goals.unwrap_or(cfg.eval.goals) == GoalDraw::Random {
         return Ok((vec![random(args, cfg, &t, &state.dataset)?], Vec::new()));
     }
+    let goals = murmur_language::GoalTasks::of(&t.transform, &t.train);
     let mut encoder = t.encoder;
     let mut understood = Vec::new();
     let splits = match &args.tasks {
         Some(file) => {
             let tasks = murmur_language::catalogue::load_tsv(file)?;
-            let reading = encoder.read(&tasks)?;
+            let mut reading = encoder.read(&tasks)?;
             let name = file.file_stem().map_or("tasks".into(), |s| s.to_string_lossy().to_string());
+            let named = match &args.site {
+                Some(path) => site_rows(&mut reading, &site(path, cfg)?, goals.as_ref())?,
+                None => Vec::new(),
+            };
             // Read before standardising: the file goes through the encoder once.
-            understood.extend(understand(&encoder, &name, &reading));
+            understood.extend(understand(&encoder, &name, &reading, &named));
             let mut table = reading.table;
             t.transform.apply_table(&mut table);
             vec![(name, table, reading.commands)]
@@ -191,22 +201,58 @@ fn understand_again(
     let tasks: Vec<Task> =
         commands.iter().zip(goals).map(|(c, g)| Task { command: c.clone(), goal: *g }).collect();
     let reading = encoder.read(&tasks)?;
-    Ok(understand(encoder, name, &reading))
+    Ok(understand(encoder, name, &reading, &[]))
+}
+
+/// The site of `--site`, with the checkpoint's catalogue places.
+fn site(path: &std::path::Path, cfg: &crate::training::TrainConfig) -> anyhow::Result<Site> {
+    let cat = cfg.tasks.load_catalogue()?;
+    Ok(Site::load(path, &crate::operator::launch::place_names(&cat))?)
+}
+
+/// Sentences of `reading` that name one of the site's own places go there, as the console
+/// sends them (the place, as certain as a typical training sentence); returns their rows.
+fn site_rows(
+    reading: &mut Reading,
+    site: &Site,
+    goals: Option<&murmur_language::GoalTasks>,
+) -> anyhow::Result<Vec<usize>> {
+    let goals = goals.ok_or_else(|| {
+        anyhow::anyhow!("--site needs a policy that reads goals (a stage with output = \"goal\")")
+    })?;
+    let mut rows = Vec::new();
+    for (k, command) in reading.commands.iter().enumerate() {
+        let Ok(Some(place)) = site.find(command) else { continue };
+        let d = reading.table.dim;
+        let row = &mut reading.table.vectors[k * d..(k + 1) * d];
+        row.copy_from_slice(&[place.at[0] as f32, place.at[1] as f32, goals.typical_spread()]);
+        if let Some(s) = reading.shares.as_mut() {
+            s[k] = 0.0;
+        }
+        rows.push(k);
+    }
+    Ok(rows)
 }
 
 /// How the stage's decoders read the sentences (`reading`, unstandardised); `None` without a
 /// stage that decodes goals.
+/// How the stage read the sentences; rows `named` name a site place and were not doubted.
 fn understand(
     encoder: &SentenceReader,
     name: &str,
     reading: &Reading,
+    named: &[usize],
 ) -> Option<SplitUnderstanding> {
     if !decodes(encoder) {
         return None;
     }
     let calibration = encoder.stage().and_then(Representation::calibration);
     let shares = reading.shares.as_deref();
-    let doubts = calibration.and_then(|c| c.places.as_ref()).and_then(|p| reading.place_doubts(p));
+    let mut doubts =
+        calibration.and_then(|c| c.places.as_ref()).and_then(|p| reading.place_doubts(p));
+    if let Some(d) = doubts.as_mut() {
+        named.iter().for_each(|&k| d[k] = None);
+    }
     let doubts = doubts.as_deref();
     SplitUnderstanding::of(name, &reading.commands, &reading.table, calibration, shares, doubts)
         .map(|u| u.with_set_aside(&reading.set_aside))

@@ -119,7 +119,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
 
 /// Each of the catalogue's places (its goals), named by its shortest location phrase (the
 /// first of equal length).
-fn place_names(cat: &murmur_language::catalogue::Catalogue) -> Vec<(String, [f64; 2])> {
+pub fn place_names(cat: &murmur_language::catalogue::Catalogue) -> Vec<(String, [f64; 2])> {
     let k = cat.goal_offset();
     let mut places: Vec<(String, [f64; 2])> = Vec::new();
     for l in cat.locations() {
