@@ -363,7 +363,10 @@ impl Control {
             Ok(()) => {
                 r.source = Some(source);
                 // Publish at once rather than at the next tick: the command is the latency path.
-                if let Some(reference) = r.gate.tick(now, state.as_ref()) {
+                // A flood is published at the gate's rate; the republish carries the latest.
+                if !r.gate.publish_now(now) {
+                    r.refs.throttled += 1;
+                } else if let Some(reference) = r.gate.tick(now, state.as_ref()) {
                     publish(r, &reference);
                 }
             }

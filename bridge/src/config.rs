@@ -139,6 +139,9 @@ pub struct CommandConfig {
     pub state_timeout: f64,
     /// Seconds to wait after the shutdown zeros before exiting (reliable delivery).
     pub shutdown_grace: f64,
+    /// A new command is published at once at most this often per robot, Hz; faster ones only
+    /// replace what the next republish sends (a flood reaches DDS at this rate).
+    pub max_publish_hz: f64,
 }
 
 impl Default for CommandConfig {
@@ -149,6 +152,7 @@ impl Default for CommandConfig {
             command_timeout: 1.5,
             state_timeout: 0.5,
             shutdown_grace: 0.3,
+            max_publish_hz: 50.0,
         }
     }
 }
@@ -275,6 +279,7 @@ impl BridgeConfig {
         }
         positive("ros.discovery_interval", self.ros.discovery_interval, 60.0, "s")?;
         positive("command.rate_hz", self.command.rate_hz, 1000.0, "Hz")?;
+        positive("command.max_publish_hz", self.command.max_publish_hz, 1000.0, "Hz")?;
         positive("command.command_timeout", self.command.command_timeout, 60.0, "s")?;
         positive("command.state_timeout", self.command.state_timeout, 60.0, "s")?;
         positive("limits.max_speed", self.limits.max_speed, MAX_SPEED, "m/s")?;
@@ -316,6 +321,7 @@ impl BridgeConfig {
             command_timeout: Duration::from_secs_f64(self.command.command_timeout),
             state_timeout: Duration::from_secs_f64(self.command.state_timeout),
             period: self.command_period(),
+            min_publish_gap: Duration::from_secs_f64(1.0 / self.command.max_publish_hz),
             limits: Limits {
                 max_speed,
                 arena: Arena { size: self.limits.arena_size },

@@ -18,6 +18,9 @@ pub struct RefCounters {
     pub clamped: u64,
     /// Commands refused (no fresh state, not finite).
     pub refused: u64,
+    /// Commands not published at once (faster than `command.max_publish_hz`): the next
+    /// republish carried the latest.
+    pub throttled: u64,
     /// DDS writes that failed.
     pub publish_failed: u64,
 }
@@ -88,7 +91,7 @@ impl StatusReport {
             let _ = writeln!(
                 s,
                 "  {:<16} state {:>6.1} Hz age {:>7} relayed {} malformed {} invalid {} \
-                 send-failed {} | refs {} zeros {} clamped {} refused {} {} last {}",
+                 send-failed {} | refs {} zeros {} clamped {} refused {} throttled {} {} last {}",
                 r.id.as_str(),
                 r.state_rate_hz,
                 age,
@@ -100,6 +103,7 @@ impl StatusReport {
                 r.refs.zeros,
                 r.refs.clamped,
                 r.refs.refused,
+                r.refs.throttled,
                 if r.active { "ACTIVE" } else { "idle" },
                 why
             );

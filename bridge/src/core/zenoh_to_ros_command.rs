@@ -33,6 +33,9 @@ pub struct GateConfig {
     pub state_timeout: Duration,
     /// Republish period of the current command (1 / rate).
     pub period: Duration,
+    /// A new command is published at once at most this often; more frequent ones only
+    /// replace the command the next republish carries (a flood reaches DDS at this rate).
+    pub min_publish_gap: Duration,
     /// Speed and fence.
     pub limits: Limits,
 }
@@ -101,6 +104,8 @@ struct Active {
 pub struct CommandGate {
     cfg: GateConfig,
     active: Option<Active>,
+    /// When a command was last published at once.
+    last_immediate: Option<Instant>,
     /// Last position and heading seen, kept even when stale, for zero references.
     last_pose: Option<([f64; 2], f64)>,
 }
@@ -108,7 +113,7 @@ pub struct CommandGate {
 impl CommandGate {
     /// An idle gate (publishes nothing until a command arrives).
     pub fn new(cfg: GateConfig) -> Self {
-        Self { cfg, active: None, last_pose: None }
+        Self { cfg, active: None, last_immediate: None, last_pose: None }
     }
 
     /// True while a command is being followed.
@@ -137,6 +142,18 @@ impl CommandGate {
         let yaw_hold = self.active.map_or(s.yaw, |a| a.yaw_hold);
         self.active = Some(Active { v, at: now, yaw_hold });
         Ok(())
+    }
+
+    /// Whether an accepted command may be published at once (`false`: the next republish
+    /// carries it), at most once per `min_publish_gap`.
+    pub fn publish_now(&mut self, now: Instant) -> bool {
+        let due = self
+            .last_immediate
+            .is_none_or(|t| now.saturating_duration_since(t) >= self.cfg.min_publish_gap);
+        if due {
+            self.last_immediate = Some(now);
+        }
+        due
     }
 
     /// The periodic step: the reference to publish now, if any.
@@ -218,6 +235,7 @@ mod tests {
             command_timeout: Duration::from_millis(1500),
             state_timeout: Duration::from_millis(500),
             period: Duration::from_millis(100),
+            min_publish_gap: Duration::from_millis(20),
             limits: Limits {
                 max_speed: 0.5,
                 arena: Arena { size: 3.8 },
@@ -233,6 +251,17 @@ mod tests {
 
     fn ms(t0: Instant, m: u64) -> Instant {
         t0 + Duration::from_millis(m)
+    }
+
+    #[test]
+    fn a_command_flood_reaches_dds_at_the_publish_rate() {
+        let mut g = CommandGate::new(cfg(ControlMode::VelOnly));
+        let t0 = Instant::now();
+        // 1000 commands in 100 ms (10 kHz): at most one every 20 ms goes out at once.
+        let now: Vec<usize> = (0..1000)
+            .filter(|k| g.publish_now(t0 + Duration::from_micros(100 * *k as u64)))
+            .collect();
+        assert_eq!(now, vec![0, 200, 400, 600, 800]);
     }
 
     #[test]

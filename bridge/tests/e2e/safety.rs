@@ -344,3 +344,45 @@ async fn a_killed_bridge_leaves_no_robot_driving_under_the_robot_side_watchdog()
     dog.stop();
     sim.stop();
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_command_flood_reaches_dds_at_the_publish_rate() {
+    require_netns();
+    let (domain, port) = (40, 17640);
+    let bridge = Bridge::start(bridge_config(domain, port)).await.unwrap();
+    let (_state, echo) = cyclone_robot(domain, "robomaster_1");
+    let h = bridge.handle();
+    let robot = id("robomaster_1");
+    assert!(
+        wait_until(Duration::from_secs(30), || h
+            .status()
+            .robot(&robot)
+            .is_some_and(|r| r.state.received > 0))
+        .await
+    );
+    let started = std::time::Instant::now();
+    let mut sent = 0u64;
+    while started.elapsed() < Duration::from_secs(1) {
+        let _ = h.send_velocity(&robot, [0.0, 0.2]);
+        sent += 1;
+        if sent % 100 == 0 {
+            tokio::task::yield_now().await;
+        }
+    }
+    echo.wait_json("flooded reference", Duration::from_secs(10), |v| f(v, "ve") == 0.2);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let r = h.status().robot(&robot).unwrap().clone();
+    // At most 50 Hz at once plus the republish ticks (10 Hz, and the bridge's other ticks),
+    // over the whole time the bridge worked through the flood (the sends it took; the rest
+    // found its queue full): some hundred, of hundreds of thousands taken.
+    let secs = started.elapsed().as_secs_f64();
+    let bound = (secs * 100.0).ceil() as u64 + 10;
+    assert!(r.refs.published <= bound, "{} published, at most {bound}: {r:?}", r.refs.published);
+    assert!(r.refs.throttled > 1000, "{sent} sent: {r:?}");
+    eprintln!(
+        "flood: {sent} sends in 1 s, {} commands taken, {} published in {secs:.1} s",
+        r.refs.published + r.refs.throttled,
+        r.refs.published
+    );
+    bridge.shutdown().await;
+}
