@@ -103,6 +103,8 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         .flat_map(|tpl| cat.locations().iter().map(move |l| tpl.replace("{}", &l.phrase)))
         .collect();
     phrases.extend(cat.locations().iter().map(|l| l.phrase.clone()));
+    // The site's own places complete too ("go to the ch" -> "go to the charger").
+    phrases.extend(site.own().iter().map(|p| format!("go to the {}", p.name)));
     Ok(Loaded {
         policy,
         interpreter,
