@@ -13,4 +13,5 @@ mod common;
 mod interop;
 mod router;
 mod safety;
+mod secure;
 mod tls;

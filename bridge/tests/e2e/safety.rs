@@ -365,7 +365,7 @@ async fn a_command_flood_reaches_dds_at_the_publish_rate() {
     while started.elapsed() < Duration::from_secs(1) {
         let _ = h.send_velocity(&robot, [0.0, 0.2]);
         sent += 1;
-        if sent % 100 == 0 {
+        if sent.is_multiple_of(100) {
             tokio::task::yield_now().await;
         }
     }

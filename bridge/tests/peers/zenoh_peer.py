@@ -7,6 +7,9 @@ the 4-byte header, no attachment).
                                                   publish a ReferenceState (Cyclone's serializer)
   put-raw  --connect EP --key KEY --hex HEX [--count N]   put raw bytes
 
+Every mode takes --config FILE (a Zenoh JSON5 config, e.g. TLS certificates) and
+--session-mode peer|client.
+
 Prints one JSON object per line on stdout ({"ready": true} once set up). Runs until killed
 (put-raw exits after sending).
 """
@@ -27,7 +30,8 @@ def emit(obj):
 
 
 def open_session(args):
-    conf = zenoh.Config()
+    # A config file (TLS certificates) is the base; the keys below are set over it.
+    conf = zenoh.Config.from_file(args.config) if args.config else zenoh.Config()
     conf.insert_json5("mode", json.dumps(args.mode))
     conf.insert_json5("connect/endpoints", json.dumps([args.connect]))
     conf.insert_json5("listen/endpoints", "[]")
@@ -83,6 +87,7 @@ def main():
     ap.add_argument("--announce", action="store_true")
     ap.add_argument("--hex", default="")
     ap.add_argument("--count", type=int, default=1)
+    ap.add_argument("--config", help="a Zenoh config file (JSON5), e.g. TLS certificates")
     args = ap.parse_args()
     args.mode, args.action = args.mode_, args.mode
     s = open_session(args)
