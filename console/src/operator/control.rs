@@ -6,6 +6,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::fleet::State;
+use super::settle::settle_all;
 use super::stated_goals::{behind, clamp, KEEP_DISTANCE};
 use crate::policy::{boltzmann, QPolicy};
 use crate::shield::Shield;
@@ -135,7 +136,12 @@ impl Controller {
         let vectors: Vec<Option<&[f32]>> =
             self.tasks.iter().map(|t| t.as_ref().map(|a| a.understood.vector.as_slice())).collect();
         let (tau, rng) = (self.tau, &mut self.rng);
-        act(&vectors, states, policy, |q| boltzmann(q, tau, rng), self.shield.as_ref())
+        let mut v =
+            act(&vectors, states, policy, |q| boltzmann(q, tau, rng), self.shield.as_ref())?;
+        // Close to its goal a robot settles onto it slowly (see `settle`).
+        let goals = &self.tasks;
+        settle_all(&mut v, states, |i| goals[i].as_ref().map(|a| a.understood.goal));
+        Ok(v)
     }
 
     /// Move each follower's goal to [`KEEP_DISTANCE`] behind where its leader will be `lead`

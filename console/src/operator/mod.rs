@@ -19,6 +19,7 @@ pub mod preview;
 pub mod queue;
 pub mod script;
 pub mod session;
+pub mod settle;
 pub mod stated_goals;
 pub mod task_log;
 pub mod team;

@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::control::act;
 use super::fleet::State;
+use super::settle::settle_all;
 use crate::policy::{boltzmann, QPolicy};
 use crate::shield::Shield;
 
@@ -136,7 +137,10 @@ fn rollout(
     let steps = (set.horizon / set.period).ceil().max(1.0) as usize;
     for step in 1..=steps {
         // The policy keeps acting on an arrived robot, as the console's control does.
-        let v = act(&vectors, &now, policy, |q| boltzmann(q, tau, &mut rng), set.shield.as_ref())?;
+        let mut v =
+            act(&vectors, &now, policy, |q| boltzmann(q, tau, &mut rng), set.shield.as_ref())?;
+        // As the console's control does: close to its goal a robot settles onto it.
+        settle_all(&mut v, &now, goal);
         for (i, r) in robots.iter_mut().enumerate() {
             let Some(r) = r else { continue };
             r.command(v[i]);

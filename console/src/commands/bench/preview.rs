@@ -18,6 +18,7 @@ use crate::operator::fleet::{FleetBackend, SimFleet, State};
 use crate::operator::launch::{self, Loaded};
 use crate::operator::preview::{plan, Plan, PlanSettings};
 use crate::operator::session::PLAN_SAMPLES;
+use crate::operator::settle::settle_all;
 use crate::policy::boltzmann;
 
 /// Options of `murmur bench preview`.
@@ -157,13 +158,14 @@ fn drive_and_compare(
             break;
         }
         let shield = loaded.shield;
-        let v = act(
+        let mut v = act(
             &vectors,
             &states,
             &mut loaded.policy,
             |q| boltzmann(q, loaded.tau, rng),
             shield.as_ref(),
         )?;
+        settle_all(&mut v, &states, |i| goals[i].as_ref().map(|g| g.1));
         fleet.send(&v)?;
         fleet.advance(loaded.period);
     }
