@@ -110,7 +110,8 @@ fn console_drives_the_fleet(dir: &Path, run: &Path) {
     for i in 0..3 {
         assert!(final_distance(&r, i) < 0.4, "simulated robot {} ended off its goal:\n{r}", i + 1);
     }
-    // DDS domain and Zenoh port of this test (bridge/tests use domains 28-39, ports 17628-17640;
+    // DDS domain and Zenoh port of this test (bridge/tests use domains 28-39 and 50-52, ports
+    // 17628-17640 and 17650-17652;
     // tests/tests/collect_bridge.rs 40 and 17641).
     let bridge = Path::new(BIN).parent().unwrap().join("murmur-bridge");
     assert!(bridge.is_file(), "{} is missing: build the workspace first", bridge.display());

@@ -6,7 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 
-// DDS domain and Zenoh port of this test (bridge/tests use domains 28-39, ports 17628-17640).
+// DDS domain and Zenoh port of this test (bridge/tests use domains 28-39 and 50-52, ports
+// 17628-17640 and 17650-17652).
 const DOMAIN: &str = "40";
 const PORT: u16 = 17641;
 

@@ -276,7 +276,7 @@ async fn malformed_cdr_on_either_side_is_counted_and_dropped() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_bridge_leaves_no_robot_driving_under_the_robot_side_watchdog() {
     require_netns();
-    let (domain, port) = (39, 17639);
+    let (domain, port) = (50, 17650);
     let dir = tempfile::tempdir().unwrap();
     let config = dir.path().join("bridge.toml");
     std::fs::write(
@@ -348,7 +348,7 @@ async fn a_killed_bridge_leaves_no_robot_driving_under_the_robot_side_watchdog()
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_command_flood_reaches_dds_at_the_publish_rate() {
     require_netns();
-    let (domain, port) = (40, 17640);
+    let (domain, port) = (51, 17651);
     let bridge = Bridge::start(bridge_config(domain, port)).await.unwrap();
     let (_state, echo) = cyclone_robot(domain, "robomaster_1");
     let h = bridge.handle();

@@ -36,7 +36,7 @@ fn console_config(dir: &Path, ep: &str) -> FleetConfig {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn under_the_secure_profile_only_the_authenticated_console_moves_robots() {
     require_netns();
-    let (domain, port) = (41, 17641);
+    let (domain, port) = (52, 17652);
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     init_secure(d, port);
