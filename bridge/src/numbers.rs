@@ -34,6 +34,11 @@ pub fn days(text: &str) -> Result<f64, String> {
 /// See [`days`].
 pub const MAX_DAYS: f64 = 36_525.0;
 
+/// A share within `0..=1`.
+pub fn share(text: &str) -> Result<f64, String> {
+    in_range(text, 0.0, 1.0, "")
+}
+
 /// A clearance or distance within `0..=10` m (0: off).
 pub fn clearance_m(text: &str) -> Result<f64, String> {
     in_range(text, 0.0, 10.0, "m")
@@ -56,7 +61,8 @@ fn in_range(text: &str, low: f64, high: f64, unit: &str) -> Result<f64, String> 
     if v.is_finite() && (low..=high).contains(&v) {
         return Ok(v);
     }
-    Err(format!("{text} {unit} is out of range: use {low} to {high} {unit}"))
+    let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+    Err(format!("{text}{unit} is out of range: use {low} to {high}{unit}"))
 }
 
 #[cfg(test)]

@@ -117,14 +117,19 @@ impl Sampler {
         Ok(self)
     }
 
-    /// Agent's goal and task vector: its catalogue task's, or a random goal.
-    fn task(&self, task: usize, rng: &mut ChaCha8Rng) -> (usize, [f64; 2], Vec<f32>) {
+    /// An agent's task id and goal, its vector appended to `vectors`: its catalogue task's,
+    /// or a random goal's.
+    fn task(&self, task: usize, rng: &mut ChaCha8Rng, vectors: &mut Vec<f32>) -> (usize, [f64; 2]) {
         match &self.random {
             Some(r) if rng.gen_bool(r.share) => {
                 let (goal, v) = r.goals.draw(r.limit, rng);
-                (RANDOM_GOAL, goal, v)
+                vectors.extend_from_slice(&v);
+                (RANDOM_GOAL, goal)
             }
-            _ => (task, self.tasks.goals[task], self.tasks.vector(task).to_vec()),
+            _ => {
+                vectors.extend_from_slice(self.tasks.vector(task));
+                (task, self.tasks.goals[task])
+            }
         }
     }
 
@@ -148,13 +153,12 @@ impl Sampler {
             let picked = sample(rng, self.tasks.len(), n);
             for (i, task) in picked.iter().enumerate() {
                 let t = &self.rows[rng.gen_range(0..self.rows.len())];
-                let (id, goal, vector) = self.task(task, rng);
+                let (id, goal) = self.task(task, rng, &mut out.tasks);
                 s[i] = t.s;
                 next[i] = t.next;
                 goals[i] = goal;
                 out.obs.extend(t.s.iter().map(|x| *x as f32));
                 out.next_obs.extend(t.next.iter().map(|x| *x as f32));
-                out.tasks.extend_from_slice(&vector);
                 out.actions.push(u32::from(t.a));
                 out.task_ids.push(id);
             }

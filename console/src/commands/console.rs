@@ -56,7 +56,7 @@ pub struct Args {
     pub site: Option<PathBuf>,
     /// With --script: exit non-zero when fewer than this share (0..1) of the tasks given were
     /// reached (each task's record is in the report: reached, time, final distance, collisions).
-    #[arg(long, value_name = "SHARE", requires = "script", value_parser = share)]
+    #[arg(long, value_name = "SHARE", requires = "script", value_parser = numbers::share)]
     pub min_success: Option<f64>,
     /// The safety layer's clearance, metres: each period, a robot whose action would bring it
     /// this close to another's predicted place takes its best clear action instead (0: off;
@@ -229,12 +229,4 @@ fn run_script(
         }
     }
     Ok(())
-}
-
-/// A share, 0 to 1.
-fn share(text: &str) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
-        _ => Err(format!("`{text}` is not a share: use 0 to 1")),
-    }
 }

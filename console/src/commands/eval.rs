@@ -89,7 +89,7 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
         SimKind::Robot => Box::new(RobotSim::new(robot.clone(), period, set.seed)?),
         SimKind::Learned => Box::new(LearnedSim::new(load_transition(&dir)?)),
     };
-    let (splits, understood) = splits(args, registry, &cfg, &state)?;
+    let (splits, understood) = splits(args, registry, &cfg, &state, &robot)?;
     let mut reports: Vec<SplitReport> = Vec::new();
     let mut details = Vec::new();
     for (name, table, commands) in &splits {
@@ -121,11 +121,12 @@ fn splits(
     registry: &murmur_policy_api::host::Registry,
     cfg: &crate::training::TrainConfig,
     state: &TrainState,
+    robot: &murmur_robot_model::RobotConfig,
 ) -> anyhow::Result<(Vec<Split>, Vec<SplitUnderstanding>)> {
     let dir = args.checkpoint_dir()?;
     let t = checkpoint_tasks(registry, cfg, state, &dir)?;
     if args.goals.unwrap_or(cfg.eval.goals) == GoalDraw::Random {
-        return Ok((vec![random(args, cfg, &t, &state.dataset)?], Vec::new()));
+        return Ok((vec![random(args, cfg, &t, robot)?], Vec::new()));
     }
     let goals = murmur_language::GoalTasks::of(&t.transform, &t.train);
     let mut encoder = t.encoder;
@@ -164,17 +165,15 @@ fn random(
     args: &Args,
     cfg: &crate::training::TrainConfig,
     t: &crate::training::TaskTables,
-    dataset: &std::path::Path,
+    robot: &murmur_robot_model::RobotConfig,
 ) -> anyhow::Result<Split> {
     if args.tasks.is_some() {
         anyhow::bail!(
             "--goals random draws its own goals: leave out --tasks, or use --goals distinct"
         );
     }
-    let data = murmur_dataset::load(dataset).ok();
-    let robot = robot_config_for(&cfg.eval, data.as_ref())?;
     let count = (args.episodes.unwrap_or(cfg.eval.episodes) * 4).max(64);
-    let (table, names) = random_split(cfg, t, &robot, count, args.seed).ok_or_else(|| {
+    let (table, names) = random_split(cfg, t, robot, count, args.seed).ok_or_else(|| {
         anyhow::anyhow!(
             "--goals random needs a policy that reads goals (a stage with output = \"goal\"); this one reads {}-d sentence vectors",
             t.train.dim

@@ -133,15 +133,13 @@ impl Controller {
         if self.estop {
             return Ok(vec![[0.0; 2]; self.tasks.len()]);
         }
-        let vectors: Vec<Option<&[f32]>> =
-            self.tasks.iter().map(|t| t.as_ref().map(|a| a.understood.vector.as_slice())).collect();
+        let tasks: Vec<Option<Task>> = self
+            .tasks
+            .iter()
+            .map(|t| t.as_ref().map(|a| (a.understood.vector.as_slice(), a.understood.goal)))
+            .collect();
         let (tau, rng) = (self.tau, &mut self.rng);
-        let mut v =
-            act(&vectors, states, policy, |q| boltzmann(q, tau, rng), self.shield.as_ref())?;
-        // Close to its goal a robot settles onto it slowly (see `settle`).
-        let goals = &self.tasks;
-        settle_all(&mut v, states, |i| goals[i].as_ref().map(|a| a.understood.goal));
-        Ok(v)
+        act(&tasks, states, policy, |q| boltzmann(q, tau, rng), self.shield.as_ref())
     }
 
     /// Move each follower's goal to [`KEEP_DISTANCE`] behind where its leader will be `lead`
@@ -178,11 +176,21 @@ impl Controller {
     }
 }
 
-/// One velocity per robot from `policy`: for each robot with a task vector and a state, the
-/// action `pick` chooses from its Q-values, kept clear of every other robot with a state by
-/// `shield` when on; zero for the rest.
+/// A robot's task as the policy step takes it: its task vector and its goal.
+pub type Task<'a> = (&'a [f32], [f64; 2]);
+
+/// `tasks` (owned vectors) as [`act`] takes them.
+pub fn borrowed(tasks: &[Option<(Vec<f32>, [f64; 2])>]) -> Vec<Option<Task<'_>>> {
+    tasks.iter().map(|t| t.as_ref().map(|(v, g)| (v.as_slice(), *g))).collect()
+}
+
+/// The console's policy step. One velocity per robot: for each robot with a task and a
+/// state, the action `pick` chooses from its Q-values, kept clear of every other robot with
+/// a state by `shield` when on, and a slow settling velocity instead once it is close to its
+/// goal ([`settle_all`]); zero for the rest. The control loop, the plan and the benchmarks
+/// all act through this.
 pub fn act(
-    tasks: &[Option<&[f32]>],
+    tasks: &[Option<Task>],
     states: &[Option<State>],
     policy: &mut dyn QPolicy,
     mut pick: impl FnMut(&[f32]) -> usize,
@@ -193,7 +201,7 @@ pub fn act(
         .iter()
         .zip(states)
         .enumerate()
-        .filter_map(|(i, (t, s))| Some((i, (*s)?, (*t)?)))
+        .filter_map(|(i, (t, s))| Some((i, (*s)?, t.as_ref()?.0)))
         .collect();
     if active.is_empty() {
         return Ok(out);
@@ -214,6 +222,7 @@ pub fn act(
     for (o, c) in out.iter_mut().zip(&chosen) {
         *o = c.and_then(actions::velocity).unwrap_or([0.0; 2]);
     }
+    settle_all(&mut out, states, |i| tasks[i].map(|t| t.1));
     Ok(out)
 }
 

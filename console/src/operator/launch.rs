@@ -73,9 +73,10 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
              checkpoint's does not: drop --flag-unseen"
         );
     }
+    let catalogue_places = place_names(&cat);
     let site = match &flags.site {
-        Some(path) => Site::load(path, &place_names(&cat))?,
-        None => Site::of_catalogue(robot.arena.size, &place_names(&cat)),
+        Some(path) => Site::load(path, &catalogue_places)?,
+        None => Site::of_catalogue(robot.arena.size, &catalogue_places),
     };
     if (site.arena_size - robot.arena.size).abs() > 1e-9 {
         anyhow::bail!(
@@ -94,7 +95,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         flag_spread: flags.spread,
         flag_unseen: flags.unseen,
         arena_half: robot.arena.half(),
-        place_names: place_names(&cat),
+        place_names: catalogue_places,
     });
     let shield = shield(flags.shield.unwrap_or(cfg.eval.shield), &robot, period);
     let mut phrases: Vec<String> = cat

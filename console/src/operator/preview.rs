@@ -6,9 +6,8 @@ use murmur_robot_model::{Robot, RobotConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::control::act;
+use super::control::{act, borrowed};
 use super::fleet::State;
-use super::settle::settle_all;
 use crate::policy::{boltzmann, QPolicy};
 use crate::shield::Shield;
 
@@ -122,8 +121,7 @@ fn rollout(
         })
         .collect::<Result<_, _>>()?;
     let tau = if seed.is_some() { set.tau } else { 0.0 };
-    let vectors: Vec<Option<&[f32]>> =
-        tasks.iter().map(|t| t.as_ref().map(|(v, _)| v.as_slice())).collect();
+    let borrowed = borrowed(tasks);
     let goal = |i: usize| tasks.get(i).and_then(|t| t.as_ref().map(|(_, g)| *g));
     let n = states.len();
     let mut out = Plan {
@@ -137,10 +135,7 @@ fn rollout(
     let steps = (set.horizon / set.period).ceil().max(1.0) as usize;
     for step in 1..=steps {
         // The policy keeps acting on an arrived robot, as the console's control does.
-        let mut v =
-            act(&vectors, &now, policy, |q| boltzmann(q, tau, &mut rng), set.shield.as_ref())?;
-        // As the console's control does: close to its goal a robot settles onto it.
-        settle_all(&mut v, &now, goal);
+        let v = act(&borrowed, &now, policy, |q| boltzmann(q, tau, &mut rng), set.shield.as_ref())?;
         for (i, r) in robots.iter_mut().enumerate() {
             let Some(r) = r else { continue };
             r.command(v[i]);

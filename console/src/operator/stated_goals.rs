@@ -54,17 +54,18 @@ impl Fleet<'_> {
         }
         Ok(n - 1)
     }
+}
 
-    fn inside(&self, g: [f64; 2]) -> Result<(), String> {
-        let lim = self.limit;
-        if g.iter().all(|x| x.is_finite() && x.abs() <= lim + 1e-9) {
-            return Ok(());
-        }
-        Err(format!(
-            "({:+.2} N, {:+.2} E) is outside the arena: goals lie within +-{lim:.2} m north and east",
-            g[0], g[1]
-        ))
+/// `Ok` when goal `g` lies within |north|, |east| <= `limit` (where a robot's centre can be),
+/// else why not.
+pub fn inside(g: [f64; 2], limit: f64) -> Result<(), String> {
+    if g.iter().all(|x| x.is_finite() && x.abs() <= limit + 1e-9) {
+        return Ok(());
     }
+    Err(format!(
+        "({:+.2} N, {:+.2} E) is outside the arena: goals lie within +-{limit:.2} m north and east",
+        g[0], g[1]
+    ))
 }
 
 /// The orders `goal` gives robots `idx`, or why it cannot (nothing is then changed).
@@ -99,7 +100,7 @@ pub fn resolve(goal: StatedGoal, idx: &[usize], fleet: &Fleet<'_>) -> Result<Vec
                 )
             }
         };
-        fleet.inside(g)?;
+        inside(g, fleet.limit)?;
         orders.push(Order { robot, goal: g, what, follow });
     }
     Ok(orders)

@@ -9,7 +9,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::quantile;
+use super::{positions, quantile, taken};
 use crate::commands::console::session;
 use crate::operator::launch;
 use crate::operator::{SimFleet, Unsure};
@@ -56,19 +56,19 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
     let (period, limit) = (loaded.period, loaded.robot.arena.half() - 0.5);
     let fleet = Box::new(SimFleet::new(&loaded.robot, 2, args.seed)?);
     let mut s = session(fleet, loaded, Unsure::Refuse, args.seed);
-    refused_is_error(&s.submit("robot 2, follow robot 1").0)?;
+    taken(&s.submit("robot 2, follow robot 1").0)?;
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let (mut at_ten, mut at_end, mut steps, mut close_steps, mut nearest) =
         (Vec::new(), Vec::new(), 0, 0, f64::INFINITY);
     for _ in 0..args.legs {
-        let leader = position(&s, 0)?;
+        let leader = positions(&s)?[0];
         let goal = loop {
             let g = [rng.gen_range(-limit..limit), rng.gen_range(-limit..limit)];
             if (g[0] - leader[0]).hypot(g[1] - leader[1]) >= 1.0 {
                 break g;
             }
         };
-        refused_is_error(&s.submit(&format!("robot 1, go to {:.2}, {:.2}", goal[0], goal[1])).0)?;
+        taken(&s.submit(&format!("robot 1, go to {:.2}, {:.2}", goal[0], goal[1])).0)?;
         let periods = (args.leg_seconds / period).round() as usize;
         for k in 1..=periods {
             s.tick(period);
@@ -106,19 +106,8 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
     Ok(())
 }
 
-fn refused_is_error(notes: &[crate::operator::Note]) -> anyhow::Result<()> {
-    match notes.iter().find(|n| n.level != crate::operator::Level::Info) {
-        Some(n) => anyhow::bail!("the console did not take the line: {}", n.text),
-        None => Ok(()),
-    }
-}
-
-fn position(s: &crate::operator::Session, i: usize) -> anyhow::Result<[f64; 2]> {
-    s.view().robots[i].position.ok_or_else(|| anyhow::anyhow!("robot {} has no state", i + 1))
-}
-
 /// Centre-to-centre distance of the two robots.
 fn gap(s: &crate::operator::Session) -> anyhow::Result<f64> {
-    let (a, b) = (position(s, 0)?, position(s, 1)?);
-    Ok((a[0] - b[0]).hypot(a[1] - b[1]))
+    let p = positions(s)?;
+    Ok((p[0][0] - p[1][0]).hypot(p[0][1] - p[1][1]))
 }

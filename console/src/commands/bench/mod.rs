@@ -53,6 +53,24 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[rank - 1]
 }
 
+/// `Ok` when the console took a line: none of its notes refuses or asks.
+fn taken(notes: &[crate::operator::Note]) -> anyhow::Result<()> {
+    use crate::operator::Level;
+    match notes.iter().find(|n| matches!(n.level, Level::Error | Level::Ask)) {
+        Some(n) => anyhow::bail!("the console did not take the line: {}", n.text),
+        None => Ok(()),
+    }
+}
+
+/// Every robot's position in a session's view; an error when one has no state.
+fn positions(s: &crate::operator::Session) -> anyhow::Result<Vec<[f64; 2]>> {
+    s.view()
+        .robots
+        .iter()
+        .map(|r| r.position.ok_or_else(|| anyhow::anyhow!("robot {} has no state", r.number)))
+        .collect()
+}
+
 /// Wall time of `f`, seconds.
 fn seconds(f: impl FnOnce() -> anyhow::Result<()>) -> anyhow::Result<f64> {
     let t = Instant::now();

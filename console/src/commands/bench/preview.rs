@@ -13,12 +13,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::quantile;
-use crate::operator::control::act;
+use crate::operator::control::{act, borrowed};
 use crate::operator::fleet::{FleetBackend, SimFleet, State};
 use crate::operator::launch::{self, Loaded};
 use crate::operator::preview::{plan, Plan, PlanSettings};
 use crate::operator::session::PLAN_SAMPLES;
-use crate::operator::settle::settle_all;
 use crate::policy::boltzmann;
 
 /// Options of `murmur bench preview`.
@@ -121,11 +120,10 @@ fn one_call_ms(
     states: &[Option<State>],
     goals: &[Option<(Vec<f32>, [f64; 2])>],
 ) -> anyhow::Result<f64> {
-    let vectors: Vec<Option<&[f32]>> =
-        goals.iter().map(|g| g.as_ref().map(|(v, _)| v.as_slice())).collect();
+    let tasks = borrowed(goals);
     let t = Instant::now();
     act(
-        &vectors,
+        &tasks,
         states,
         &mut loaded.policy,
         |q| boltzmann(q, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
@@ -143,8 +141,7 @@ fn drive_and_compare(
     predicted: &Plan,
     rng: &mut ChaCha8Rng,
 ) -> anyhow::Result<Vec<f64>> {
-    let vectors: Vec<Option<&[f32]>> =
-        goals.iter().map(|g| g.as_ref().map(|(v, _)| v.as_slice())).collect();
+    let tasks = borrowed(goals);
     let periods = (HORIZON / loaded.period).ceil() as usize;
     let mut arrived = vec![false; goals.len()];
     for _ in 0..periods {
@@ -158,14 +155,13 @@ fn drive_and_compare(
             break;
         }
         let shield = loaded.shield;
-        let mut v = act(
-            &vectors,
+        let v = act(
+            &tasks,
             &states,
             &mut loaded.policy,
             |q| boltzmann(q, loaded.tau, rng),
             shield.as_ref(),
         )?;
-        settle_all(&mut v, &states, |i| goals[i].as_ref().map(|g| g.1));
         fleet.send(&v)?;
         fleet.advance(loaded.period);
     }

@@ -10,9 +10,11 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::{positions, taken};
+use crate::batch::colliding_pairs;
 use crate::commands::console::session;
 use crate::operator::launch::{self, Loaded};
-use crate::operator::{FleetBackend, Level, Note, Session, SimFleet, Unsure};
+use crate::operator::{FleetBackend, Session, SimFleet, Unsure};
 
 /// Options of `murmur bench team`.
 #[derive(Debug, clap::Args)]
@@ -98,13 +100,6 @@ fn fleet_session(
     Ok(session(boxed, loaded, Unsure::Refuse, seed))
 }
 
-fn taken(notes: &[Note]) -> anyhow::Result<()> {
-    match notes.iter().find(|n| matches!(n.level, Level::Error | Level::Ask)) {
-        Some(n) => anyhow::bail!("the console did not take the line: {}", n.text),
-        None => Ok(()),
-    }
-}
-
 /// Seconds until all are at their spots (`None`: not within 40 s), collisions, and how far
 /// the assignment's total distance is above the least.
 fn spread_out(s: &mut Session) -> anyhow::Result<(Option<f64>, usize, f64)> {
@@ -119,7 +114,7 @@ fn spread_out(s: &mut Session) -> anyhow::Result<(Option<f64>, usize, f64)> {
     for k in 1..=40 {
         s.tick(1.0);
         let p = positions(s)?;
-        hits += pairs_within(&p, COLLISION);
+        hits += colliding_pairs(&p, COLLISION);
         if done.is_none() && p.iter().zip(&goals).all(|(a, g)| dist(*a, *g) < ARRIVED) {
             done = Some(k as f64);
         }
@@ -162,18 +157,6 @@ fn sequences(s: &mut Session) -> anyhow::Result<((usize, usize), (usize, usize))
         }
     }
     Ok(((seq, 3), (patrol, 6)))
-}
-
-fn positions(s: &Session) -> anyhow::Result<Vec<[f64; 2]>> {
-    s.view()
-        .robots
-        .iter()
-        .map(|r| r.position.ok_or_else(|| anyhow::anyhow!("robot {} has no state", r.number)))
-        .collect()
-}
-
-fn pairs_within(p: &[[f64; 2]], r: f64) -> usize {
-    (0..p.len()).map(|i| (i + 1..p.len()).filter(|&j| dist(p[i], p[j]) < r).count()).sum()
 }
 
 /// The least total distance from robots to distinct places, over every choice (brute force:

@@ -3,6 +3,7 @@
 //! spots around it.
 
 use murmur_language::team_forms::{self, TeamForm};
+use murmur_language::understanding::Understood;
 
 use super::super::control::Assignment;
 use super::super::stated_goals::{self, Fleet};
@@ -42,17 +43,10 @@ impl Session {
         let Some(goal) = stated else {
             if let Some(place) = self.set.site.find(instruction)? {
                 let (at, what) = (place.at, format!("the site's {}", place.name));
-                let lim = self.goal_limit();
-                if at.iter().any(|x| x.abs() > lim) {
-                    return Err(format!(
-                        "the site's {} ({:+.2} N, {:+.2} E) is closer to the wall than a robot's centre can be (+-{lim:.2} m)",
-                        place.name, at[0], at[1]
-                    ));
-                }
+                stated_goals::inside(at, self.goal_limit())
+                    .map_err(|why| format!("the site's {}: {why}", place.name))?;
                 let understood = self.interpreter.stated(instruction, at, what)?;
-                let a =
-                    Assignment { instruction: instruction.to_string(), understood, follow: None };
-                return Ok(idx.iter().map(|&i| (i, a.clone())).collect());
+                return Ok(for_all(idx, instruction, understood));
             }
             let understood = self
                 .interpreter
@@ -63,8 +57,7 @@ impl Session {
                     "{why} (`places` lists the site's places and the other forms)"
                 ));
             }
-            let a = Assignment { instruction: instruction.to_string(), understood, follow: None };
-            return Ok(idx.iter().map(|&i| (i, a.clone())).collect());
+            return Ok(for_all(idx, instruction, understood));
         };
         let positions = self.positions();
         let fleet =
@@ -226,4 +219,10 @@ impl Session {
     pub(super) fn goal_limit(&self) -> f64 {
         self.set.arena_half - self.set.robot.radius
     }
+}
+
+/// The same assignment for every robot of `idx`.
+fn for_all(idx: &[usize], instruction: &str, understood: Understood) -> Orders {
+    let a = Assignment { instruction: instruction.to_string(), understood, follow: None };
+    idx.iter().map(|&i| (i, a.clone())).collect()
 }

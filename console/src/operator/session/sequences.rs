@@ -175,8 +175,10 @@ impl Session {
         if self.history.len() == UNDO_DEPTH {
             self.history.remove(0);
         }
-        let tasks = self.controller.all_tasks();
-        let kept = idx.iter().map(|&i| (i, tasks[i].clone(), self.queues[i].clone())).collect();
+        let kept = idx
+            .iter()
+            .map(|&i| (i, self.controller.task(i).cloned(), self.queues[i].clone()))
+            .collect();
         self.history.push(kept);
     }
 
