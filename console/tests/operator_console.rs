@@ -508,16 +508,19 @@ fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
     );
 }
 
-/// The shipped site's places are read by name or alias; a bad site is refused by file and line.
+/// The shipped site's places are read by name, alias, form or a word only one has; two
+/// places, or a word two share, are refused; a bad site is refused by file and line.
 fn site_places_by_name(run: &std::path::Path) {
     let site = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/site.toml");
-    let script = "robot 1, head over to the Charger please\nrobot 2, go to the loading dock\n\
-                  robot 3, go from the charger to the tool rack\nwait 1\n";
+    let script = "robot 1, head over to the Charger please\nrobot 2, roll over to the bay\n\
+                  robot 3, go to the dock\nrobot 3, go from the charger to the tool rack\nwait 1\n";
     let (success, r, _) = console(run, script, &["--site", s(&site)]);
-    assert!(!success && r["refused"] == 1, "{r}");
+    assert!(!success && r["refused"] == 2, "{r}");
     assert_eq!(r["robots"][0]["goal"], serde_json::json!([0.5, -1.5]), "{r}");
     assert_eq!(r["robots"][1]["goal"], serde_json::json!([-1.5, 0.5]), "{r}");
-    assert!(notes(&r, 2)[0].1.contains("names two places"), "{:?}", notes(&r, 2));
+    let (dock, two) = (notes(&r, 2), notes(&r, 3));
+    assert!(dock[0].1.contains("\"dock\" could be \"charger\" or \"loading bay\""), "{dock:?}");
+    assert!(two[0].1.contains("names two places"), "{two:?}");
     let bad = run.with_extension("site.toml");
     let text =
         std::fs::read_to_string(&site).unwrap().replace("at = [0.5, 0.5]", "at = [0.5, 2.5]");

@@ -20,6 +20,7 @@ mod reader;
 pub mod representation;
 pub mod sequence;
 pub mod site;
+mod site_names;
 mod standardise;
 pub mod stated;
 mod table;

@@ -1,12 +1,15 @@
 //! The site: the arena and its named places (`configs/site.toml`). The default site is the
 //! paper's arena with the catalogue's eight places. Places the catalogue does not name
-//! ("charger", "loading bay") are read by name or alias before the sentence encoder: a
-//! sentence naming one of them (as whole words, any case) goes to that place; a sentence
-//! naming two is refused. The catalogue's own places stay the encoder's to read.
+//! ("charger", "loading bay") are read by name or alias before the sentence encoder
+//! ([`crate::site_names`]: forms, compounds, slips, a part only one place has): a sentence
+//! naming one of them goes to that place; a sentence naming two is refused. The catalogue's
+//! own places stay the encoder's to read.
 
 use std::path::Path;
 
 use serde::Deserialize;
+
+use crate::site_names::{named, Named};
 
 /// A site file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -142,37 +145,16 @@ impl Site {
         self.places.iter().map(|p| (p.name.clone(), p.at)).collect()
     }
 
-    /// The site's own place `sentence` names as whole words, any case. `Err`: it names two.
+    /// The site's own place `sentence` names (`crate::site_names` says how names are
+    /// read). `Err`: it names two, or only by a word two of them share.
     pub fn find(&self, sentence: &str) -> Result<Option<&SitePlace>, String> {
-        let words = words(sentence);
-        let named: Vec<&SitePlace> = self
-            .own()
-            .iter()
-            .filter(|p| {
-                std::iter::once(&p.name)
-                    .chain(&p.aliases)
-                    .any(|n| contains(&words, &self::words(n)))
-            })
-            .collect();
-        match named.as_slice() {
-            [] => Ok(None),
-            [one] => Ok(Some(one)),
-            [a, b, ..] => {
-                Err(format!("it names two places, \"{}\" and \"{}\": name one", a.name, b.name))
-            }
+        let (catalogue, own) = self.places.split_at(self.catalogue);
+        match named(sentence, own, catalogue) {
+            Named::None => Ok(None),
+            Named::One(p) => Ok(Some(p)),
+            Named::Unclear(why) => Err(why),
         }
     }
-}
-
-fn words(s: &str) -> Vec<String> {
-    s.split(|c: char| !c.is_alphanumeric())
-        .filter(|w| !w.is_empty())
-        .map(str::to_lowercase)
-        .collect()
-}
-
-fn contains(hay: &[String], needle: &[String]) -> bool {
-    !needle.is_empty() && hay.windows(needle.len()).any(|w| w == needle)
 }
 
 /// The 1-based line of the first `needle` in `text` (0 when absent).
@@ -200,7 +182,7 @@ mod tests {
         assert_eq!(at("go to the charging dock"), Some([1.2, -0.6]));
         assert_eq!(at("drive to the loading bay"), Some([-1.0, 1.2]));
         assert_eq!(at("go to the NE corner"), None, "the catalogue's places are the encoder's");
-        assert_eq!(at("supercharger"), None, "whole words only");
+        assert_eq!(at("superb"), None);
         assert!(s.find("from the charger to the loading bay").unwrap_err().contains("two places"));
         assert_eq!(s.named("NORTH EDGE").map(|p| p.at), Some([1.1, 0.0]));
     }

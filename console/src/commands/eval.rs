@@ -206,7 +206,7 @@ fn understand_again(
 /// The site of `--site`, with the checkpoint's catalogue places.
 fn site(path: &std::path::Path, cfg: &crate::training::TrainConfig) -> anyhow::Result<Site> {
     let cat = cfg.tasks.load_catalogue()?;
-    Ok(Site::load(path, &crate::operator::launch::place_names(&cat))?)
+    Ok(Site::load(path, &cat.places())?)
 }
 
 /// Sentences of `reading` that name one of the site's own places go there, as the console

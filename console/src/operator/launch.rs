@@ -73,7 +73,7 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
              checkpoint's does not: drop --flag-unseen"
         );
     }
-    let catalogue_places = place_names(&cat);
+    let catalogue_places = cat.places();
     let site = match &flags.site {
         Some(path) => Site::load(path, &catalogue_places)?,
         None => Site::of_catalogue(robot.arena.size, &catalogue_places),
@@ -118,20 +118,4 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         site,
         shield,
     })
-}
-
-/// Each of the catalogue's places (its goals), named by its shortest location phrase (the
-/// first of equal length).
-pub fn place_names(cat: &murmur_language::catalogue::Catalogue) -> Vec<(String, [f64; 2])> {
-    let k = cat.goal_offset();
-    let mut places: Vec<(String, [f64; 2])> = Vec::new();
-    for l in cat.locations() {
-        let goal = [l.direction[0] * k, l.direction[1] * k];
-        match places.iter_mut().find(|(_, g)| (g[0] - goal[0]).hypot(g[1] - goal[1]) < 1e-9) {
-            Some((name, _)) if l.phrase.len() < name.len() => *name = l.phrase.clone(),
-            Some(_) => {}
-            None => places.push((l.phrase.clone(), goal)),
-        }
-    }
-    places
 }

@@ -177,6 +177,21 @@ impl Catalogue {
         &self.locations
     }
 
+    /// Each place once, with its shortest phrase and goal `[north, east]`, metres.
+    pub fn places(&self) -> Vec<(String, [f64; 2])> {
+        let k = self.goal_offset();
+        let mut places: Vec<(String, [f64; 2])> = Vec::new();
+        for l in self.locations() {
+            let goal = [l.direction[0] * k, l.direction[1] * k];
+            match places.iter_mut().find(|(_, g)| (g[0] - goal[0]).hypot(g[1] - goal[1]) < 1e-9) {
+                Some((name, _)) if l.phrase.len() < name.len() => *name = l.phrase.clone(),
+                Some(_) => {}
+                None => places.push((l.phrase.clone(), goal)),
+            }
+        }
+        places
+    }
+
     /// The training tasks (396 in the default catalogue).
     pub fn train(&self) -> &[Task] {
         &self.train
