@@ -25,6 +25,20 @@ pub enum ConfigError {
     /// A robot name or the namespace pattern is wrong.
     #[error("bridge config: {0}")]
     Name(#[from] NameError),
+    /// The site file `limits.site` names cannot be read, or disagrees with the config.
+    #[error("bridge config: `limits.site` {path}: {why}")]
+    Site { path: PathBuf, why: String },
+}
+
+/// What the bridge reads of a site file (`configs/site.toml`): its arena. The places are the
+/// console's to read and check.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SiteArena {
+    arena: Arena,
+    /// Read only so that the file's schema is checked.
+    #[serde(default, rename = "places")]
+    _places: Vec<toml::Table>,
 }
 
 /// The whole file.
@@ -167,6 +181,10 @@ pub struct LimitsConfig {
     pub per_robot: BTreeMap<String, f64>,
     /// Arena side, metres (square, centred on the origin).
     pub arena_size: f64,
+    /// A site file whose arena the geofence enforces (the one the console reads with
+    /// `--site`), relative to this config's directory; then `arena_size` is the site's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub site: Option<PathBuf>,
     /// Robot body radius, metres.
     pub radius: f64,
     /// Geofence look-ahead, seconds.
@@ -179,6 +197,7 @@ impl Default for LimitsConfig {
             max_speed: 0.5,
             per_robot: BTreeMap::new(),
             arena_size: Arena::default().size,
+            site: None,
             radius: 0.25,
             lookahead: 0.5,
         }
@@ -220,6 +239,22 @@ fn positive(key: &str, v: f64, max: f64, unit: &str) -> Result<(), ConfigError> 
     within(key, v, max, unit, false)
 }
 
+/// The arena side of the site file at `path`; `configured`: the config's own `arena_size`,
+/// which must agree.
+fn site_arena(path: &std::path::Path, configured: Option<f64>) -> Result<f64, ConfigError> {
+    let bad = |why: String| ConfigError::Site { path: path.into(), why };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot be read ({e})")))?;
+    let site: SiteArena =
+        toml::from_str(&text).map_err(|e| bad(format!("is not a site file: {}", e.message())))?;
+    match configured {
+        Some(size) if (size - site.arena.size).abs() > 1e-9 => Err(bad(format!(
+            "has a {} m arena, but `limits.arena_size` is {size} m: drop `arena_size`, the site's is used",
+            site.arena.size
+        ))),
+        _ => Ok(site.arena.size),
+    }
+}
+
 /// The fastest speed limit a config may set, m/s: far above any ground robot it drives.
 const MAX_SPEED: f64 = 10.0;
 
@@ -233,8 +268,14 @@ impl BridgeConfig {
 
     /// Parse and validate `text` (the contents of `path`, which errors name).
     pub fn parse(text: &str, path: &std::path::Path) -> Result<Self, ConfigError> {
-        let cfg: Self = toml::from_str(text)
-            .map_err(|e| ConfigError::Parse { path: path.into(), source: Box::new(e) })?;
+        let parse = |e| ConfigError::Parse { path: path.into(), source: Box::new(e) };
+        let mut cfg: Self = toml::from_str(text).map_err(parse)?;
+        if let Some(site) = cfg.limits.site.clone() {
+            let site = path.parent().unwrap_or(std::path::Path::new("")).join(site);
+            let table: toml::Table = toml::from_str(text).map_err(parse)?;
+            let sized = table.get("limits").and_then(|l| l.get("arena_size")).is_some();
+            cfg.limits.arena_size = site_arena(&site, sized.then_some(cfg.limits.arena_size))?;
+        }
         cfg.validate()?;
         Ok(cfg)
     }
@@ -390,6 +431,37 @@ mod tests {
         ok.validate().unwrap();
         let mode: BridgeConfig = toml::from_str("[command]\nmode = \"pos-vel\"").unwrap();
         assert_eq!(mode.command.mode, ControlMode::PosVel);
+    }
+
+    #[test]
+    fn the_geofence_takes_the_sites_arena() {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = dir.path().join("bridge.toml");
+        let site = "[arena]\nsize = 5.0\n\n[[places]]\nname = \"charger\"\nat = [0.5, -1.5]\n";
+        std::fs::write(dir.path().join("site.toml"), site).unwrap();
+        let c = BridgeConfig::parse("[limits]\nsite = \"site.toml\"\n", &cfg).unwrap();
+        assert_eq!(c.limits.arena_size, 5.0);
+        assert_eq!(c.gate_for(&RobotId::new("robomaster_1").unwrap()).limits.arena.size, 5.0);
+        let agree = BridgeConfig::parse("[limits]\nsite = \"site.toml\"\narena_size = 5.0\n", &cfg);
+        assert_eq!(agree.unwrap().limits.arena_size, 5.0);
+        let e = |t: &str| BridgeConfig::parse(t, &cfg).unwrap_err().to_string();
+        let differ = e("[limits]\nsite = \"site.toml\"\narena_size = 3.8\n");
+        assert!(differ.contains("5 m arena") && differ.contains("drop `arena_size`"), "{differ}");
+        let missing = e("[limits]\nsite = \"nowhere.toml\"\n");
+        assert!(
+            missing.contains("nowhere.toml") && missing.contains("cannot be read"),
+            "{missing}"
+        );
+        std::fs::write(dir.path().join("site.toml"), "[arena]\nsise = 5.0\n").unwrap();
+        let typo = e("[limits]\nsite = \"site.toml\"\n");
+        assert!(typo.contains("not a site file") && typo.contains("sise"), "{typo}");
+    }
+
+    #[test]
+    fn the_shipped_site_is_a_site_for_the_bridge() {
+        let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/bridge.toml");
+        let c = BridgeConfig::parse("[limits]\nsite = \"site.toml\"\n", &here).unwrap();
+        assert_eq!(c.limits.arena_size, 3.8);
     }
 
     #[test]
