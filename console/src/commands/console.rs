@@ -197,7 +197,7 @@ pub fn session(fleet: Box<dyn FleetBackend>, loaded: Loaded, unsure: Unsure, see
         places: loaded.places.clone(),
         site: loaded.site.clone(),
     };
-    let controller = Controller::new(n, loaded.tau, seed).with_shield(loaded.shield);
+    let controller = Controller::new(n, loaded.tau, seed, loaded.period).with_shield(loaded.shield);
     Session::new(fleet, loaded.interpreter, Box::new(loaded.policy), controller, set)
 }
 

@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::fleet::State;
-use super::settle::settle_all;
+use super::settle::{settle_all, track};
 use super::stated_goals::{behind, clamp, KEEP_DISTANCE};
 use crate::policy::{boltzmann, QPolicy};
 use crate::shield::Shield;
@@ -43,13 +43,16 @@ pub struct Controller {
     tau: f64,
     rng: ChaCha8Rng,
     shield: Option<Shield>,
+    /// Seconds between decisions.
+    period: f64,
 }
 
 impl Controller {
-    /// `n` idle robots, acting with Boltzmann temperature `tau` (seeded).
-    pub fn new(n: usize, tau: f64, seed: u64) -> Self {
+    /// `n` idle robots, acting with Boltzmann temperature `tau` (seeded), deciding every
+    /// `period` seconds.
+    pub fn new(n: usize, tau: f64, seed: u64, period: f64) -> Self {
         let rng = ChaCha8Rng::seed_from_u64(seed);
-        Self { tasks: vec![None; n], estop: false, tau, rng, shield: None }
+        Self { tasks: vec![None; n], estop: false, tau, rng, shield: None, period }
     }
 
     /// Keep robots apart with `shield` between the policy and the robots (`None`: off).
@@ -139,12 +142,29 @@ impl Controller {
             .map(|t| t.as_ref().map(|a| (a.understood.vector.as_slice(), a.understood.goal)))
             .collect();
         let (tau, rng) = (self.tau, &mut self.rng);
-        act(&tasks, states, policy, |q| boltzmann(q, tau, rng), self.shield.as_ref())
+        let mut v = act(&tasks, states, policy, |q| boltzmann(q, tau, rng), self.shield.as_ref())?;
+        self.track_followers(states, &mut v);
+        Ok(v)
+    }
+
+    /// A follower near its spot tracks it ([`track`]) instead of the policy's step.
+    fn track_followers(&self, states: &[Option<State>], v: &mut [[f64; 2]]) {
+        for (i, task) in self.tasks.iter().enumerate() {
+            let Some(a) = task else { continue };
+            let Some(leader) = a.follow else { continue };
+            let (Some(l), Some(me)) = (states.get(leader).copied().flatten(), states[i]) else {
+                continue;
+            };
+            if let Some(t) = track([me[0], me[1]], a.understood.goal, l, self.period) {
+                v[i] = t;
+            }
+        }
     }
 
     /// Move each follower's goal to [`KEEP_DISTANCE`] behind where its leader will be `lead`
-    /// seconds from now at its reported velocity (the goal is made once per decision, so a
-    /// goal behind where the leader is now would trail it by a period), kept inside
+    /// seconds from now at its reported velocity, but not past the leader's own goal (the
+    /// goal is made once per decision, so a goal behind where the leader is now would trail
+    /// it by a period, and one past where it stops would put the follower on it), kept inside
     /// |north|, |east| <= `limit`. A follower whose leader or own state is missing keeps its
     /// last goal.
     pub fn retarget_followers(
@@ -154,13 +174,15 @@ impl Controller {
         goals: &GoalTasks,
         limit: f64,
     ) {
+        let leader_goals: Vec<Option<[f64; 2]>> =
+            self.tasks.iter().map(|t| t.as_ref().map(|a| a.understood.goal)).collect();
         for (i, task) in self.tasks.iter_mut().enumerate() {
             let Some(a) = task.as_mut() else { continue };
             let Some(leader) = a.follow else { continue };
             let (Some(l), Some(me)) = (states.get(leader).copied().flatten(), states[i]) else {
                 continue;
             };
-            let ahead = [l[0] + l[2] * lead, l[1] + l[3] * lead];
+            let ahead = ahead(l, lead, leader_goals.get(leader).copied().flatten());
             let goal = clamp(behind(ahead, [me[0], me[1]], KEEP_DISTANCE), limit);
             a.understood.goal = goal;
             a.understood.vector = goals.stated(goal);
@@ -173,6 +195,17 @@ impl Controller {
             .iter()
             .map(|t| t.as_ref().map(|a| (a.understood.vector.clone(), a.understood.goal)))
             .collect()
+    }
+}
+
+/// Where a robot in state `l` will be `lead` seconds from now at its velocity, stopping at
+/// `goal` (its task's) when it would reach it sooner.
+fn ahead(l: State, lead: f64, goal: Option<[f64; 2]>) -> [f64; 2] {
+    let step = [l[2] * lead, l[3] * lead];
+    let travel = step[0].hypot(step[1]);
+    match goal {
+        Some(g) if (g[0] - l[0]).hypot(g[1] - l[1]) <= travel => g,
+        _ => [l[0] + step[0], l[1] + step[1]],
     }
 }
 
@@ -250,6 +283,14 @@ mod tests {
     use crate::policy::testing::Towards;
     use murmur_language::understanding::Basis;
 
+    #[test]
+    fn a_leader_is_predicted_to_stop_at_its_goal() {
+        let l = [0.0, 0.0, 0.3, 0.0];
+        assert_eq!(ahead(l, 1.0, None), [0.3, 0.0]);
+        assert_eq!(ahead(l, 1.0, Some([2.0, 0.0])), [0.3, 0.0], "far from its goal");
+        assert_eq!(ahead(l, 1.0, Some([0.1, 0.05])), [0.1, 0.05], "it stops there");
+    }
+
     fn task(goal: [f32; 2]) -> Assignment {
         Assignment {
             instruction: "go".into(),
@@ -268,7 +309,7 @@ mod tests {
 
     #[test]
     fn only_robots_with_a_task_and_a_state_move() {
-        let mut c = Controller::new(3, 0.0, 0);
+        let mut c = Controller::new(3, 0.0, 0, 1.0);
         c.assign(&[0], &task([1.0, 0.0])).unwrap();
         c.assign(&[2], &task([0.0, -1.0])).unwrap();
         let states = [Some([0.0; 4]), Some([0.0; 4]), Some([0.0; 4])];
@@ -292,7 +333,7 @@ mod tests {
         let transform = murmur_language::TaskTransform::fit(&train);
         transform.apply_table(&mut train);
         let goals = GoalTasks::of(&transform, &train).unwrap();
-        let mut c = Controller::new(3, 0.0, 0);
+        let mut c = Controller::new(3, 0.0, 0, 1.0);
         let mut follower = task([0.0, 0.0]);
         follower.follow = Some(0);
         c.assign(&[1], &follower).unwrap();
@@ -316,7 +357,7 @@ mod tests {
 
     #[test]
     fn the_estop_stops_everything_and_refuses_tasks_until_released() {
-        let mut c = Controller::new(2, 0.0, 0);
+        let mut c = Controller::new(2, 0.0, 0, 1.0);
         c.assign(&[0, 1], &task([1.0, 1.0])).unwrap();
         c.estop();
         let states = [Some([0.0; 4]), Some([0.0; 4])];
