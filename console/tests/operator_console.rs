@@ -571,7 +571,8 @@ wait 1
     );
     let patrol = notes(&r, 4);
     assert!(
-        patrol[0].1.contains("a patrol between") && patrol[1].1.contains("(lap 1, leg 1/2)"),
+        patrol[0].1.contains("a patrol between")
+            && patrol.last().is_some_and(|n| n.1.contains("(lap 1, leg 1/2)")),
         "{patrol:?}"
     );
     for (line, why) in [
@@ -598,6 +599,23 @@ wait 1
         assert!(t["final_distance"].is_number(), "every task ended somewhere: {t}");
     }
     assert_eq!(tasks[2]["instruction"], "spread out");
+    // Two robots told one sequence: the second takes a spot beside the place the first holds.
+    let (_, r, err) = console(
+        run,
+        "robots 1 and 2: go to the NE corner, then the SW corner\nwait 1\n",
+        &["--flag-spread", "50"],
+    );
+    let goal = |k: usize| {
+        let g = r["robots"][k]["goal"].as_array().unwrap();
+        [g[0].as_f64().unwrap(), g[1].as_f64().unwrap()]
+    };
+    let (a, b) = (goal(0), goal(1));
+    assert!((a[0] - b[0]).hypot(a[1] - b[1]) >= 0.5 - 1e-9, "{a:?} {b:?} {err}");
+    let said = notes(&r, 0);
+    assert!(
+        said.iter().any(|n| n.1.starts_with("robot 2: another robot's task holds that place")),
+        "{said:?}"
+    );
     // --min-success gates a script on the share of its tasks reached.
     // (0.67 m from robot 1's start: out of reach in 1 s at 0.3 m/s.)
     let (success, _, err) =

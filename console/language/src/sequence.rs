@@ -7,8 +7,8 @@
 //! patrol between the NE corner and the SW corner the two legs again and again, until stopped
 //! ```
 
-/// The most legs one sequence holds.
-pub const MAX_LEGS: usize = 16;
+/// The most legs one sequence holds unless configured otherwise (`murmur console --max-legs`).
+pub const DEFAULT_MAX_LEGS: usize = 16;
 
 /// One leg of a sequence.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,15 +40,17 @@ pub enum SequenceError {
     #[error("a patrol needs two places: \"patrol between the NE corner and the SW corner\"")]
     PatrolPlaces,
     /// Too many legs.
-    #[error("{0} legs is more than a sequence holds (at most {MAX_LEGS})")]
-    TooLong(usize),
+    #[error(
+        "{0} legs is more than a sequence holds (at most {1}; `murmur console --max-legs` sets it)"
+    )]
+    TooLong(usize, usize),
     /// A wait that is not a number of seconds.
     #[error("\"{0}\": a wait takes seconds, 0 to 3600, e.g. \"wait 5 s\"")]
     BadWait(String),
 }
 
-/// The sequence in `instruction`: `None` when it is a single leg.
-pub fn parse(instruction: &str) -> Result<Option<Sequence>, SequenceError> {
+/// The sequence in `instruction` of at most `max_legs` legs: `None` when it is a single leg.
+pub fn parse(instruction: &str, max_legs: usize) -> Result<Option<Sequence>, SequenceError> {
     let text = instruction.trim().trim_end_matches(['.', '!']);
     if let Some(p) = patrol(text)? {
         return Ok(Some(p));
@@ -57,8 +59,8 @@ pub fn parse(instruction: &str) -> Result<Option<Sequence>, SequenceError> {
     if parts.len() < 2 {
         return Ok(None);
     }
-    if parts.len() > MAX_LEGS {
-        return Err(SequenceError::TooLong(parts.len()));
+    if parts.len() > max_legs {
+        return Err(SequenceError::TooLong(parts.len(), max_legs));
     }
     let mut legs = Vec::with_capacity(parts.len());
     for (i, part) in parts.iter().enumerate() {
@@ -138,31 +140,53 @@ mod tests {
 
     #[test]
     fn legs_in_order_never_one_averaged_goal() {
-        let s = parse("go to the NE corner, then the SW corner").unwrap().unwrap();
+        let s =
+            parse("go to the NE corner, then the SW corner", DEFAULT_MAX_LEGS).unwrap().unwrap();
         assert_eq!(s.legs, vec![go("go to the NE corner"), go("the SW corner")]);
         assert!(!s.repeat);
-        let s = parse("wait 5 s, then go to the north edge and then come back").unwrap().unwrap();
+        let s = parse("wait 5 s, then go to the north edge and then come back", DEFAULT_MAX_LEGS)
+            .unwrap()
+            .unwrap();
         assert_eq!(s.legs, vec![Leg::Wait(5.0), go("go to the north edge"), go("come back")]);
-        assert_eq!(parse("go to the NE corner"), Ok(None));
-        assert_eq!(parse("go to the NE corner then"), Err(SequenceError::EmptyLeg("after")));
-        assert_eq!(parse("then the SW corner"), Err(SequenceError::EmptyLeg("before")));
-        let long = vec!["the NE corner"; MAX_LEGS + 1].join(", then ");
-        assert_eq!(parse(&long), Err(SequenceError::TooLong(MAX_LEGS + 1)));
-        assert!(matches!(parse("wait soon, then the NE corner"), Err(SequenceError::BadWait(_))));
+        assert_eq!(parse("go to the NE corner", DEFAULT_MAX_LEGS), Ok(None));
+        assert_eq!(
+            parse("go to the NE corner then", DEFAULT_MAX_LEGS),
+            Err(SequenceError::EmptyLeg("after"))
+        );
+        assert_eq!(
+            parse("then the SW corner", DEFAULT_MAX_LEGS),
+            Err(SequenceError::EmptyLeg("before"))
+        );
+        let long = vec!["the NE corner"; DEFAULT_MAX_LEGS + 1].join(", then ");
+        let e = parse(&long, DEFAULT_MAX_LEGS);
+        assert_eq!(e, Err(SequenceError::TooLong(DEFAULT_MAX_LEGS + 1, DEFAULT_MAX_LEGS)));
+        assert!(e.unwrap_err().to_string().contains("--max-legs"));
+        let four = vec!["the NE corner"; 4].join(", then ");
+        assert_eq!(parse(&four, 3), Err(SequenceError::TooLong(4, 3)));
+        assert_eq!(parse(&four, 4).unwrap().unwrap().legs.len(), 4);
+        assert!(matches!(
+            parse("wait soon, then the NE corner", DEFAULT_MAX_LEGS),
+            Err(SequenceError::BadWait(_))
+        ));
     }
 
     #[test]
     fn patrols_repeat_two_places() {
-        let s = parse("patrol between the NE corner and the SW corner").unwrap().unwrap();
+        let s = parse("patrol between the NE corner and the SW corner", DEFAULT_MAX_LEGS)
+            .unwrap()
+            .unwrap();
         assert_eq!(s.legs, vec![go("the NE corner"), go("the SW corner")]);
         assert!(s.repeat);
-        let s = parse("Patrol from 0.5, 0.5 to -0.5, -0.5").unwrap().unwrap();
+        let s = parse("Patrol from 0.5, 0.5 to -0.5, -0.5", DEFAULT_MAX_LEGS).unwrap().unwrap();
         assert_eq!(s.legs, vec![go("0.5, 0.5"), go("-0.5, -0.5")]);
-        assert_eq!(parse("patrol the NE corner"), Err(SequenceError::PatrolPlaces));
         assert_eq!(
-            parse("patrol between the NE corner and the ne corner"),
+            parse("patrol the NE corner", DEFAULT_MAX_LEGS),
             Err(SequenceError::PatrolPlaces)
         );
-        assert_eq!(parse("patrolling is fun"), Ok(None));
+        assert_eq!(
+            parse("patrol between the NE corner and the ne corner", DEFAULT_MAX_LEGS),
+            Err(SequenceError::PatrolPlaces)
+        );
+        assert_eq!(parse("patrolling is fun", DEFAULT_MAX_LEGS), Ok(None));
     }
 }

@@ -63,6 +63,11 @@ pub struct Args {
     /// default: the checkpoint's `[eval] shield`, 0.45).
     #[arg(long, value_name = "METRES", value_parser = numbers::clearance_m)]
     pub shield: Option<f64>,
+    /// The most legs one sequence or patrol may hold ("go to A, then B, then ..."); a longer
+    /// one is refused, nothing changed.
+    #[arg(long, value_name = "N", default_value_t = murmur_language::sequence::DEFAULT_MAX_LEGS,
+          value_parser = max_legs)]
+    pub max_legs: usize,
     /// What to do with a sentence it is unsure of (default: ask in the TUI, refuse in a script).
     #[arg(long, value_enum)]
     pub unsure: Option<Unsure>,
@@ -82,6 +87,14 @@ pub struct Args {
     /// Simulated seconds per real second in the TUI (a simulated fleet only).
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
+}
+
+/// `--max-legs`: 2 to 1000.
+fn max_legs(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if (2..=1000).contains(&n) => Ok(n),
+        _ => Err(format!("{s:?} is not a number of legs from 2 to 1000")),
+    }
 }
 
 /// Where the robots are.
@@ -132,6 +145,7 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
         unseen: args.flag_unseen,
         shield: args.shield,
         site: args.site.clone(),
+        max_legs: Some(args.max_legs),
     };
     let loaded = launch::load(registry, &args.checkpoint, flags)?;
     // Zenoh needs a multi-threaded runtime; two workers are plenty for a console.
@@ -196,6 +210,7 @@ pub fn session(fleet: Box<dyn FleetBackend>, loaded: Loaded, unsure: Unsure, see
         robot: loaded.robot.clone(),
         places: loaded.places.clone(),
         site: loaded.site.clone(),
+        max_legs: loaded.max_legs,
     };
     let controller = Controller::new(n, loaded.tau, seed, loaded.period).with_shield(loaded.shield);
     Session::new(fleet, loaded.interpreter, Box::new(loaded.policy), controller, set)

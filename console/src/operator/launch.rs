@@ -38,6 +38,8 @@ pub struct Loaded {
     pub site: Site,
     /// The safety layer between the policy and the robots (`[eval] shield`, or `--shield`).
     pub shield: Option<Shield>,
+    /// The most legs a sequence may hold.
+    pub max_legs: usize,
 }
 
 /// The operator's own flag limits (`None`: the stage's calibrated ones).
@@ -51,6 +53,8 @@ pub struct Flags {
     pub shield: Option<f64>,
     /// `--site FILE`: the site's places beside the catalogue's.
     pub site: Option<std::path::PathBuf>,
+    /// `--max-legs`: the most legs a sequence may hold (`None`: the default, 16).
+    pub max_legs: Option<usize>,
 }
 
 /// Load `checkpoint` (a checkpoint directory or a run directory) for the console; a spread
@@ -117,5 +121,6 @@ pub fn load(registry: &Registry, checkpoint: &Path, flags: Flags) -> anyhow::Res
         places,
         site,
         shield,
+        max_legs: flags.max_legs.unwrap_or(murmur_language::sequence::DEFAULT_MAX_LEGS),
     })
 }

@@ -40,6 +40,15 @@ pub fn around(place: [f64; 2], n: usize, limit: f64) -> Result<Vec<[f64; 2]>, St
     Ok(spots)
 }
 
+/// The spot nearest `place` (it first, then its rings) at least [`SPACING`] from every spot
+/// in `held`; `None` when none fits inside the arena.
+pub fn free_spot(place: [f64; 2], held: &[[f64; 2]], limit: f64) -> Option<[f64; 2]> {
+    let free = |s: &[f64; 2]| held.iter().all(|h| dist(*h, *s) >= SPACING - 1e-9);
+    // Each held spot blocks at most a few of a ring's spots: seven per held one is plenty.
+    let tries = [7 * (held.len() + 1), held.len() + 1];
+    tries.iter().find_map(|&n| around(place, n, limit).ok()?.into_iter().find(free))
+}
+
 /// `n` spots evenly spaced along the edge through `at` (north edge when `at` is off-centre
 /// north, and so on), centred, [`SPACING`] apart at least and spread over the edge's length.
 pub fn along_edge(at: [f64; 2], n: usize, limit: f64) -> Result<Vec<[f64; 2]>, String> {
@@ -94,7 +103,8 @@ pub fn total(robots: &[[f64; 2]], spots: &[[f64; 2]], of: &[usize]) -> f64 {
     robots.iter().zip(of).map(|(r, s)| dist(*r, spots[*s])).sum()
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+/// Distance between two points, metres.
+pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 

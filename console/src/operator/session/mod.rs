@@ -100,6 +100,8 @@ pub struct SessionSettings {
     pub places: Vec<(String, [f64; 2])>,
     /// The site: its own places are read by name before the encoder.
     pub site: Site,
+    /// The most legs a sequence may hold.
+    pub max_legs: usize,
 }
 
 /// A plan look this far ahead at most, seconds.
@@ -407,7 +409,7 @@ impl Session {
         let refuse = |why: String| {
             vec![Note::new(Level::Error, format!("{targets} \"{instruction}\": not moved, {why}"))]
         };
-        match sequence::parse(instruction) {
+        match sequence::parse(instruction, self.set.max_legs) {
             Err(e) => return refuse(e.to_string()),
             Ok(Some(seq)) => return self.sequence(targets, idx, seq),
             Ok(None) => {}

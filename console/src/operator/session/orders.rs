@@ -33,7 +33,53 @@ impl Session {
             return self.team_orders(idx, instruction, &form).map(Planned::plain);
         }
         let orders = self.orders(idx, instruction)?;
-        self.spread_shared(orders)
+        let planned = self.spread_shared(orders)?;
+        Ok(self.avoid_held(planned))
+    }
+
+    /// A robot sent to a spot another robot's task holds (told earlier, or a leg of a
+    /// sequence started before) takes the nearest free spot around it instead, and the log
+    /// says so. Followers hold no spot: theirs moves.
+    fn avoid_held(&self, mut planned: Planned) -> Planned {
+        if self.interpreter.goal_tasks().is_none() {
+            return planned;
+        }
+        let movers: Vec<usize> = planned.orders.iter().map(|(i, _)| *i).collect();
+        let mut held: Vec<[f64; 2]> = (0..self.names.len())
+            .filter(|j| !movers.contains(j))
+            .filter_map(|j| self.controller.task(j))
+            .filter(|a| a.follow.is_none())
+            .map(|a| a.understood.goal)
+            .collect();
+        let mut moved = Vec::new();
+        for (i, a) in &mut planned.orders {
+            let goal = a.understood.goal;
+            if a.follow.is_some() {
+                continue;
+            }
+            let taken = held.iter().any(|h| team::dist(*h, goal) < team::SPACING - 1e-9);
+            let spot = match taken {
+                true => team::free_spot(goal, &held, self.goal_limit()).unwrap_or(goal),
+                false => goal,
+            };
+            if spot != goal {
+                self.move_goal(a, spot);
+                moved.push(format!("robot {}", *i + 1));
+            }
+            held.push(spot);
+        }
+        if !moved.is_empty() {
+            let who = match moved.len() == planned.orders.len() {
+                true => String::new(),
+                false => format!(" ({})", moved.join(", ")),
+            };
+            let note = format!(
+                "another robot's task holds that place: the nearest free spot{who}, {} m away",
+                team::SPACING
+            );
+            planned.note = Some(planned.note.map_or(note.clone(), |n| format!("{n}; {note}")));
+        }
+        planned
     }
 
     /// A goal stated outright made concrete for each robot, else what the sentence was

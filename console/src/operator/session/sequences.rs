@@ -102,7 +102,12 @@ impl Session {
                 Ok(p) => {
                     self.plan = self.make_plan(&p.orders).ok();
                     let note = self.assign_orders(&p.orders, true);
-                    vec![Note::new(note.level, format!("{} ({at})", note.text))]
+                    let spread =
+                        p.note.map(|n| Note::new(Level::Info, format!("robot {}: {n}", i + 1)));
+                    spread
+                        .into_iter()
+                        .chain([Note::new(note.level, format!("{} ({at})", note.text))])
+                        .collect()
                 }
                 Err(why) => {
                     self.queues[i] = None;
