@@ -161,7 +161,7 @@ mod tests {
         let e = parse(&long, DEFAULT_MAX_LEGS);
         assert_eq!(e, Err(SequenceError::TooLong(DEFAULT_MAX_LEGS + 1, DEFAULT_MAX_LEGS)));
         assert!(e.unwrap_err().to_string().contains("--max-legs"));
-        let four = vec!["the NE corner"; 4].join(", then ");
+        let four = ["the NE corner"; 4].join(", then ");
         assert_eq!(parse(&four, 3), Err(SequenceError::TooLong(4, 3)));
         assert_eq!(parse(&four, 4).unwrap().unwrap().legs.len(), 4);
         assert!(matches!(
