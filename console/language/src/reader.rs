@@ -79,10 +79,16 @@ impl Reading {
     ) -> Option<Vec<Option<String>>> {
         let words = self.words.as_ref()?;
         let rows = self.table.vectors.chunks_exact(self.table.dim);
-        let doubts = words.iter().zip(rows).zip(&self.other).map(|((w, row), other)| {
-            let goal = [f64::from(row[0]), f64::from(row[1])];
-            places.verdict(w, goal).doubt().or_else(|| other.as_ref().map(OtherReading::doubt))
-        });
+        let doubts = words.iter().zip(rows).zip(&self.other).zip(&self.commands).map(
+            |(((w, row), other), command)| {
+                let goal = [f64::from(row[0]), f64::from(row[1])];
+                places
+                    .verdict(w, goal)
+                    .doubt()
+                    .or_else(|| other.as_ref().map(OtherReading::doubt))
+                    .or_else(|| crate::relations::doubt(command))
+            },
+        );
         Some(doubts.collect())
     }
 }

@@ -11,6 +11,7 @@
 use std::collections::BTreeSet;
 
 use crate::site::SitePlace;
+use crate::spelling::edits;
 
 /// Words that name no place: a name made of them and other words is matched on the others.
 const STOP: &[&str] = &["the", "a", "an", "of", "for", "and", "to", "at", "by", "in", "on"];
@@ -108,29 +109,6 @@ fn same_word(w: &str, n: &str) -> bool {
     let len = w.len().min(n.len());
     let slips = if len >= TWO_SLIPS_LETTERS { 2 } else { 1 };
     len >= SLIP_LETTERS && edits(w, n) <= slips
-}
-
-/// Optimal string alignment distance (Levenshtein with adjacent transpositions).
-fn edits(a: &str, b: &str) -> usize {
-    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
-    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
-    for (i, row) in d.iter_mut().enumerate() {
-        row[0] = i;
-    }
-    for (j, cell) in d[0].iter_mut().enumerate() {
-        *cell = j;
-    }
-    for i in 1..=a.len() {
-        for j in 1..=b.len() {
-            let cost = usize::from(a[i - 1] != b[j - 1]);
-            let mut v = (d[i - 1][j] + 1).min(d[i][j - 1] + 1).min(d[i - 1][j - 1] + cost);
-            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
-                v = v.min(d[i - 2][j - 2] + 1);
-            }
-            d[i][j] = v;
-        }
-    }
-    d[a.len()][b.len()]
 }
 
 /// A place's names (name and aliases) as content words.
@@ -323,8 +301,6 @@ mod tests {
         assert_eq!(stem("charging"), "charg");
         assert_eq!(stem("charge"), "charg");
         assert_eq!(stem("bus"), "bus");
-        assert_eq!(edits("chrager", "charger"), 1);
-        assert_eq!(edits("kitten", "sitting"), 3);
         assert_eq!(words("Battery's low, robot’s bay"), vec!["battery", "low", "robot", "bay"]);
     }
 }

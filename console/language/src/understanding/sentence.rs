@@ -286,7 +286,8 @@ impl Interpreter {
         };
         let unsure = self
             .doubt(goal, &basis, verdict.as_ref())
-            .or_else(|| other.filter(|_| verdict.is_some()).map(|o| o.doubt()));
+            .or_else(|| other.filter(|_| verdict.is_some()).map(|o| o.doubt()))
+            .or_else(|| verdict.as_ref().and_then(|_| crate::relations::doubt(instruction)));
         Ok(Understood { sentence, vector, goal, basis, unsure, refused, set_aside })
     }
 
