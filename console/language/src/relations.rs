@@ -26,11 +26,25 @@ const RELATIONS: &[&str] = &[
     "instead",
     "relative",
     "mirror",
+    "above",
+    "below",
+    "beneath",
+    "underneath",
 ];
 
 /// Two-word relations ("next to", "away from"), first word then second.
-const RELATION_PAIRS: &[(&str, &str)] =
-    &[("next", "to"), ("away", "from"), ("other", "than"), ("far", "from")];
+const RELATION_PAIRS: &[(&str, &str)] = &[
+    ("next", "to"),
+    ("away", "from"),
+    ("other", "than"),
+    ("far", "from"),
+    ("left", "of"),
+    ("right", "of"),
+    ("north", "of"),
+    ("south", "of"),
+    ("east", "of"),
+    ("west", "of"),
+];
 
 /// "right" then one of these then (after an optional article) one of [`PLACE_PARTS`] is
 /// "exactly at": "right in the middle", "right on the wall".
@@ -121,6 +135,8 @@ mod tests {
             "Agent, go next to the NE corner",
             "north wall, right in the middle",
             "between the two south corners, right on the wall",
+            "the corner below the top left one",
+            "the edge to the left of the east one",
         ] {
             assert!(doubt(s).is_some(), "{s}");
         }
