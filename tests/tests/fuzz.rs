@@ -143,13 +143,22 @@ fn the_command_language_never_panics() {
         assert!(murmur_console::operator::command::parse(l).is_ok(), "{l}");
     }
     let corpus = lines.iter().map(|l| l.as_bytes().to_vec()).collect();
+    let catalogue = vec![("NE corner".to_string(), [1.1, 1.1])];
+    let site = murmur_language::site::Site::parse(
+        &text(&shipped("configs/site.toml")),
+        "site.toml",
+        &catalogue,
+    )
+    .unwrap();
     fuzz("command language", corpus, |b| {
         let line = text(b);
         let _ = murmur_console::operator::command::parse(&line);
         let _ = murmur_console::operator::command::instruction_start(&line);
         let _ = murmur_language::stated::parse(&line);
-        let _ = murmur_language::sequence::parse(&line);
+        let _ = murmur_language::sequence::parse(&line, 16);
         let _ = murmur_language::team_forms::parse(&line);
+        let _ = site.find(&line);
+        let _ = murmur_language::relations::doubt(&line);
     });
 }
 

@@ -7,7 +7,7 @@
 //! north and west walls"), and "right" as a discourse word or "directly" ("right, the north
 //! edge", "go right up to the NE corner"), which the stage reads well.
 
-use crate::spelling::is_or_slip_of;
+use crate::spelling::{is_or_slip_of, words};
 
 /// Words that place the goal relative to another place.
 const RELATIONS: &[&str] = &[
@@ -55,13 +55,6 @@ const PLACE_PARTS: &[&str] =
 /// Words that say what "between" lies between: corners (a relation) or walls (a corner).
 const CORNERS: &[&str] = &["corner", "corners"];
 const WALLS: &[&str] = &["wall", "walls", "side", "sides", "edge", "edges"];
-
-fn words(s: &str) -> Vec<String> {
-    s.split(|c: char| !(c.is_alphanumeric() || c == '\''))
-        .filter(|w| !w.is_empty())
-        .map(str::to_lowercase)
-        .collect()
-}
 
 /// Why `sentence` (what followed the address, or a catalogue-style sentence with its
 /// prefix) is doubtful for a reader of place words; `None` when it holds no relation.

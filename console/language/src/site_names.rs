@@ -11,7 +11,7 @@
 use std::collections::BTreeSet;
 
 use crate::site::SitePlace;
-use crate::spelling::edits;
+use crate::spelling::{edits, words};
 
 /// Words that name no place: a name made of them and other words is matched on the others.
 const STOP: &[&str] = &["the", "a", "an", "of", "for", "and", "to", "at", "by", "in", "on"];
@@ -72,19 +72,6 @@ pub(crate) enum Named<'a> {
     Unclear(String),
 }
 
-/// The sentence's words, lowercased, without possessives ("battery's" -> "battery").
-pub(crate) fn words(s: &str) -> Vec<String> {
-    s.split(|c: char| !(c.is_alphanumeric() || c == '\'' || c == '\u{2019}'))
-        .map(|w| w.trim_matches(|c| c == '\'' || c == '\u{2019}').to_lowercase())
-        .map(|w| {
-            w.strip_suffix("'s")
-                .or_else(|| w.strip_suffix("\u{2019}s"))
-                .map_or(w.clone(), str::to_string)
-        })
-        .filter(|w| !w.is_empty())
-        .collect()
-}
-
 /// A word without the endings its forms add: "chargers", "charging", "charge" -> "charg".
 fn stem(word: &str) -> &str {
     const ENDINGS: &[&str] = &["ings", "ing", "ers", "er", "es", "ed", "s", "e"];
@@ -140,45 +127,15 @@ pub(crate) fn named<'a>(
     places: &'a [SitePlace],
     catalogue: &[SitePlace],
 ) -> Named<'a> {
-    let words = self::words(sentence);
+    let words = words(sentence);
     let names: Vec<Vec<Vec<String>>> = places.iter().map(phrases).collect();
-    let shares = |n: &str, me: usize| {
-        names
-            .iter()
-            .enumerate()
-            .any(|(k, ps)| k != me && ps.iter().flatten().any(|m| same_word(n, m)))
-    };
     let direction_words: BTreeSet<String> = DIRECTIONS
         .iter()
         .map(|d| d.to_string())
-        .chain(catalogue.iter().flat_map(|p| self::words(&p.name)))
+        .chain(catalogue.iter().flat_map(|p| crate::spelling::words(&p.name)))
         .collect();
     let is_direction = |w: &str| direction_words.contains(w);
-    let evidence: Vec<Evidence> = names
-        .iter()
-        .enumerate()
-        .map(|(me, ps)| {
-            let mut e = Evidence::default();
-            for p in ps {
-                let hits: Vec<Option<usize>> =
-                    p.iter().map(|n| words.iter().position(|w| same_word(w, n))).collect();
-                e.whole |= hits.iter().all(Option::is_some);
-                for (n, hit) in p.iter().zip(hits) {
-                    let Some(i) = hit else { continue };
-                    e.all.insert(i);
-                    if is_direction(n) || STOP.contains(&n.as_str()) {
-                        continue;
-                    }
-                    if shares(n, me) {
-                        e.shared.insert(i);
-                    } else {
-                        e.own.insert(i);
-                    }
-                }
-            }
-            e
-        })
-        .collect();
+    let evidence = evidence(&words, &names, &is_direction);
     let pick = |f: &dyn Fn(&Evidence) -> bool| -> Vec<usize> {
         (0..places.len()).filter(|&k| f(&evidence[k])).collect()
     };
@@ -206,6 +163,42 @@ pub(crate) fn named<'a>(
             places[*a].name, places[*b].name
         )),
     }
+}
+
+/// How each place (its names, as content words) is named among `words`.
+fn evidence(
+    words: &[String],
+    names: &[Vec<Vec<String>>],
+    is_direction: &dyn Fn(&str) -> bool,
+) -> Vec<Evidence> {
+    let shares = |n: &str, me: usize| {
+        names
+            .iter()
+            .enumerate()
+            .any(|(k, ps)| k != me && ps.iter().flatten().any(|m| same_word(n, m)))
+    };
+    let mut all = Vec::with_capacity(names.len());
+    for (me, ps) in names.iter().enumerate() {
+        let mut e = Evidence::default();
+        for p in ps {
+            let hits: Vec<Option<usize>> =
+                p.iter().map(|n| words.iter().position(|w| same_word(w, n))).collect();
+            e.whole |= hits.iter().all(Option::is_some);
+            for (n, i) in p.iter().zip(hits).filter_map(|(n, h)| Some((n, h?))) {
+                e.all.insert(i);
+                if is_direction(n) || STOP.contains(&n.as_str()) {
+                    continue;
+                }
+                if shares(n, me) {
+                    e.shared.insert(i);
+                } else {
+                    e.own.insert(i);
+                }
+            }
+        }
+        all.push(e);
+    }
+    all
 }
 
 /// A sentence that names a site place only by a word two of them share ("the dock").
@@ -301,6 +294,5 @@ mod tests {
         assert_eq!(stem("charging"), "charg");
         assert_eq!(stem("charge"), "charg");
         assert_eq!(stem("bus"), "bus");
-        assert_eq!(words("Battery's low, robot’s bay"), vec!["battery", "low", "robot", "bay"]);
     }
 }

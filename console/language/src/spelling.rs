@@ -1,5 +1,18 @@
 //! Spelling helpers shared by the readers that match words by hand (site place names,
-//! relation words): the edit distance a typing slip is measured by.
+//! relation words): a sentence's words, and the edit distance a typing slip is measured by.
+
+/// The sentence's words, lowercased, without possessives ("battery's" -> "battery").
+pub(crate) fn words(s: &str) -> Vec<String> {
+    s.split(|c: char| !(c.is_alphanumeric() || c == '\'' || c == '\u{2019}'))
+        .map(|w| w.trim_matches(|c| c == '\'' || c == '\u{2019}').to_lowercase())
+        .map(|w| {
+            w.strip_suffix("'s")
+                .or_else(|| w.strip_suffix("\u{2019}s"))
+                .map_or(w.clone(), str::to_string)
+        })
+        .filter(|w| !w.is_empty())
+        .collect()
+}
 
 /// Optimal string alignment distance (Levenshtein with adjacent transpositions).
 pub(crate) fn edits(a: &str, b: &str) -> usize {
@@ -41,5 +54,6 @@ mod tests {
         assert!(is_or_slip_of("oposite", "opposite"));
         assert!(!is_or_slip_of("rack", "track"), "short words are exact");
         assert!(!is_or_slip_of("opposed", "opposite"));
+        assert_eq!(words("Battery's low, robot’s bay"), vec!["battery", "low", "robot", "bay"]);
     }
 }
