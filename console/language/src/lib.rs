@@ -14,6 +14,7 @@ pub mod catalogue;
 pub mod embedding;
 pub mod files;
 mod goal_tasks;
+pub mod intensifiers;
 pub mod place_words;
 pub mod probe;
 mod reader;

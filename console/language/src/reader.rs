@@ -212,8 +212,22 @@ impl SentenceReader {
     }
 
     /// Read `tasks`: the stage's rows, each sentence's unseen share, and (with `[sense]`)
-    /// the flagged sentences read again.
+    /// the flagged sentences read again. A "right" that does not mean east is left out
+    /// first ([`crate::intensifiers`]); the reading keeps the sentences as given.
     pub fn read(&mut self, tasks: &[Task]) -> anyhow::Result<Reading> {
+        let plain: Vec<Task> = tasks
+            .iter()
+            .map(|t| Task {
+                command: crate::intensifiers::plain(&t.command).into_owned(),
+                goal: t.goal,
+            })
+            .collect();
+        let mut reading = self.read_plain(&plain)?;
+        reading.commands = tasks.iter().map(|t| t.command.clone()).collect();
+        Ok(reading)
+    }
+
+    fn read_plain(&mut self, tasks: &[Task]) -> anyhow::Result<Reading> {
         let (table, commands) = table(&mut self.embedder, tasks)?;
         let Some(dim) = self.stage.as_ref().map(Representation::dim) else {
             let set_aside = vec![Vec::new(); commands.len()];

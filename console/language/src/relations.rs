@@ -1,11 +1,10 @@
 //! Places said by how they relate to another ("the corner opposite the north-east one", "the
-//! wall facing the west wall", "between the two south corners") and "right" meaning "exactly"
-//! ("right in the middle of the north wall"). The stage reads place words, not the relations
-//! between them: it goes to the place named as the reference, and the place words agree with
-//! it, so nothing else makes the console ask. A sentence with such a word is asked about.
-//! Not doubted: "between" naming the walls a corner lies between ("the corner between the
-//! north and west walls"), and "right" as a discourse word or "directly" ("right, the north
-//! edge", "go right up to the NE corner"), which the stage reads well.
+//! wall facing the west wall", "between the two south corners"). The stage reads place words,
+//! not the relations between them: it goes to the place named as the reference, and the place
+//! words agree with it, so nothing else makes the console ask. A sentence with such a word is
+//! asked about. Not doubted: "between" naming the walls a corner lies between ("the corner
+//! between the north and west walls"). A "right" that means "exactly" is read without it
+//! ([`crate::intensifiers`]).
 
 use crate::spelling::{is_or_slip_of, words};
 
@@ -46,12 +45,6 @@ const RELATION_PAIRS: &[(&str, &str)] = &[
     ("west", "of"),
 ];
 
-/// "right" then one of these then (after an optional article) one of [`PLACE_PARTS`] is
-/// "exactly at": "right in the middle", "right on the wall".
-const AT: &[&str] = &["in", "at", "on", "by", "against"];
-const PLACE_PARTS: &[&str] =
-    &["middle", "centre", "center", "midpoint", "corner", "wall", "edge", "side", "half"];
-
 /// Words that say what "between" lies between: corners (a relation) or walls (a corner).
 const CORNERS: &[&str] = &["corner", "corners"];
 const WALLS: &[&str] = &["wall", "walls", "side", "sides", "edge", "edges"];
@@ -70,10 +63,7 @@ pub fn doubt(sentence: &str) -> Option<String> {
     {
         return Some(relation(&format!("{a} {b}")));
     }
-    if between_corners(&ws) {
-        return Some(relation("between"));
-    }
-    exactly_at(&ws).map(|(at, part)| intensifier(&format!("right {at} the {part}")))
+    between_corners(&ws).then(|| relation("between"))
 }
 
 /// "between" whose first corner-or-wall word after it is a corner ("between the two south
@@ -87,30 +77,10 @@ fn between_corners(ws: &[String]) -> bool {
     })
 }
 
-/// "right" + [`AT`] + (article) + a [`PLACE_PARTS`] word: the two words after "right".
-fn exactly_at(ws: &[String]) -> Option<(&str, &str)> {
-    ws.iter().enumerate().filter(|(_, w)| *w == "right").find_map(|(i, _)| {
-        let at = ws.get(i + 1).filter(|w| AT.contains(&w.as_str()))?;
-        let mut k = i + 2;
-        if ws.get(k).is_some_and(|w| w == "the" || w == "a") {
-            k += 1;
-        }
-        let part = ws.get(k).filter(|w| PLACE_PARTS.contains(&w.as_str()))?;
-        Some((at.as_str(), part.as_str()))
-    })
-}
-
 fn relation(word: &str) -> String {
     format!(
         "it says the place by how it relates to another (\"{word}\"), which this stage does not read: \
          name the place itself, e.g. \"the north east corner\""
-    )
-}
-
-fn intensifier(words: &str) -> String {
-    format!(
-        "\"{words}\" may not mean east (\"right in the middle\" means exactly there): \
-         name the place without it, or say \"east\""
     )
 }
 
@@ -119,22 +89,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn relations_and_intensifiers_are_doubted() {
+    fn relations_are_doubted() {
         for s in [
             "the corner opposite the south-west one",
             "the corner oposite the north-east one",
             "the middle of the wall facing the west wall",
             "between the two south corners",
             "Agent, go next to the NE corner",
-            "north wall, right in the middle",
-            "between the two south corners, right on the wall",
+            "between the two south corners, on the wall",
             "the corner below the top left one",
             "the edge to the left of the east one",
         ] {
             assert!(doubt(s).is_some(), "{s}");
         }
         assert!(doubt("the corner opposite the south-west one").unwrap().contains("\"opposite\""));
-        assert!(doubt("right in the middle of it").unwrap().contains("\"right in the middle\""));
     }
 
     #[test]

@@ -74,13 +74,20 @@ pub fn parse(instruction: &str, max_legs: usize) -> Result<Option<Sequence>, Seq
     Ok(Some(Sequence { legs, repeat: false }))
 }
 
-/// `text` cut at every "then" (", then", "and then", "then"), each part trimmed of commas.
+/// Words that "then" follows at the start of a sentence as a discourse word ("right then,
+/// the NE corner"), not a sequence.
+const DISCOURSE: &[&str] = &["right", "ok", "okay", "alright", "well", "now", "so"];
+
+/// `text` cut at every "then" (", then", "and then", "then"), each part trimmed of commas;
+/// not after a leading discourse word ("right then, ...").
 fn split_then(text: &str) -> Vec<String> {
     let words: Vec<&str> = text.split_whitespace().collect();
     let mut parts = vec![Vec::new()];
-    for w in &words {
+    for (i, w) in words.iter().enumerate() {
         let bare = w.trim_matches(',').to_ascii_lowercase();
-        if bare == "then" {
+        let discourse =
+            i == 1 && DISCOURSE.contains(&words[0].trim_matches(',').to_ascii_lowercase().as_str());
+        if bare == "then" && !discourse {
             if let Some(last) = parts.last_mut() {
                 if last.last().is_some_and(|l: &&str| l.eq_ignore_ascii_case("and")) {
                     last.pop();
@@ -149,6 +156,8 @@ mod tests {
             .unwrap();
         assert_eq!(s.legs, vec![Leg::Wait(5.0), go("go to the north edge"), go("come back")]);
         assert_eq!(parse("go to the NE corner", DEFAULT_MAX_LEGS), Ok(None));
+        assert_eq!(parse("right then, the NE corner", DEFAULT_MAX_LEGS), Ok(None));
+        assert_eq!(parse("ok then go to the NE corner", DEFAULT_MAX_LEGS), Ok(None));
         assert_eq!(
             parse("go to the NE corner then", DEFAULT_MAX_LEGS),
             Err(SequenceError::EmptyLeg("after"))

@@ -1,0 +1,113 @@
+//! "right" that does not mean east: "exactly" before a place ("right in the middle of the
+//! north wall", "park right in the corner") and a discourse word at the start ("right, bottom
+//! middle", "right then, the NE corner"). The catalogue only ever uses "right" for east, so the
+//! encoder reads both as east and the goal lands on the east side. Such a "right" is left out
+//! before the sentence is read; "right" after a place word ("top right in the corner") is
+//! kept. No training sentence holds one, so a fitted stage reads its catalogue as before.
+
+use std::borrow::Cow;
+
+/// After "right" and before the place part, a preposition makes it "exactly".
+const AT: &[&str] = &["in", "at", "on", "into", "against"];
+/// Optional between the preposition and the place part.
+const ARTICLES: &[&str] = &["the", "a", "its"];
+/// What "exactly" points at.
+const PLACE_PARTS: &[&str] =
+    &["middle", "centre", "center", "midpoint", "corner", "wall", "edge", "side", "half", "end"];
+/// Words before "right" that make it a direction ("top right in the corner").
+const DIRECTION_BEFORE: &[&str] =
+    &["top", "bottom", "upper", "lower", "far", "north", "south", "the", "to", "and", "hand"];
+/// Words after a leading "right" that make it a discourse word ("right then", "right so").
+const DISCOURSE_AFTER: &[&str] = &["then", "so", "now", "ok", "okay"];
+/// The catalogue's addressing prefix, kept as it is.
+const PREFIX: &str = "Agent,";
+
+fn bare(token: &str) -> String {
+    token.trim_matches(|c: char| !c.is_alphanumeric()).to_lowercase()
+}
+
+/// `sentence` without a "right" that means "exactly" or is a discourse word; unchanged (and
+/// not copied) when it has none.
+pub fn plain(sentence: &str) -> Cow<'_, str> {
+    let tokens: Vec<&str> = sentence.split_whitespace().collect();
+    let start = usize::from(tokens.first() == Some(&PREFIX));
+    let drop: Vec<usize> = (start..tokens.len())
+        .filter(|&i| bare(tokens[i]) == "right")
+        .filter(|&i| discourse(&tokens, i, start) || exactly(&tokens, i))
+        .collect();
+    if drop.is_empty() {
+        return Cow::Borrowed(sentence);
+    }
+    let kept: Vec<&str> =
+        tokens.iter().enumerate().filter(|(i, _)| !drop.contains(i)).map(|(_, t)| *t).collect();
+    Cow::Owned(kept.join(" "))
+}
+
+/// A leading "right," or "right then".
+fn discourse(tokens: &[&str], i: usize, start: usize) -> bool {
+    i == start
+        && (tokens[i].ends_with(',')
+            || tokens.get(i + 1).is_some_and(|t| DISCOURSE_AFTER.contains(&bare(t).as_str())))
+}
+
+/// "right" + [`AT`] + (article) + a [`PLACE_PARTS`] word, not after a direction word.
+fn exactly(tokens: &[&str], i: usize) -> bool {
+    let before = i.checked_sub(1).map(|k| tokens[k]);
+    let directional =
+        before.is_some_and(|b| !b.ends_with(',') && DIRECTION_BEFORE.contains(&bare(b).as_str()));
+    if directional || tokens[i].ends_with(',') {
+        return false;
+    }
+    let Some(at) = tokens.get(i + 1).map(|t| bare(t)) else { return false };
+    if !AT.contains(&at.as_str()) {
+        return false;
+    }
+    let mut k = i + 2;
+    if tokens.get(k).is_some_and(|t| ARTICLES.contains(&bare(t).as_str())) {
+        k += 1;
+    }
+    tokens.get(k).is_some_and(|t| PLACE_PARTS.contains(&bare(t).as_str()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn right_meaning_exactly_or_a_discourse_word_is_left_out() {
+        for (s, want) in [
+            ("north wall, right in the middle", "north wall, in the middle"),
+            (
+                "park right in the middle of the bottom edge",
+                "park in the middle of the bottom edge",
+            ),
+            ("Agent, right, bottom middle", "Agent, bottom middle"),
+            ("right then, the NE corner", "then, the NE corner"),
+            (
+                "I need you in the top left, right in the corner",
+                "I need you in the top left, in the corner",
+            ),
+            (
+                "roll up to the top left, like right into the corner",
+                "roll up to the top left, like into the corner",
+            ),
+        ] {
+            assert_eq!(plain(s), want, "{s}");
+        }
+    }
+
+    #[test]
+    fn right_as_east_stays() {
+        for s in [
+            "go to the top right corner",
+            "top right in the corner",
+            "Agent, go to the right edge",
+            "the middle of the right wall",
+            "go right",
+            "right edge, middle",
+            "head to the far right in the middle",
+        ] {
+            assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
+        }
+    }
+}
