@@ -159,7 +159,7 @@ fn the_command_language_never_panics() {
         let _ = murmur_language::team_forms::parse(&line);
         let _ = site.find(&line);
         let _ = murmur_language::relations::doubt(&line);
-        let _ = murmur_language::intensifiers::plain(&line);
+        let _ = murmur_language::plain::plain(&line);
     });
 }
 

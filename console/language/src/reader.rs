@@ -212,15 +212,12 @@ impl SentenceReader {
     }
 
     /// Read `tasks`: the stage's rows, each sentence's unseen share, and (with `[sense]`)
-    /// the flagged sentences read again. A "right" that does not mean east is left out
-    /// first ([`crate::intensifiers`]); the reading keeps the sentences as given.
+    /// the flagged sentences read again, each first put in the catalogue's words
+    /// ([`crate::plain`]); the reading keeps the sentences as given.
     pub fn read(&mut self, tasks: &[Task]) -> anyhow::Result<Reading> {
         let plain: Vec<Task> = tasks
             .iter()
-            .map(|t| Task {
-                command: crate::intensifiers::plain(&t.command).into_owned(),
-                goal: t.goal,
-            })
+            .map(|t| Task { command: crate::plain::plain(&t.command).into_owned(), goal: t.goal })
             .collect();
         let mut reading = self.read_plain(&plain)?;
         reading.commands = tasks.iter().map(|t| t.command.clone()).collect();

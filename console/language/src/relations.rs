@@ -4,7 +4,7 @@
 //! words agree with it, so nothing else makes the console ask. A sentence with such a word is
 //! asked about. Not doubted: "between" naming the walls a corner lies between ("the corner
 //! between the north and west walls"). A "right" that means "exactly" is read without it
-//! ([`crate::intensifiers`]).
+//! ([`crate::plain`]).
 
 use crate::spelling::{is_or_slip_of, words};
 

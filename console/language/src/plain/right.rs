@@ -3,9 +3,11 @@
 //! middle", "right then, the NE corner"). The catalogue only ever uses "right" for east, so the
 //! encoder reads both as east and the goal lands on the east side. Such a "right" is left out
 //! before the sentence is read; "right" after a place word ("top right in the corner") is
-//! kept. No training sentence holds one, so a fitted stage reads its catalogue as before.
+//! kept.
 
 use std::borrow::Cow;
+
+use super::bare;
 
 /// After "right" and before the place part, a preposition makes it "exactly".
 const AT: &[&str] = &["in", "at", "on", "into", "against"];
@@ -21,10 +23,6 @@ const DIRECTION_BEFORE: &[&str] =
 const DISCOURSE_AFTER: &[&str] = &["then", "so", "now", "ok", "okay"];
 /// The catalogue's addressing prefix, kept as it is.
 const PREFIX: &str = "Agent,";
-
-fn bare(token: &str) -> String {
-    token.trim_matches(|c: char| !c.is_alphanumeric()).to_lowercase()
-}
 
 /// `sentence` without a "right" that means "exactly" or is a discourse word; unchanged (and
 /// not copied) when it has none.
