@@ -278,10 +278,15 @@ fn with_sense_the_encoder_rereads_exactly_the_flagged_sentences_that_lose_a_word
     let mut plain =
         Embedder::open_with(&registry, &cfg.embedder_options(None, Some(&pool))).unwrap();
     let mut reader = plain.reopen(&cfg.encoder.to_reader_toml(&pool)).unwrap();
-    let said = SENSE_SENTENCES;
-    let tasks: Vec<Task> =
-        said.iter().map(|s| Task { command: (*s).to_string(), goal: [0.0; 2] }).collect();
+    let tasks: Vec<Task> = SENSE_SENTENCES
+        .iter()
+        .map(|s| Task { command: (*s).to_string(), goal: [0.0; 2] })
+        .collect();
     let reading = enc.read(&tasks).unwrap();
+    // The reader reads each in the catalogue's words (`plain`): so does this check.
+    let said: Vec<String> =
+        SENSE_SENTENCES.iter().map(|s| murmur_language::plain::plain(s).into_owned()).collect();
+    let said: Vec<&str> = said.iter().map(String::as_str).collect();
     let first = enc.apply_stage(plain.embed(&said).unwrap().concat()).unwrap();
     let shares = plain.unseen_share(&said).unwrap();
     let words = plain.read_words(&said).unwrap();

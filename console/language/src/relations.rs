@@ -49,12 +49,9 @@ const RELATION_PAIRS: &[(&str, &str)] = &[
 const CORNERS: &[&str] = &["corner", "corners"];
 const WALLS: &[&str] = &["wall", "walls", "side", "sides", "edge", "edges"];
 
-/// Why `sentence` (what followed the address, or a catalogue-style sentence with its
-/// prefix) is doubtful for a reader of place words; `None` when it holds no relation.
+/// Why `sentence` is doubtful for a reader of place words; `None` when it holds no relation.
 pub fn doubt(sentence: &str) -> Option<String> {
-    let text = sentence.trim();
-    let text = text.strip_prefix("Agent,").unwrap_or(text).trim_start();
-    let ws = words(text);
+    let ws = words(sentence);
     if let Some(w) = ws.iter().find(|w| RELATIONS.iter().any(|r| is_or_slip_of(w, r))) {
         return Some(relation(w));
     }

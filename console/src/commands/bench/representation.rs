@@ -188,6 +188,9 @@ fn stage_call(
     s: &str,
     counts_unseen: bool,
 ) -> anyhow::Result<StageCall> {
+    // As the reader does: the sentence in the catalogue's words first (microseconds).
+    let plain = murmur_language::plain::plain(s);
+    let s = plain.as_ref();
     let mut x = Vec::new();
     let encoder = seconds(|| {
         x = stage.embed_uncached(&[s])?;
