@@ -1,4 +1,5 @@
-//! A direction said as a motion on both axes: "up and to the left", "down and right". The
+//! A direction said as a motion on both axes: "up and to the left", "down and right", "up and
+//! over to the right". The
 //! catalogue has no "up" or "down", so the pool leaves them out and only the side is read
 //! (the east or west edge instead of the corner). The motion becomes the catalogue's corner
 //! words: "upper left", "lower right".
@@ -50,6 +51,9 @@ fn motion_at(tokens: &[&str], i: usize) -> Option<(&'static str, &'static str, u
         return None;
     }
     let mut k = i + 2;
+    if tokens.get(k).is_some_and(|t| bare(t) == "over") {
+        k += 1;
+    }
     if tokens.get(k).is_some_and(|t| bare(t) == "to")
         && tokens.get(k + 1).is_some_and(|t| bare(t) == "the")
     {
@@ -80,6 +84,7 @@ mod tests {
                 "go upper left all the way into the corner",
             ),
             ("Move the robot up and to the right.", "Move the robot upper right."),
+            ("head down and over to the left into the corner", "head lower left into the corner"),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
