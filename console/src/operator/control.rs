@@ -150,9 +150,8 @@ impl Controller {
     /// A follower near its spot tracks it ([`track`]) instead of the policy's step.
     fn track_followers(&self, states: &[Option<State>], v: &mut [[f64; 2]]) {
         for (i, task) in self.tasks.iter().enumerate() {
-            let Some(a) = task else { continue };
-            let Some(leader) = a.follow else { continue };
-            let (Some(l), Some(me)) = (states.get(leader).copied().flatten(), states[i]) else {
+            let Some((a, (l, me))) = task.as_ref().and_then(|a| Some((a, pair(a, i, states)?)))
+            else {
                 continue;
             };
             if let Some(t) = track([me[0], me[1]], a.understood.goal, l, self.period) {
@@ -161,28 +160,21 @@ impl Controller {
         }
     }
 
-    /// Move each follower's goal to [`KEEP_DISTANCE`] behind where its leader will be `lead`
-    /// seconds from now at its reported velocity, but not past the leader's own goal (the
+    /// Move each follower's goal to [`KEEP_DISTANCE`] behind where its leader will be a period
+    /// from now at its reported velocity, but not past the leader's own goal (the
     /// goal is made once per decision, so a goal behind where the leader is now would trail
     /// it by a period, and one past where it stops would put the follower on it), kept inside
     /// |north|, |east| <= `limit`. A follower whose leader or own state is missing keeps its
     /// last goal.
-    pub fn retarget_followers(
-        &mut self,
-        states: &[Option<State>],
-        lead: f64,
-        goals: &GoalTasks,
-        limit: f64,
-    ) {
+    pub fn retarget_followers(&mut self, states: &[Option<State>], goals: &GoalTasks, limit: f64) {
         let leader_goals: Vec<Option<[f64; 2]>> =
             self.tasks.iter().map(|t| t.as_ref().map(|a| a.understood.goal)).collect();
+        let period = self.period;
         for (i, task) in self.tasks.iter_mut().enumerate() {
             let Some(a) = task.as_mut() else { continue };
-            let Some(leader) = a.follow else { continue };
-            let (Some(l), Some(me)) = (states.get(leader).copied().flatten(), states[i]) else {
-                continue;
-            };
-            let ahead = ahead(l, lead, leader_goals.get(leader).copied().flatten());
+            let Some((l, me)) = pair(a, i, states) else { continue };
+            let leader_goal = a.follow.and_then(|k| leader_goals.get(k).copied().flatten());
+            let ahead = ahead(l, period, leader_goal);
             let goal = clamp(behind(ahead, [me[0], me[1]], KEEP_DISTANCE), limit);
             a.understood.goal = goal;
             a.understood.vector = goals.stated(goal);
@@ -196,6 +188,13 @@ impl Controller {
             .map(|t| t.as_ref().map(|a| (a.understood.vector.clone(), a.understood.goal)))
             .collect()
     }
+}
+
+/// The states of `a`'s leader and of robot `i` itself, when `a` follows a robot and both have
+/// a state.
+fn pair(a: &Assignment, i: usize, states: &[Option<State>]) -> Option<(State, State)> {
+    let leader = states.get(a.follow?).copied().flatten()?;
+    Some((leader, states.get(i).copied().flatten()?))
 }
 
 /// Where a robot in state `l` will be `lead` seconds from now at its velocity, stopping at
@@ -339,19 +338,19 @@ mod tests {
         c.assign(&[1], &follower).unwrap();
         c.assign(&[2], &task([0.3, 0.3])).unwrap();
         let at = |n: f64, e: f64| Some([n, e, 0.0, 0.0]);
-        c.retarget_followers(&[at(1.0, 0.0), at(0.0, 0.0), at(0.0, 1.0)], 1.0, &goals, 1.7);
+        c.retarget_followers(&[at(1.0, 0.0), at(0.0, 0.0), at(0.0, 1.0)], &goals, 1.7);
         let t = c.task(1).unwrap();
         assert!((t.understood.goal[0] - 0.5).abs() < 1e-12 && t.understood.goal[1].abs() < 1e-12);
         assert_eq!(t.understood.vector, goals.stated([0.5, 0.0]));
         assert_eq!(c.task(2).unwrap().understood.goal, [f64::from(0.3f32); 2], "not a follower");
         // A leader driving east at 0.3 m/s: the goal is behind where it will be in 1 s.
-        c.retarget_followers(&[Some([1.0, 0.0, 0.0, 0.3]), at(0.0, 0.3), None], 1.0, &goals, 1.7);
+        c.retarget_followers(&[Some([1.0, 0.0, 0.0, 0.3]), at(0.0, 0.3), None], &goals, 1.7);
         let g = c.task(1).unwrap().understood.goal;
         assert!((g[0] - 0.5).abs() < 1e-12 && (g[1] - 0.3).abs() < 1e-12, "{g:?}");
         // The leader by the north wall: the spot behind it stays inside; no leader state: kept.
-        c.retarget_followers(&[at(1.7, 0.0), at(1.7, 0.0), None], 1.0, &goals, 1.7);
+        c.retarget_followers(&[at(1.7, 0.0), at(1.7, 0.0), None], &goals, 1.7);
         assert_eq!(c.task(1).unwrap().understood.goal, [1.2, 0.0]);
-        c.retarget_followers(&[None, at(0.0, 0.0), None], 1.0, &goals, 1.7);
+        c.retarget_followers(&[None, at(0.0, 0.0), None], &goals, 1.7);
         assert_eq!(c.task(1).unwrap().understood.goal, [1.2, 0.0]);
     }
 

@@ -738,8 +738,8 @@ impl Session {
             }
         }
         if let Some(goals) = self.interpreter.goal_tasks() {
-            let (lead, limit) = (self.set.period, self.goal_limit());
-            self.controller.retarget_followers(&self.states, lead, goals, limit);
+            let limit = self.goal_limit();
+            self.controller.retarget_followers(&self.states, goals, limit);
         }
         match self.controller.decide(&self.states, self.policy.as_mut()) {
             Ok(v) => self.commands = v,
