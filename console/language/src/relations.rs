@@ -1,10 +1,10 @@
-//! Places said by how they relate to another ("the corner opposite the north-east one", "the
-//! wall facing the west wall", "between the two south corners"). The stage reads place words,
-//! not the relations between them: it goes to the place named as the reference, and the place
-//! words agree with it, so nothing else makes the console ask. A sentence with such a word is
-//! asked about. Not doubted: "between" naming the walls a corner lies between ("the corner
-//! between the north and west walls"). A "right" that means "exactly" is read without it
-//! ([`crate::plain`]).
+//! Places said by how they relate to another ("next to the NE corner", "the corner below the
+//! top left one", "across the pen"). The stage reads place words, not the relations between
+//! them: it goes to the place named as the reference, and the place words agree with it, so
+//! nothing else makes the console ask. A sentence with such a word is asked about, once
+//! [`crate::plain`] has put the relations it reads as the places they name ("the corner
+//! opposite the north-east one", "between the two south corners"). Not doubted: "between"
+//! naming the walls a corner lies between ("the corner between the north and west walls").
 
 use crate::spelling::{is_or_slip_of, words};
 
@@ -49,9 +49,10 @@ const RELATION_PAIRS: &[(&str, &str)] = &[
 const CORNERS: &[&str] = &["corner", "corners"];
 const WALLS: &[&str] = &["wall", "walls", "side", "sides", "edge", "edges"];
 
-/// Why `sentence` is doubtful for a reader of place words; `None` when it holds no relation.
+/// Why `sentence` is doubtful for a reader of place words; `None` when it holds no relation
+/// left after its plain reading.
 pub fn doubt(sentence: &str) -> Option<String> {
-    let ws = words(sentence);
+    let ws = words(&crate::plain::plain(sentence));
     if let Some(w) = ws.iter().find(|w| RELATIONS.iter().any(|r| is_or_slip_of(w, r))) {
         return Some(relation(w));
     }
@@ -88,18 +89,28 @@ mod tests {
     #[test]
     fn relations_are_doubted() {
         for s in [
+            "Agent, go next to the NE corner",
+            "between the NE and SW corners, on the wall",
+            "the corner below the top left one",
+            "the edge to the left of the east one",
+            "the spot opposite the door",
+            "the corner oposite the charger",
+        ] {
+            assert!(doubt(s).is_some(), "{s}");
+        }
+        assert!(doubt("the spot opposite the door").unwrap().contains("\"opposite\""));
+    }
+
+    #[test]
+    fn relations_the_plain_reading_places_are_not() {
+        for s in [
             "the corner opposite the south-west one",
             "the corner oposite the north-east one",
             "the middle of the wall facing the west wall",
             "between the two south corners",
-            "Agent, go next to the NE corner",
-            "between the two south corners, on the wall",
-            "the corner below the top left one",
-            "the edge to the left of the east one",
         ] {
-            assert!(doubt(s).is_some(), "{s}");
+            assert_eq!(doubt(s), None, "{s}");
         }
-        assert!(doubt("the corner opposite the south-west one").unwrap().contains("\"opposite\""));
     }
 
     #[test]

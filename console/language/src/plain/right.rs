@@ -7,7 +7,7 @@
 
 use std::borrow::Cow;
 
-use super::bare;
+use super::{bare, PREFIX};
 
 /// After "right" and before the place part, a preposition makes it "exactly".
 const AT: &[&str] = &["in", "at", "on", "into", "against"];
@@ -21,8 +21,6 @@ const DIRECTION_BEFORE: &[&str] =
     &["top", "bottom", "upper", "lower", "far", "north", "south", "the", "to", "and", "hand"];
 /// Words after a leading "right" that make it a discourse word ("right then", "right so").
 const DISCOURSE_AFTER: &[&str] = &["then", "so", "now", "ok", "okay"];
-/// The catalogue's addressing prefix, kept as it is.
-const PREFIX: &str = "Agent,";
 
 /// `sentence` without a "right" that means "exactly" or is a discourse word; unchanged (and
 /// not copied) when it has none.

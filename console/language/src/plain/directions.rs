@@ -1,0 +1,152 @@
+//! The arena's direction words and their opposites, for the readers that rewrite a place said
+//! through another one ("the corner opposite the south-west one" is the north-east corner).
+
+use crate::spelling::is_or_slip_of;
+
+/// Each direction word with its opposite (either way round).
+const OPPOSITES: &[(&str, &str)] = &[
+    ("north", "south"),
+    ("east", "west"),
+    ("northern", "southern"),
+    ("eastern", "western"),
+    ("northeast", "southwest"),
+    ("northwest", "southeast"),
+    ("top", "bottom"),
+    ("upper", "lower"),
+    ("left", "right"),
+    ("topmost", "bottommost"),
+    ("uppermost", "lowermost"),
+    ("leftmost", "rightmost"),
+    ("ne", "sw"),
+    ("nw", "se"),
+    ("n", "s"),
+    ("e", "w"),
+];
+
+/// The nouns of the arena's places.
+pub const NOUNS: &[&str] = &["corner", "wall", "edge", "side"];
+
+/// Words that name part of a place without a direction.
+const PARTS: &[&str] =
+    &["corner", "corners", "wall", "walls", "edge", "edges", "side", "sides", "middle", "centre"];
+
+/// The direction word `word` is (one slip forgiven in long words), as the list spells it.
+fn direction(word: &str) -> Option<(&'static str, &'static str)> {
+    OPPOSITES.iter().find_map(|&(a, b)| {
+        if is_or_slip_of(word, a) {
+            Some((a, b))
+        } else if is_or_slip_of(word, b) {
+            Some((b, a))
+        } else {
+            None
+        }
+    })
+}
+
+/// The opposite of a direction word, a hyphenated one part by part ("south-west" ->
+/// "north-east", "left-hand" -> "right-hand"); `None` when no part is a direction.
+pub fn opposite(word: &str) -> Option<String> {
+    let parts: Vec<&str> = word.split('-').collect();
+    let mut any = false;
+    let flipped: Vec<String> = parts
+        .iter()
+        .map(|p| match direction(&p.to_lowercase()) {
+            Some((_, o)) => {
+                any = true;
+                o.to_string()
+            }
+            None => p.to_string(),
+        })
+        .collect();
+    any.then(|| flipped.join("-"))
+}
+
+/// How many axes a direction word names: "north-east" and "NE" two, "north" one, else none.
+pub fn axes(word: &str) -> usize {
+    compass(word).len()
+}
+
+/// Whether a word says where: a direction, a place's noun or part, or a number.
+pub fn is_place_word(word: &str) -> bool {
+    let lower = word.to_lowercase();
+    axes(&lower) > 0
+        || PARTS.iter().any(|p| is_or_slip_of(&lower, p))
+        || lower == "center"
+        || lower.chars().any(|c| c.is_ascii_digit())
+}
+
+/// Each direction word's compass points.
+const COMPASS: &[(&str, &[&str])] = &[
+    ("north", &["north"]),
+    ("northern", &["north"]),
+    ("top", &["north"]),
+    ("topmost", &["north"]),
+    ("upper", &["north"]),
+    ("uppermost", &["north"]),
+    ("n", &["north"]),
+    ("south", &["south"]),
+    ("southern", &["south"]),
+    ("bottom", &["south"]),
+    ("bottommost", &["south"]),
+    ("lower", &["south"]),
+    ("lowermost", &["south"]),
+    ("s", &["south"]),
+    ("east", &["east"]),
+    ("eastern", &["east"]),
+    ("right", &["east"]),
+    ("rightmost", &["east"]),
+    ("e", &["east"]),
+    ("west", &["west"]),
+    ("western", &["west"]),
+    ("left", &["west"]),
+    ("leftmost", &["west"]),
+    ("w", &["west"]),
+    ("ne", &["north", "east"]),
+    ("northeast", &["north", "east"]),
+    ("nw", &["north", "west"]),
+    ("northwest", &["north", "west"]),
+    ("se", &["south", "east"]),
+    ("southeast", &["south", "east"]),
+    ("sw", &["south", "west"]),
+    ("southwest", &["south", "west"]),
+];
+
+/// The compass points `word` names, part by part: "South-West" -> ["south", "west"], "NE" ->
+/// ["north", "east"], "top" -> ["north"].
+pub fn compass(word: &str) -> Vec<&'static str> {
+    word.split('-')
+        .filter_map(|p| direction(&p.to_lowercase()))
+        .flat_map(|(d, _)| COMPASS.iter().find(|(w, _)| *w == d).map_or(&[][..], |(_, c)| *c))
+        .copied()
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn opposites_flip_every_part() {
+        assert_eq!(opposite("south-west").as_deref(), Some("north-east"));
+        assert_eq!(opposite("NE").as_deref(), Some("sw"));
+        assert_eq!(opposite("left-hand").as_deref(), Some("right-hand"));
+        assert_eq!(opposite("bottom").as_deref(), Some("top"));
+        assert_eq!(opposite("souht").as_deref(), Some("north"), "one slip in a long word");
+        assert_eq!(opposite("corner"), None);
+    }
+
+    #[test]
+    fn axes_and_place_words() {
+        assert_eq!(axes("north-east"), 2);
+        assert_eq!(axes("NW"), 2);
+        assert_eq!(axes("north"), 1);
+        assert_eq!(axes("the"), 0);
+        assert!(is_place_word("Corner"));
+        assert!(is_place_word("1.1,1.1"));
+        assert!(!is_place_word("wait"));
+        assert_eq!(compass("South-West"), ["south", "west"]);
+        assert_eq!(compass("NE"), ["north", "east"]);
+        assert_eq!(compass("bottom"), ["south"]);
+        assert!(compass("corner").is_empty());
+    }
+}

@@ -1,0 +1,204 @@
+//! A place said through another one: "the corner opposite the south-west one" is the
+//! north-east corner, "the wall facing the west wall" the east wall, "the corner diagonal
+//! from the bottom right" the top left one, and "between the NE and NW corners" the north
+//! edge. The stage reads place words, not the relations between them, so the relation is put
+//! as the place it names. A relation whose reference has no direction word ("next to the
+//! door", "across the pen") is left as it is, and asked about ([`crate::relations`]).
+
+use std::borrow::Cow;
+
+use super::bare;
+use super::directions::{axes, compass, opposite, NOUNS};
+use crate::spelling::is_or_slip_of;
+
+/// Relations that name the place across the arena from their reference ("across" only as
+/// "across (the arena) from": "make your way across to the east wall" is a path).
+const OPPOSED: &[&str] = &["opposite", "facing", "faces", "diagonal", "diagonally"];
+/// Words between such a relation and its reference besides [`OPPOSED`] ("diagonally
+/// opposite to the ...", "diagonally across from the ...").
+const LINKS: &[&str] = &["to", "from", "of", "the"];
+/// Words the relation may follow as the place it describes ("the corner opposite ...").
+const HEADS: &[&str] = &["corner", "wall", "edge", "side", "one", "spot", "place", "point"];
+/// Words before "between" that belong to it ("halfway between ...").
+const BETWEEN_BEFORE: &[&str] = &["halfway", "half-way", "midway", "mid-way"];
+/// Words that end a reference besides the end of its clause.
+const STOPS: &[&str] = &["and", "then", "but", "across", "go", "please", "pls"];
+
+fn is_opposed(word: &str) -> bool {
+    OPPOSED.iter().any(|o| is_or_slip_of(word, o))
+}
+
+/// The "from" of "across from" or "across the <room> from" after token `r`.
+fn across_from(tokens: &[String], r: usize) -> Option<usize> {
+    if bare(&tokens[r]) != "across" || ends_clause(&tokens[r]) {
+        return None;
+    }
+    (r + 1..tokens.len().min(r + 4)).find(|&k| bare(&tokens[k]) == "from")
+}
+
+/// `sentence` with each relation to a place put as the place; unchanged (and not copied) when
+/// it has none this reads.
+pub fn plain(sentence: &str) -> Cow<'_, str> {
+    let mut tokens: Vec<String> = sentence.split_whitespace().map(str::to_string).collect();
+    let mut changed = false;
+    // Left to right, on past each rewrite: a place put is never read as a reference again.
+    let mut i = 0;
+    while i < tokens.len() {
+        match opposed_at(&tokens, i).or_else(|| between_at(&tokens, i)) {
+            Some((from, to, text)) => {
+                let put: Vec<String> = text.split(' ').map(str::to_string).collect();
+                i = from + put.len();
+                tokens.splice(from..to, put);
+                changed = true;
+            }
+            None => i += 1,
+        }
+    }
+    if changed {
+        Cow::Owned(tokens.join(" "))
+    } else {
+        Cow::Borrowed(sentence)
+    }
+}
+
+/// A rewrite: tokens `from..to` become the text.
+type Rewrite = (usize, usize, String);
+
+/// "(head) opposite/facing/diagonal from (the) <reference>" at token `r`: the place across
+/// the arena from the reference, named with the head's noun (else the reference's, else a
+/// corner for two axes and an edge for one).
+fn opposed_at(tokens: &[String], r: usize) -> Option<Rewrite> {
+    let mut start = match across_from(tokens, r) {
+        Some(from) => from + 1,
+        None if is_opposed(&bare(&tokens[r])) && !ends_clause(&tokens[r]) => r + 1,
+        None => return None,
+    };
+    while tokens.get(start).is_some_and(|t| {
+        let w = bare(t);
+        LINKS.contains(&w.as_str()) || is_opposed(&w) || across_from(tokens, start).is_some()
+    }) {
+        start = across_from(tokens, start).map_or(start + 1, |from| from + 1);
+    }
+    let end = reference_end(tokens, start);
+    let reference = &tokens[start..end];
+    let flipped: Vec<String> = reference.iter().filter_map(|t| opposite(&bare(t))).collect();
+    if flipped.is_empty() {
+        return None;
+    }
+    let head = r.checked_sub(1).filter(|&h| HEADS.contains(&bare(&tokens[h]).as_str()));
+    let noun = head
+        .map(|h| bare(&tokens[h]))
+        .filter(|w| NOUNS.contains(&w.as_str()))
+        .or_else(|| reference.iter().map(|t| bare(t)).find(|w| NOUNS.contains(&w.as_str())))
+        .unwrap_or_else(|| {
+            let n: usize = reference.iter().map(|t| axes(&bare(t))).sum();
+            if n >= 2 { "corner" } else { "edge" }.to_string()
+        });
+    let tail = punctuation(&tokens[end - 1]);
+    Some((head.unwrap_or(r), end, format!("{} {noun}{tail}", flipped.join(" "))))
+}
+
+/// "(halfway) between <corner> and <corner>" or "between the two south corners" at token `b`:
+/// the edge both corners lie on.
+fn between_at(tokens: &[String], b: usize) -> Option<Rewrite> {
+    if bare(&tokens[b]) != "between" || ends_clause(&tokens[b]) {
+        return None;
+    }
+    let end = reference_end_at_clause(tokens, b + 1);
+    let reference: Vec<String> = tokens[b + 1..end].iter().map(|t| bare(t)).collect();
+    // The walls a corner lies between ("the corner between the north and west walls") are
+    // not this: the first corner-or-wall word must be a corner.
+    let first_noun = reference.iter().find(|w| w.starts_with("corner") || is_wall(w));
+    if !first_noun.is_some_and(|w| w.starts_with("corner")) {
+        return None;
+    }
+    let named: Vec<Vec<&str>> = reference
+        .split(|w| w == "and" || w == "&")
+        .map(|part| part.iter().flat_map(|w| compass(w)).collect::<Vec<_>>())
+        .filter(|c| !c.is_empty())
+        .collect();
+    let first = named.first()?;
+    let shared: Vec<&str> =
+        first.iter().copied().filter(|d| named.iter().all(|c| c.contains(d))).collect();
+    let [side] = shared.as_slice() else { return None };
+    let from = b.checked_sub(1).filter(|&k| BETWEEN_BEFORE.contains(&bare(&tokens[k]).as_str()));
+    let tail = punctuation(&tokens[end - 1]);
+    Some((from.unwrap_or(b), end, format!("the {side} edge{tail}")))
+}
+
+/// The end of a reference starting at `start`: its clause's end or a [`STOPS`] word.
+fn reference_end(tokens: &[String], start: usize) -> usize {
+    let mut end = start;
+    while end < tokens.len() && !STOPS.contains(&bare(&tokens[end]).as_str()) {
+        end += 1;
+        if ends_clause(&tokens[end - 1]) {
+            break;
+        }
+    }
+    end
+}
+
+/// The end of the clause starting at `start` ("and" belongs to it).
+fn reference_end_at_clause(tokens: &[String], start: usize) -> usize {
+    (start..tokens.len()).find(|&k| ends_clause(&tokens[k])).map_or(tokens.len(), |k| k + 1)
+}
+
+fn is_wall(word: &str) -> bool {
+    ["wall", "side", "edge"].iter().any(|w| word.starts_with(w))
+}
+
+fn ends_clause(token: &str) -> bool {
+    token.ends_with([',', ';', '.', '!', '?', '\u{2026}'])
+}
+
+/// The punctuation a token ends with ("one," -> ",").
+fn punctuation(token: &str) -> String {
+    let tail: String = token.chars().rev().take_while(|c| !c.is_alphanumeric()).collect();
+    tail.chars().rev().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_relation_is_the_place_it_names() {
+        for (s, want) in [
+            ("the corner opposite the south-west one, go there", "the north-east corner, go there"),
+            ("the middle of the wall facing the west wall", "the middle of the east wall"),
+            ("the corner diagonal from the bottom right", "the top left corner"),
+            ("the corner oposite the north-east one", "the south-west corner"),
+            (
+                "the lower-left corner, the one diagonal from NE",
+                "the lower-left corner, the sw corner",
+            ),
+            ("go diagonally opposite the top left corner", "go bottom right corner"),
+            ("halfway between the NE and NW corners, on the wall", "the north edge, on the wall"),
+            ("between the two south corners", "the south edge"),
+            ("the edge across from the north edge", "the south edge"),
+            ("the corner diagonally across from the north-east one", "the south-west corner"),
+            (
+                "the spot straight across the room from the south edge",
+                "the spot straight north edge",
+            ),
+            ("across the diagonal from the south-east corner", "north-west corner"),
+        ] {
+            assert_eq!(plain(s), want, "{s}");
+        }
+    }
+
+    #[test]
+    fn what_it_cannot_place_stays() {
+        for s in [
+            "the corner between the north and west walls",
+            "Agent, go to the north east corner",
+            "take it across the pen",
+            "make your way across to the centre of the right-hand wall",
+            "between the NE and SW corners",
+            "the spot opposite the door",
+            "the corner opposite",
+        ] {
+            assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
+        }
+    }
+}
