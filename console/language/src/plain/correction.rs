@@ -8,7 +8,7 @@
 use std::borrow::Cow;
 
 use super::directions::{axes, is_place_word};
-use super::{bare, PREFIX};
+use super::{bare, ends_clause, PREFIX};
 
 /// Words that start a correction at the start of a clause.
 const MARKERS: &[&str] = &["sorry", "actually", "oops", "correction", "rather", "instead"];
@@ -119,10 +119,6 @@ fn marker_after(tokens: &[&str], k: usize) -> bool {
 /// Whether a clause starts at token `i`: after a clause's end or a dash.
 fn clause_starts(tokens: &[&str], i: usize) -> bool {
     ends_clause(tokens[i - 1]) || is_dash(tokens[i - 1]) || is_dash(tokens[i])
-}
-
-fn ends_clause(token: &str) -> bool {
-    token.ends_with([',', ';', '.', '!', '?', '\u{2026}'])
 }
 
 fn is_dash(token: &str) -> bool {

@@ -71,7 +71,6 @@ pub fn is_place_word(word: &str) -> bool {
     let lower = word.to_lowercase();
     axes(&lower) > 0
         || PARTS.iter().any(|p| is_or_slip_of(&lower, p))
-        || lower == "center"
         || lower.chars().any(|c| c.is_ascii_digit())
 }
 

@@ -39,3 +39,14 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
 fn bare(token: &str) -> String {
     token.trim_matches(|c: char| !c.is_alphanumeric()).to_lowercase()
 }
+
+/// Whether a clause ends with the token ("corner," "wall." "NW...").
+fn ends_clause(token: &str) -> bool {
+    token.ends_with([',', ';', '.', '!', '?', '\u{2026}'])
+}
+
+/// The punctuation a token ends with ("one," -> ","), kept when the token is rewritten.
+fn punctuation(token: &str) -> String {
+    let tail: String = token.chars().rev().take_while(|c| !c.is_alphanumeric()).collect();
+    tail.chars().rev().collect()
+}

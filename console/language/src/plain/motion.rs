@@ -6,7 +6,7 @@
 
 use std::borrow::Cow;
 
-use super::bare;
+use super::{bare, punctuation};
 
 /// The vertical word and what the catalogue calls it.
 const VERTICAL: &[(&str, &str)] = &[("up", "upper"), ("down", "lower")];
@@ -23,10 +23,7 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
         match motion_at(&tokens, i) {
             Some((vertical, horizontal, end)) => {
                 // Keep the punctuation the motion ended with ("... left, into the corner").
-                let tail: String =
-                    tokens[end - 1].chars().rev().take_while(|c| !c.is_alphanumeric()).collect();
-                let tail: String = tail.chars().rev().collect();
-                out.push(format!("{vertical} {horizontal}{tail}"));
+                out.push(format!("{vertical} {horizontal}{}", punctuation(tokens[end - 1])));
                 changed = true;
                 i = end;
             }

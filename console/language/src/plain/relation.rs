@@ -7,8 +7,8 @@
 
 use std::borrow::Cow;
 
-use super::bare;
 use super::directions::{axes, compass, opposite, NOUNS};
+use super::{bare, ends_clause, punctuation};
 use crate::spelling::is_or_slip_of;
 
 /// Relations that name the place across the arena from their reference ("across" only as
@@ -145,16 +145,6 @@ fn reference_end_at_clause(tokens: &[String], start: usize) -> usize {
 
 fn is_wall(word: &str) -> bool {
     ["wall", "side", "edge"].iter().any(|w| word.starts_with(w))
-}
-
-fn ends_clause(token: &str) -> bool {
-    token.ends_with([',', ';', '.', '!', '?', '\u{2026}'])
-}
-
-/// The punctuation a token ends with ("one," -> ",").
-fn punctuation(token: &str) -> String {
-    let tail: String = token.chars().rev().take_while(|c| !c.is_alphanumeric()).collect();
-    tail.chars().rev().collect()
 }
 
 #[cfg(test)]
