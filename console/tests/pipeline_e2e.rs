@@ -34,18 +34,21 @@ fn score(run: &Path, extra: &[&str]) -> (f64, f64, String) {
     (train["success_rate"].as_f64().unwrap(), train["final_distance"].as_f64().unwrap(), json)
 }
 
-/// The learning gate. The target is >= 90% success on train tasks (3 agents); with
-/// this config (gamma 0.9) it measures 96-100% over 50 episodes, Soft Q on datasets 0 and 1
-/// and Mean Q on datasets 0-2 (docs/pipeline.md). The gate sits below that so a 20-episode score of another seed's run
-/// does not flake, and the run must also beat the untrained network of the same config.
+/// The learning gate. configs/ci.toml's 25,000 updates measure 96-100% success on train tasks
+/// (3 agents, 50 episodes; docs/pipeline.md). The test trains the same config on a shorter
+/// schedule, 15,000 updates with the rate decaying over them (95% on 20 episodes), to keep CI
+/// within its time; the gate sits below that so a 20-episode score does not flake, and the
+/// run must also beat the untrained network of the same config.
 const MIN_SUCCESS: &str = "0.8";
+/// Updates of the test's schedule (see [`MIN_SUCCESS`]).
+const SHORT: &str = "15000";
 
 #[test]
 fn collect_train_eval_learns_the_ci_target() {
     require_plugins();
     let dir = tempfile::tempdir().unwrap();
     let data = collect(dir.path(), "20");
-    let cfg = repo().join("configs/ci.toml");
+    let cfg = ci_config(dir.path(), "ci.toml", &[("updates", SHORT), ("decay_until", SHORT)]);
     let untrained_cfg =
         ci_config(dir.path(), "untrained.toml", &[("updates", "1"), ("decay_until", "0")]);
     let untrained = dir.path().join("untrained");

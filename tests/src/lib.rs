@@ -33,9 +33,12 @@ pub fn fixture_dir() -> &'static Path {
 }
 
 /// Build the cargo project of `manifest` (not a member of this workspace) into `target`,
-/// offline; its debug output directory.
+/// offline; its debug output directory. CI's clippy wrapper (`.ci/run`) lints this workspace
+/// only: the fixtures are deliberately bad plugins, so their build goes without it.
 pub fn build_out_of_tree(manifest: &Path, target: &Path) -> PathBuf {
     let status = Command::new(env!("CARGO"))
+        .env_remove("RUSTC_WORKSPACE_WRAPPER")
+        .env_remove("CLIPPY_ARGS")
         .args(["build", "--offline", "--quiet", "--manifest-path"])
         .arg(manifest)
         .arg("--target-dir")
