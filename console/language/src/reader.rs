@@ -32,8 +32,10 @@ pub struct SentenceReader {
 pub struct Reading {
     /// The policy's task vectors (the stage's output, unstandardised) and the goals.
     pub table: TaskTable,
-    /// The sentences.
+    /// The sentences, as given.
     pub commands: Vec<String>,
+    /// The same sentences in the catalogue's words, as they were read ([`crate::plain`]).
+    pub plain: Vec<String>,
     /// Each sentence's unseen share, when the stage's pool reports one.
     pub shares: Option<Vec<f64>>,
     /// The words each was read again without (`[sense]`): flagged as first read, it holds
@@ -79,14 +81,14 @@ impl Reading {
     ) -> Option<Vec<Option<String>>> {
         let words = self.words.as_ref()?;
         let rows = self.table.vectors.chunks_exact(self.table.dim);
-        let doubts = words.iter().zip(rows).zip(&self.other).zip(&self.commands).map(
-            |(((w, row), other), command)| {
+        let doubts = words.iter().zip(rows).zip(&self.other).zip(&self.plain).map(
+            |(((w, row), other), plain)| {
                 let goal = [f64::from(row[0]), f64::from(row[1])];
                 places
                     .verdict(w, goal)
                     .doubt()
                     .or_else(|| other.as_ref().map(OtherReading::doubt))
-                    .or_else(|| crate::relations::doubt(command))
+                    .or_else(|| crate::relations::doubt_plain(plain))
             },
         );
         Some(doubts.collect())
@@ -220,16 +222,28 @@ impl SentenceReader {
             .map(|t| Task { command: crate::plain::plain(&t.command).into_owned(), goal: t.goal })
             .collect();
         let mut reading = self.read_plain(&plain)?;
-        reading.commands = tasks.iter().map(|t| t.command.clone()).collect();
+        let given = tasks.iter().map(|t| t.command.clone()).collect();
+        reading.plain = std::mem::replace(&mut reading.commands, given);
         Ok(reading)
     }
 
+    /// [`Self::read`] of sentences already plain: `commands` holds them, `plain` is left for
+    /// `read` to fill.
     fn read_plain(&mut self, tasks: &[Task]) -> anyhow::Result<Reading> {
         let (table, commands) = table(&mut self.embedder, tasks)?;
         let Some(dim) = self.stage.as_ref().map(Representation::dim) else {
             let set_aside = vec![Vec::new(); commands.len()];
             let other = vec![None; commands.len()];
-            return Ok(Reading { table, commands, shares: None, set_aside, words: None, other });
+            let plain = Vec::new();
+            return Ok(Reading {
+                table,
+                commands,
+                plain,
+                shares: None,
+                set_aside,
+                words: None,
+                other,
+            });
         };
         let texts: Vec<&str> = commands.iter().map(String::as_str).collect();
         let mut shares = self.unseen_shares(&texts)?;
@@ -263,7 +277,7 @@ impl SentenceReader {
         }
         let vectors: Vec<Vec<f32>> = x.chunks(dim).map(<[f32]>::to_vec).collect();
         let table = TaskTable::new(&vectors, table.goals)?;
-        Ok(Reading { table, commands, shares, set_aside, words, other })
+        Ok(Reading { table, commands, plain: Vec::new(), shares, set_aside, words, other })
     }
 
     /// Encode `tasks` into a table (and their sentences), as [`Self::read`] does.

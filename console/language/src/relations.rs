@@ -45,14 +45,15 @@ const RELATION_PAIRS: &[(&str, &str)] = &[
     ("west", "of"),
 ];
 
-/// Words that say what "between" lies between: corners (a relation) or walls (a corner).
-const CORNERS: &[&str] = &["corner", "corners"];
-const WALLS: &[&str] = &["wall", "walls", "side", "sides", "edge", "edges"];
-
 /// Why `sentence` is doubtful for a reader of place words; `None` when it holds no relation
 /// left after its plain reading.
 pub fn doubt(sentence: &str) -> Option<String> {
-    let ws = words(&crate::plain::plain(sentence));
+    doubt_plain(&crate::plain::plain(sentence))
+}
+
+/// [`doubt`] of a sentence already in the catalogue's words (a [`crate::Reading`]'s `plain`).
+pub fn doubt_plain(sentence: &str) -> Option<String> {
+    let ws = words(sentence);
     if let Some(w) = ws.iter().find(|w| RELATIONS.iter().any(|r| is_or_slip_of(w, r))) {
         return Some(relation(w));
     }
@@ -67,12 +68,10 @@ pub fn doubt(sentence: &str) -> Option<String> {
 /// "between" whose first corner-or-wall word after it is a corner ("between the two south
 /// corners"), not a wall ("the corner between the north and west walls").
 fn between_corners(ws: &[String]) -> bool {
-    ws.iter().enumerate().filter(|(_, w)| *w == "between").any(|(i, _)| {
-        let next = ws[i + 1..]
-            .iter()
-            .find(|w| CORNERS.contains(&w.as_str()) || WALLS.contains(&w.as_str()));
-        next.is_some_and(|w| CORNERS.contains(&w.as_str()))
-    })
+    ws.iter()
+        .enumerate()
+        .filter(|(_, w)| *w == "between")
+        .any(|(i, _)| crate::plain::directions::corner_before_wall(&ws[i + 1..]))
 }
 
 fn relation(word: &str) -> String {

@@ -61,12 +61,12 @@ fn without_negations<'a>(tokens: &[&'a str]) -> Vec<&'a str> {
                 k > i && (bare(tokens[k]) == "but" || is_dash(tokens[k])) || ends_clause(tokens[k])
             })
             .map_or(tokens.len(), |k| if bare(tokens[k]) == "but" { k } else { k + 1 });
-        let rest = tokens
+        let mut rest = tokens
             .iter()
             .enumerate()
             .filter(|&(k, _)| !drop[k] && !(i..end).contains(&k))
             .map(|(_, t)| *t);
-        if has_place(&tokens[i + 1..end]) && rest.clone().any(|t| is_place_word(&bare(t))) {
+        if has_place(&tokens[i + 1..end]) && rest.any(|t| is_place_word(&bare(t))) {
             let but = tokens.get(end).is_some_and(|t| bare(t) == "but");
             drop[i..end + usize::from(but)].iter_mut().for_each(|d| *d = true);
         }

@@ -26,6 +26,15 @@ const OPPOSITES: &[(&str, &str)] = &[
 /// The nouns of the arena's places.
 pub const NOUNS: &[&str] = &["corner", "wall", "edge", "side"];
 
+/// Whether the first corner-or-wall word of `words` (lowercase) is a corner: "between the two
+/// south corners" names a corner pair, "the corner between the north and west walls" walls.
+pub fn corner_before_wall(words: &[String]) -> bool {
+    const CORNERS: &[&str] = &["corner", "corners"];
+    const WALLS: &[&str] = &["wall", "walls", "side", "sides", "edge", "edges"];
+    let first = words.iter().find(|w| CORNERS.contains(&w.as_str()) || WALLS.contains(&w.as_str()));
+    first.is_some_and(|w| CORNERS.contains(&w.as_str()))
+}
+
 /// Words that name part of a place without a direction.
 const PARTS: &[&str] =
     &["corner", "corners", "wall", "walls", "edge", "edges", "side", "sides", "middle", "centre"];

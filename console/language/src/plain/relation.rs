@@ -7,7 +7,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{axes, compass, opposite, NOUNS};
+use super::directions::{axes, compass, corner_before_wall, opposite, NOUNS};
 use super::{bare, ends_clause, punctuation};
 use crate::spelling::is_or_slip_of;
 
@@ -107,9 +107,8 @@ fn between_at(tokens: &[String], b: usize) -> Option<Rewrite> {
     let end = reference_end_at_clause(tokens, b + 1);
     let reference: Vec<String> = tokens[b + 1..end].iter().map(|t| bare(t)).collect();
     // The walls a corner lies between ("the corner between the north and west walls") are
-    // not this: the first corner-or-wall word must be a corner.
-    let first_noun = reference.iter().find(|w| w.starts_with("corner") || is_wall(w));
-    if !first_noun.is_some_and(|w| w.starts_with("corner")) {
+    // not this.
+    if !corner_before_wall(&reference) {
         return None;
     }
     let named: Vec<Vec<&str>> = reference
@@ -141,10 +140,6 @@ fn reference_end(tokens: &[String], start: usize) -> usize {
 /// The end of the clause starting at `start` ("and" belongs to it).
 fn reference_end_at_clause(tokens: &[String], start: usize) -> usize {
     (start..tokens.len()).find(|&k| ends_clause(&tokens[k])).map_or(tokens.len(), |k| k + 1)
-}
-
-fn is_wall(word: &str) -> bool {
-    ["wall", "side", "edge"].iter().any(|w| word.starts_with(w))
 }
 
 #[cfg(test)]

@@ -255,6 +255,7 @@ impl Interpreter {
         let other = reading.other.first().cloned().flatten();
         let set_aside = reading.set_aside.into_iter().next().unwrap_or_default();
         let words = reading.words.and_then(|w| w.into_iter().next());
+        let plain = reading.plain.into_iter().next().unwrap_or_default();
         let mut vector = raw.clone();
         self.transform.apply(&mut vector);
         let (goal, basis) = if self.decodes && raw.len() >= 3 {
@@ -287,7 +288,7 @@ impl Interpreter {
         let unsure = self
             .doubt(goal, &basis, verdict.as_ref())
             .or_else(|| other.filter(|_| verdict.is_some()).map(|o| o.doubt()))
-            .or_else(|| verdict.as_ref().and_then(|_| crate::relations::doubt(instruction)));
+            .or_else(|| verdict.as_ref().and_then(|_| crate::relations::doubt_plain(&plain)));
         Ok(Understood { sentence, vector, goal, basis, unsure, refused, set_aside })
     }
 
