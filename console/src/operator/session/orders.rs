@@ -91,7 +91,11 @@ impl Session {
                 let (at, what) = (place.at, format!("the site's {}", place.name));
                 stated_goals::inside(at, self.goal_limit())
                     .map_err(|why| format!("the site's {}: {why}", place.name))?;
-                let understood = self.interpreter.stated(instruction, at, what)?;
+                let mut understood = self.interpreter.stated(instruction, at, what)?;
+                // Said through another place ("the spot opposite the charger"), a site place
+                // is asked about as a catalogue place is.
+                let doubt = murmur_language::relations::doubt(instruction);
+                understood.unsure = understood.unsure.or(doubt);
                 return Ok(for_all(idx, instruction, understood));
             }
             let understood = self
