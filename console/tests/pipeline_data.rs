@@ -4,8 +4,8 @@
 use std::io::Write;
 
 use murmur_console::collect::{drive, CollectLink, DriveOptions, LinkState, SimLink};
-use murmur_console::evaluation::LinearDynamics;
 use murmur_dataset::{load, DatasetError, DatasetWriter, Meta, Session};
+use murmur_pipeline::evaluation::LinearDynamics;
 use murmur_robot_model::RobotConfig;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

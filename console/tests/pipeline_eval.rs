@@ -3,14 +3,14 @@
 #![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use murmur_console::collect::SimLink;
-use murmur_console::evaluation::{
-    evaluate, plot_trajectories, EvalSettings, GoalDraw, LearnedSim, LinearDynamics, RobotSim,
-    Simulator,
-};
-use murmur_console::policy::QPolicy;
 use murmur_dataset::actions;
 use murmur_dataset::{load, DatasetWriter, Meta, Session};
 use murmur_language::TaskTable;
+use murmur_pipeline::evaluation::{
+    evaluate, plot_trajectories, EvalSettings, GoalDraw, LearnedSim, LinearDynamics, RobotSim,
+    Simulator,
+};
+use murmur_pipeline::policy::QPolicy;
 use murmur_robot_model::RobotConfig;
 use rand::SeedableRng;
 
@@ -124,7 +124,7 @@ fn evaluation_is_seeded_and_counts_collisions() {
     let mut sim = LearnedSim::new(learned());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let starts = [[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]];
-    let e = murmur_console::evaluation::run_episode(
+    let e = murmur_pipeline::evaluation::run_episode(
         &mut sim,
         &mut Still,
         &same,

@@ -174,13 +174,13 @@ fn the_config_loaders_never_panic() {
     let catalogue = vec![("NE corner".to_string(), [1.1, 1.1])];
     let here = Path::new("fuzz.toml");
     let seed = |k: usize| text(&corpus[k]);
-    murmur_console::training::TrainConfig::parse(&seed(0), here).unwrap();
+    murmur_pipeline::training::TrainConfig::parse(&seed(0), here).unwrap();
     murmur_bridge::BridgeConfig::parse(&seed(1), here).unwrap();
     murmur_language::site::Site::parse(&seed(2), "fuzz.toml", &catalogue).unwrap();
     murmur_language::representation::RepresentationConfig::parse(&seed(3)).unwrap();
     fuzz("config loaders", corpus, |b| {
         let t = text(b);
-        let _ = murmur_console::training::TrainConfig::parse(&t, here);
+        let _ = murmur_pipeline::training::TrainConfig::parse(&t, here);
         let _ = murmur_bridge::BridgeConfig::parse(&t, here);
         let _ = murmur_language::site::Site::parse(&t, "fuzz.toml", &catalogue);
         let _ = murmur_language::representation::RepresentationConfig::parse(&t);

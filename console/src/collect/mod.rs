@@ -6,11 +6,10 @@
 mod bridge_link;
 mod drive;
 mod link;
-mod robot_config;
 mod sim;
 
 pub use bridge_link::{BridgeLink, BridgeOptions};
 pub use drive::{drive, DriveOptions};
 pub use link::{CollectLink, LinkState};
-pub use robot_config::load_robot_config;
+pub use murmur_pipeline::load_robot_config;
 pub use sim::SimLink;

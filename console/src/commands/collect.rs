@@ -101,7 +101,7 @@ pub fn run(args: &Args, _registry: &murmur_policy_api::host::Registry) -> anyhow
         DatasetWriter::create(&args.out, &meta, &session)?
     };
     let before = writer.rows();
-    let mut bar = crate::progress::bar(steps as u64, "collect");
+    let mut bar = murmur_pipeline::progress::bar(steps as u64, "collect");
     // A different stream per appended session, so appending with the same seed adds new data.
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ (before as u64).rotate_left(32));
     drive(

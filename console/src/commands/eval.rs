@@ -5,19 +5,19 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 
-use crate::evaluation::{
-    evaluate_with, plot_trajectories, GoalDraw, LearnedSim, RobotSim, SimKind, Simulator,
-    SplitReport,
-};
-use crate::training::{
-    checkpoint_tasks, eval_settings, load_policy, load_transition, random_split,
-    resolve_checkpoint, robot_config_for, TrainState,
-};
 use murmur_language::catalogue::Task;
 use murmur_language::representation::Representation;
 use murmur_language::site::Site;
 use murmur_language::understanding::SplitUnderstanding;
 use murmur_language::{Reading, SentenceReader};
+use murmur_pipeline::evaluation::{
+    evaluate_with, plot_trajectories, GoalDraw, LearnedSim, RobotSim, SimKind, Simulator,
+    SplitReport,
+};
+use murmur_pipeline::training::{
+    checkpoint_tasks, eval_settings, load_policy, load_transition, random_split,
+    resolve_checkpoint, robot_config_for, TrainState,
+};
 
 /// Options of `murmur eval`.
 #[derive(Debug, clap::Args)]
@@ -93,7 +93,7 @@ pub fn run(args: &Args, registry: &murmur_policy_api::host::Registry) -> anyhow:
     let mut reports: Vec<SplitReport> = Vec::new();
     let mut details = Vec::new();
     for (name, table, commands) in &splits {
-        let mut bar = crate::progress::bar(set.episodes as u64, &format!("eval {name}"));
+        let mut bar = murmur_pipeline::progress::bar(set.episodes as u64, &format!("eval {name}"));
         let (report, episodes) =
             evaluate_with(sim.as_mut(), &mut model, table, name, &set, &mut |n| {
                 bar.set_position(n as u64);
@@ -119,7 +119,7 @@ type Split = (String, murmur_language::TaskTable, Vec<String>);
 fn splits(
     args: &Args,
     registry: &murmur_policy_api::host::Registry,
-    cfg: &crate::training::TrainConfig,
+    cfg: &murmur_pipeline::training::TrainConfig,
     state: &TrainState,
     robot: &murmur_robot_model::RobotConfig,
 ) -> anyhow::Result<(Vec<Split>, Vec<SplitUnderstanding>)> {
@@ -163,8 +163,8 @@ fn splits(
 /// `--goals random`: one split of goals drawn uniformly inside the arena.
 fn random(
     args: &Args,
-    cfg: &crate::training::TrainConfig,
-    t: &crate::training::TaskTables,
+    cfg: &murmur_pipeline::training::TrainConfig,
+    t: &murmur_pipeline::training::TaskTables,
     robot: &murmur_robot_model::RobotConfig,
 ) -> anyhow::Result<Split> {
     if args.tasks.is_some() {
@@ -204,7 +204,10 @@ fn understand_again(
 }
 
 /// The site of `--site`, with the checkpoint's catalogue places.
-fn site(path: &std::path::Path, cfg: &crate::training::TrainConfig) -> anyhow::Result<Site> {
+fn site(
+    path: &std::path::Path,
+    cfg: &murmur_pipeline::training::TrainConfig,
+) -> anyhow::Result<Site> {
     let cat = cfg.tasks.load_catalogue()?;
     Ok(Site::load(path, &cat.places())?)
 }
@@ -285,7 +288,7 @@ fn print(
 
 /// Per episode: each agent's command, goal and final position (for diagnosis).
 fn episode_details(
-    episodes: &[crate::evaluation::EpisodeResult],
+    episodes: &[murmur_pipeline::evaluation::EpisodeResult],
     commands: &[String],
 ) -> serde_json::Value {
     let rows: Vec<serde_json::Value> = episodes

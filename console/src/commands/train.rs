@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::training::{train, TrainOptions};
+use murmur_pipeline::training::{train, TrainOptions};
 
 /// Options of `murmur train`.
 #[derive(Debug, clap::Args)]

@@ -8,11 +8,11 @@ use rand_chacha::ChaCha8Rng;
 use super::fleet::State;
 use super::settle::{settle_all, track};
 use super::stated_goals::{behind, clamp, KEEP_DISTANCE};
-use crate::policy::{boltzmann, QPolicy};
-use crate::shield::Shield;
 use murmur_dataset::actions;
 use murmur_language::understanding::Understood;
 use murmur_language::GoalTasks;
+use murmur_pipeline::policy::{boltzmann, QPolicy};
+use murmur_pipeline::shield::Shield;
 
 /// A robot's task.
 #[derive(Debug, Clone, PartialEq)]
@@ -279,8 +279,8 @@ fn keep_clear(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::policy::testing::Towards;
     use murmur_language::understanding::Basis;
+    use murmur_pipeline::policy::testing::Towards;
 
     #[test]
     fn a_leader_is_predicted_to_stop_at_its_goal() {

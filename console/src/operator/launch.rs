@@ -6,12 +6,12 @@ use std::path::Path;
 use murmur_policy_api::host::ModelInstance;
 use murmur_robot_model::RobotConfig;
 
-use crate::shield::Shield;
-use crate::training::{
-    checkpoint_tasks, load_policy, resolve_checkpoint, robot_config_for, shield, TrainState,
-};
 use murmur_language::site::Site;
 use murmur_language::understanding::{Interpreter, InterpreterParts};
+use murmur_pipeline::shield::Shield;
+use murmur_pipeline::training::{
+    checkpoint_tasks, load_policy, resolve_checkpoint, robot_config_for, shield, TrainState,
+};
 use murmur_policy_api::host::Registry;
 
 /// A checkpoint, loaded for the console.

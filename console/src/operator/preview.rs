@@ -8,8 +8,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::control::{act, borrowed};
 use super::fleet::State;
-use crate::policy::{boltzmann, QPolicy};
-use crate::shield::Shield;
+use murmur_pipeline::policy::{boltzmann, QPolicy};
+use murmur_pipeline::shield::Shield;
 
 /// How far ahead and how finely a plan looks.
 #[derive(Debug, Clone, Copy)]
@@ -181,7 +181,7 @@ fn closest_pair(paths: &[Vec<[f64; 2]>], k: usize, limit: f64) -> Option<(usize,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::policy::testing::Towards;
+    use murmur_pipeline::policy::testing::Towards;
 
     fn set() -> PlanSettings {
         PlanSettings {

@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::quantile;
 use super::train::{cpu_seconds, load_average};
-use crate::policy::boltzmann;
+use murmur_pipeline::policy::boltzmann;
 
 /// Deployment temperature of the Boltzmann policy.
 const TAU: f64 = 0.01;

@@ -18,7 +18,7 @@ use crate::operator::fleet::{FleetBackend, SimFleet, State};
 use crate::operator::launch::{self, Loaded};
 use crate::operator::preview::{plan, Plan, PlanSettings};
 use crate::operator::session::PLAN_SAMPLES;
-use crate::policy::boltzmann;
+use murmur_pipeline::policy::boltzmann;
 
 /// Options of `murmur bench preview`.
 #[derive(Debug, clap::Args)]

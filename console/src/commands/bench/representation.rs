@@ -19,7 +19,7 @@ use murmur_language::embedding::{Embedder, EmbedderOptions};
 use murmur_language::{SentenceReader, REPRESENTATION_DIR};
 use murmur_policy_api::host::Registry;
 
-use crate::training::{resolve_checkpoint, TrainState};
+use murmur_pipeline::training::{resolve_checkpoint, TrainState};
 
 /// Target for the stage's added cost per new sentence, ms.
 const ADDED_TARGET_MS: f64 = 1.0;

@@ -11,10 +11,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::{positions, taken};
-use crate::batch::colliding_pairs;
 use crate::commands::console::session;
 use crate::operator::launch::{self, Loaded};
 use crate::operator::{FleetBackend, Session, SimFleet, Unsure};
+use murmur_pipeline::batch::colliding_pairs;
 
 /// Options of `murmur bench team`.
 #[derive(Debug, clap::Args)]

@@ -11,8 +11,8 @@ use murmur_policy_api::PluginKind;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::batch::Batch;
-use crate::training::TrainConfig;
+use murmur_pipeline::batch::Batch;
+use murmur_pipeline::training::TrainConfig;
 
 /// Distinct task vectors the synthetic batches draw from (the size of the train split).
 const TASK_POOL: usize = 396;

@@ -16,11 +16,11 @@ use super::link_health::LinkMeter;
 use super::preview::{self, Plan, PlanSettings};
 use super::queue::Queue;
 use super::task_log::{TaskLog, TaskRecord};
-use crate::policy::QPolicy;
 use murmur_language::place_words::place_named;
 use murmur_language::sequence::{self, Sequence};
 use murmur_language::site::Site;
 use murmur_language::understanding::Interpreter;
+use murmur_pipeline::policy::QPolicy;
 
 /// How important a note is (the TUI colours it; a script prints it with this tag).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]

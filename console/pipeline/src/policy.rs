@@ -50,9 +50,9 @@ pub fn boltzmann(q: &[f32], tau: f64, rng: &mut ChaCha8Rng) -> usize {
     best.min(actions::COUNT - 1)
 }
 
-/// Policies for the mechanics' unit tests (the real policy is tested end to end).
-#[cfg(test)]
-pub(crate) mod testing {
+/// A scripted policy for the control mechanics' tests here and in the console (the real
+/// policy is tested end to end).
+pub mod testing {
     use super::QPolicy;
     use murmur_dataset::actions;
 

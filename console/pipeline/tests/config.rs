@@ -3,10 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use murmur_console::training::TrainConfig;
+use murmur_pipeline::training::TrainConfig;
 
 fn shipped(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs").join(name)
 }
 
 #[test]

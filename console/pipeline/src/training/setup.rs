@@ -11,8 +11,8 @@ use murmur_robot_model::RobotConfig;
 use super::{
     load_task_transform, EvalConfig, RandomGoals, TrainConfig, TrainState, TASK_TRANSFORM_FILE,
 };
-use crate::collect::load_robot_config;
 use crate::evaluation::EvalSettings;
+use crate::load_robot_config;
 use crate::shield::Shield;
 use murmur_dataset::Dataset;
 use murmur_language::{GoalTasks, TaskTable, TaskTransform};
