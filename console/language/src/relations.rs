@@ -1,10 +1,11 @@
-//! Places said by how they relate to another ("next to the NE corner", "the corner below the
-//! top left one", "across the pen"). The stage reads place words, not the relations between
-//! them: it goes to the place named as the reference, and the place words agree with it, so
-//! nothing else makes the console ask. A sentence with such a word is asked about, once
-//! [`crate::plain`] has put the relations it reads as the places they name ("the corner
-//! opposite the north-east one", "between the two south corners"). Not doubted: "between"
-//! naming the walls a corner lies between ("the corner between the north and west walls").
+//! Places said by how they relate to another ("next to the NE corner", "the corner that shares
+//! the south wall with the SE one", "across the pen"). The stage reads place words, not the
+//! relations between them: it goes to the place named as the reference, and the place words
+//! agree with it, so nothing else makes the console ask. A sentence with such a word is asked
+//! about, once [`crate::plain`] has put the relations it reads as the places they name ("the
+//! corner opposite the north-east one", "between the two south corners", "the corner below the
+//! top left one"). Not doubted: "between" naming the walls a corner lies between ("the corner
+//! between the north and west walls").
 
 use crate::spelling::{is_or_slip_of, words};
 
@@ -29,6 +30,15 @@ const RELATIONS: &[&str] = &[
     "below",
     "beneath",
     "underneath",
+    "neither",
+    "nor",
+    "farthest",
+    "furthest",
+    "nearest",
+    "closest",
+    "share",
+    "shares",
+    "sharing",
 ];
 
 /// Two-word relations ("next to", "away from"), first word then second.
@@ -43,6 +53,11 @@ const RELATION_PAIRS: &[(&str, &str)] = &[
     ("south", "of"),
     ("east", "of"),
     ("west", "of"),
+    ("far", "end"),
+    ("other", "end"),
+    ("other", "corner"),
+    ("isn't", "at"),
+    ("isn't", "on"),
 ];
 
 /// Why `sentence` is doubtful for a reader of place words; `None` when it holds no relation
@@ -90,8 +105,10 @@ mod tests {
         for s in [
             "Agent, go next to the NE corner",
             "between the NE and SW corners, on the wall",
-            "the corner below the top left one",
+            "the corner above the top left one",
             "the edge to the left of the east one",
+            "the corner that shares the south wall with the south-east corner",
+            "the corner that's neither on the west wall nor on the south wall",
             "the spot opposite the door",
             "the corner oposite the charger",
         ] {
@@ -107,6 +124,8 @@ mod tests {
             "the corner oposite the north-east one",
             "the middle of the wall facing the west wall",
             "between the two south corners",
+            "the corner below the top left one",
+            "whichever corner is farthest from the north-east corner",
         ] {
             assert_eq!(doubt(s), None, "{s}");
         }

@@ -1,61 +1,175 @@
 //! A sentence that corrects itself or names a place it does not mean: "the upper left -- no
-//! wait, the upper right corner", "top right -- sorry, I mean top left", "not the top, the
-//! bottom edge", "the north side, not the corner". The stage reads every place word it is
-//! given and lands between the two places; only the place meant is kept. Applied only where
-//! place words are left on both sides, so "the NE corner, no rush" and "sorry to bother you,
-//! the NE corner" stay as they are.
+//! wait, the upper right corner", "top right corner -- sorry, I mean top left", "not the top,
+//! the bottom edge", "the north side, not the corner", "the west wall, hmm, the east wall".
+//! The stage reads every place word it is given and lands between the two places; only the
+//! place meant is kept. A correction starts a clause, after a marker ("sorry", "hang on", "I
+//! mean") or, unmarked, by naming the opposite direction of a place said before it. Applied
+//! only where place words are left on both sides, so "the NE corner, no rush" and "sorry to
+//! bother you, the NE corner" stay as they are.
 
 use std::borrow::Cow;
 
-use super::directions::{axes, is_place_word};
+use super::directions::{axes, compass, is_place_word};
 use super::{bare, ends_clause, PREFIX};
 
-/// Words that start a correction at the start of a clause.
-const MARKERS: &[&str] = &["sorry", "actually", "oops", "correction", "rather", "instead"];
+/// Words and phrases that start a correction at the start of a clause.
+const MARKERS: &[&[&str]] = &[
+    &["sorry"],
+    &["actually"],
+    &["oops"],
+    &["whoops"],
+    &["correction"],
+    &["rather"],
+    &["instead"],
+    &["i", "mean"],
+    &["i", "meant"],
+    &["scratch", "that"],
+    &["make", "that"],
+    &["make", "it"],
+    &["my", "bad"],
+    &["my", "mistake"],
+    &["or", "rather"],
+    &["hang", "on"],
+    &["hold", "on"],
+    &["never", "mind"],
+    &["wrong", "way"],
+    &["wrong", "one"],
+    &["other", "way"],
+    &["change", "of", "plan"],
+    &["change", "that"],
+    &["on", "second", "thought"],
+    &["on", "second", "thoughts"],
+    &["second", "thought"],
+    &["let", "me", "rephrase"],
+];
 /// Markers that are a correction only when a clause ends with them or another marker follows
 /// ("no, the south wall", "no wait, ...", "er, ..."; not "no rush", "wait there").
-const SHORT_MARKERS: &[&str] = &["no", "nope", "nah", "wait", "er", "erm", "uh", "um"];
-/// Two-word markers, first word then second.
-const MARKER_PAIRS: &[(&str, &str)] = &[
-    ("i", "mean"),
-    ("i", "meant"),
-    ("scratch", "that"),
-    ("make", "that"),
-    ("my", "bad"),
-    ("my", "mistake"),
-    ("or", "rather"),
-];
+const SHORT_MARKERS: &[&str] =
+    &["no", "nope", "nah", "wait", "er", "erm", "uh", "um", "hmm", "ugh", "oh", "ah", "argh"];
 /// Words that negate what follows up to the end of their clause.
-const NEGATIONS: &[&str] = &["not", "don't", "dont", "never"];
+const NEGATIONS: &[&str] = &["not", "don't", "dont", "never", "forget", "skip", "ignore"];
+/// Pairs that do the same ("the bottom left rather than the west edge").
+const NEGATION_PAIRS: &[(&str, &str)] = &[("rather", "than"), ("instead", "of")];
+/// Words that make a later clause a next step, not a correction ("the north wall, then ...").
+const SEQUENCE: &[&str] = &["then", "after", "afterwards", "next", "and", "from"];
 
 /// `sentence` with only the place it means; unchanged (and not copied) when it names one.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let start = usize::from(tokens.first() == Some(&PREFIX));
-    let from = last_correction(&tokens, start).unwrap_or(start);
+    let from =
+        last_correction(&tokens, start).or_else(|| last_reversal(&tokens, start)).unwrap_or(start);
     let kept = without_negations(&tokens[from..]);
     if from == start && kept.len() == tokens.len() - start {
         return Cow::Borrowed(sentence);
     }
+    let carried = carried_over(&tokens[start..from], &kept);
     let prefix = tokens[..start].iter().copied();
-    Cow::Owned(prefix.chain(kept).collect::<Vec<_>>().join(" "))
+    Cow::Owned(prefix.chain(carried).chain(kept).collect::<Vec<_>>().join(" "))
+}
+
+/// The compass point a correction of one axis keeps from the corner it corrects: "bottom
+/// right corner... left, left corner" means the bottom left corner, "the west wall middle,
+/// make it the lower corner on that wall" the south-west one. Only for a corner: "the NE
+/// corner, no, the west wall" and "the north wall, hmm, the east" keep no point.
+fn carried_over(before: &[&str], kept: &[&str]) -> Option<&'static str> {
+    let named =
+        |ts: &[&str]| -> Vec<&'static str> { ts.iter().flat_map(|t| compass(&bare(t))).collect() };
+    let said = named(before);
+    let now = named(kept);
+    let on_axis = |p: &str, q: &str| opposite_point(p) == q || p == q;
+    let [first, rest @ ..] = now.as_slice() else { return None };
+    if !rest.iter().all(|p| on_axis(first, p)) {
+        return None;
+    }
+    let nouns: Vec<String> = kept.iter().map(|t| bare(t)).collect();
+    let corner = nouns.iter().any(|w| w == "corner");
+    let wall = nouns.iter().any(|w| matches!(w.as_str(), "wall" | "edge" | "side"));
+    let other = said.iter().copied().find(|p| !on_axis(first, p))?;
+    let corner_before = said.iter().any(|p| on_axis(first, p));
+    (corner || corner_before && !wall).then_some(other)
 }
 
 /// Where the place meant starts: after the last correction with place words before it and a
 /// place named after it (a direction or a number: "the north-east, er, corner" is not one).
 fn last_correction(tokens: &[&str], start: usize) -> Option<usize> {
-    (start + 1..tokens.len()).rev().filter(|&i| clause_starts(tokens, i)).find_map(|i| {
+    let starts = |&i: &usize| clause_starts(tokens, i) || phrase_at(tokens, i).is_some();
+    (start + 1..tokens.len()).rev().filter(starts).find_map(|i| {
         let after = after_markers(tokens, i)?;
         let named = tokens[after..].iter().any(|t| names_where(&bare(t)));
         (has_place(&tokens[start..i]) && named).then_some(after)
     })
 }
 
+/// Where an unmarked correction starts: the last clause that names the opposite of a
+/// direction said before it ("the west wall, the east wall"; "top left... bottom left"),
+/// with no negation on either side (those are [`without_negations`]'s) and no word making it
+/// a next step.
+fn last_reversal(tokens: &[&str], start: usize) -> Option<usize> {
+    if (start..tokens.len()).any(|k| negation_at(tokens, k)) {
+        return None;
+    }
+    (start + 1..tokens.len()).rev().filter(|&i| clause_starts(tokens, i)).find(|&i| {
+        let first = tokens[i..].iter().find(|t| !is_dash(t)).map(|t| bare(t));
+        let next_step = first.is_some_and(|w| SEQUENCE.contains(&w.as_str()));
+        !next_step
+            && (reverses(&tokens[start..i], &tokens[i..])
+                || names_another_wall(&tokens[start..i], &tokens[i..]))
+    })
+}
+
+/// Whether `after` starts by naming a wall other than the one `before` names ("the middle of
+/// the east wall, north wall, ..."): two walls are not one place. Not when `after` points
+/// back ("the north wall, east side of it") or says where on it ("north wall, east end").
+fn names_another_wall(before: &[&str], after: &[&str]) -> bool {
+    let words: Vec<String> = after.iter().map(|t| bare(t)).collect();
+    let first = words.iter().find(|w| !matches!(w.as_str(), "the" | "" | "to" | "at"));
+    let leads = first.is_some_and(|w| axes(w) == 1);
+    let points_back = words.iter().any(|w| matches!(w.as_str(), "it" | "its" | "that" | "there"));
+    let wall = |ws: &[&str]| {
+        let mut points: Vec<&str> = ws.iter().flat_map(|t| compass(&bare(t))).collect();
+        points.dedup();
+        let noun = ws.iter().any(|t| matches!(bare(t).as_str(), "wall" | "edge" | "side"));
+        match points.as_slice() {
+            [p] if noun => Some(*p),
+            _ => None,
+        }
+    };
+    let (Some(a), Some(b)) = (wall(before), wall(after)) else { return false };
+    leads && !points_back && a != b
+}
+
+/// Whether `after` names a compass point whose opposite `before` names.
+fn reverses(before: &[&str], after: &[&str]) -> bool {
+    let points =
+        |ts: &[&str]| -> Vec<&'static str> { ts.iter().flat_map(|t| compass(&bare(t))).collect() };
+    let said = points(before);
+    points(after).iter().any(|p| said.contains(&opposite_point(p)))
+}
+
+fn opposite_point(point: &str) -> &'static str {
+    match point {
+        "north" => "south",
+        "south" => "north",
+        "east" => "west",
+        _ => "east",
+    }
+}
+
+/// Whether token `k` negates what follows: a [`NEGATIONS`] word (but not the "never" of
+/// "never mind", a correction marker) or the first of a [`NEGATION_PAIRS`] pair.
+fn negation_at(tokens: &[&str], k: usize) -> bool {
+    let w = bare(tokens[k]);
+    let next = tokens.get(k + 1).map(|t| bare(t)).unwrap_or_default();
+    let pair = NEGATION_PAIRS.iter().any(|(a, b)| w == *a && next == *b);
+    pair || NEGATIONS.contains(&w.as_str()) && !(w == "never" && next == "mind")
+}
+
 /// The tokens without each negated clause ("not the corner") whose place words are not the
 /// only ones; a "but" after it goes too.
 fn without_negations<'a>(tokens: &[&'a str]) -> Vec<&'a str> {
     let mut drop = vec![false; tokens.len()];
-    for i in (0..tokens.len()).filter(|&i| NEGATIONS.contains(&bare(tokens[i]).as_str())) {
+    for i in (0..tokens.len()).filter(|&i| negation_at(tokens, i)) {
         let end = (i..tokens.len())
             .find(|&k| {
                 k > i && (bare(tokens[k]) == "but" || is_dash(tokens[k])) || ends_clause(tokens[k])
@@ -94,26 +208,34 @@ fn after_markers(tokens: &[&str], i: usize) -> Option<usize> {
 
 /// How many tokens the marker at `k` spans.
 fn marker_at(tokens: &[&str], k: usize) -> Option<usize> {
+    if negation_at(tokens, k) {
+        return None;
+    }
+    if let Some(n) = phrase_at(tokens, k) {
+        return Some(n);
+    }
     let word = bare(tokens[k]);
-    let next = tokens.get(k + 1).map(|t| bare(t));
-    if MARKER_PAIRS.iter().any(|(a, b)| word == *a && next.as_deref() == Some(*b)) {
-        return Some(2);
-    }
-    if MARKERS.contains(&word.as_str()) {
-        return Some(1);
-    }
     let closes = ends_clause(tokens[k]) || marker_after(tokens, k);
     (SHORT_MARKERS.contains(&word.as_str()) && closes).then_some(1)
 }
 
+/// How many tokens the [`MARKERS`] phrase at `k` spans (the longest that matches).
+fn phrase_at(tokens: &[&str], k: usize) -> Option<usize> {
+    MARKERS
+        .iter()
+        .filter(|m| {
+            m.len() <= tokens.len() - k && m.iter().zip(&tokens[k..]).all(|(w, t)| bare(t) == *w)
+        })
+        .map(|m| m.len())
+        .max()
+}
+
 /// Whether another marker follows the one at `k` ("no wait").
 fn marker_after(tokens: &[&str], k: usize) -> bool {
-    tokens.get(k + 1).is_some_and(|t| {
-        let w = bare(t);
-        MARKERS.contains(&w.as_str())
-            || SHORT_MARKERS.contains(&w.as_str())
-            || MARKER_PAIRS.iter().any(|(a, _)| w == *a)
-    })
+    let next = k + 1;
+    next < tokens.len()
+        && (phrase_at(tokens, next).is_some()
+            || SHORT_MARKERS.contains(&bare(tokens[next]).as_str()))
 }
 
 /// Whether a clause starts at token `i`: after a clause's end or a dash.
@@ -154,6 +276,33 @@ mod tests {
             ("the south-west... er, south-east corner", "south-east corner"),
             ("the NW corner - my mistake, the SW corner", "the SW corner"),
             ("don't go to the NE corner -- the east edge instead", "the east edge instead"),
+            ("the NE corner, hang on, the north wall", "the north wall"),
+            ("top left, ugh, wrong way, top right", "top right"),
+            ("the north wall, never mind, the south wall", "the south wall"),
+            ("go to the NE corner sorry the NW corner", "the NW corner"),
+            ("the west edge, on second thought the bottom left", "the bottom left"),
+            ("the bottom left rather than the west edge", "the bottom left"),
+            ("the west edge, rather, the bottom left", "the bottom left"),
+            ("go to the bottom left instead of the west edge", "go to the bottom left"),
+            ("from the west wall, over to the NE corner", "over to the NE corner"),
+            ("the west wall, the east wall", "the east wall"),
+            ("Agent, the top left... bottom left corner", "Agent, bottom left corner"),
+            ("the south edge, not the north edge", "the south edge,"),
+            ("bottom, right corner... left, left corner, sorry", "south left corner, sorry"),
+            ("the NE corner, no, the west wall", "the west wall"),
+            (
+                "the top corner, no, forget the corner, centre of the right wall",
+                "centre of the right wall",
+            ),
+            (
+                "west wall middle, eh, make it the lower corner on that wall",
+                "west the lower corner on that wall",
+            ),
+            ("the NE corner, no, west", "north west"),
+            (
+                "the middle of the east wall, north wall, the middle of the north wall",
+                "north wall, the middle of the north wall",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -173,6 +322,11 @@ mod tests {
             "head to the south-west corner",
             "the north-east, er, corner",
             "go to the, um, north wall",
+            "the north wall, then the south wall",
+            "the north-east corner, near the east wall",
+            "top left, the corner",
+            "the north wall, east side of it",
+            "the north wall, east end",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }

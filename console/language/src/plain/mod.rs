@@ -1,11 +1,12 @@
-//! A sentence in the catalogue's own words before it is read. The catalogue names one place
-//! per sentence, in place words, each word in one sense; operators also correct themselves,
-//! name a place through another, and use words in other senses. In order: a correction or a
-//! negated place keeps only the place meant ([`correction`]); a place said through another
-//! becomes the place it names ([`relation`]); "right" that means "exactly" or is a discourse
-//! word is left out ([`right`]); a motion that names two axes ("up and to the left") becomes
-//! the corner's words ([`motion`]). No training sentence holds any of them, so a fitted stage
-//! reads its catalogue as before. The sentence shown and logged is the one typed.
+//! A sentence in the catalogue's own words before it is read. The catalogue names one place per
+//! sentence, in place words, each word in one sense; operators also correct themselves, name a
+//! place through another, and use words in other senses. In order: "right" that means "exactly"
+//! or is a discourse word is left out ([`right`], first, so no later reader takes it for east);
+//! a correction or a negated place keeps only the place meant ([`correction`]); a place said
+//! through another becomes the place it names ([`relation`]); a motion that names two axes ("up
+//! and to the left") becomes the corner's words ([`motion`]). No training sentence holds any of
+//! them, so a fitted stage reads its catalogue as before. The sentence shown and logged is the
+//! one typed.
 
 use std::borrow::Cow;
 
@@ -21,7 +22,7 @@ const PREFIX: &str = "Agent,";
 /// `sentence` in the catalogue's words; unchanged (and not copied) when nothing applies.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
     let steps: [fn(&str) -> Cow<'_, str>; 4] =
-        [correction::plain, relation::plain, right::plain, motion::plain];
+        [right::plain, correction::plain, relation::plain, motion::plain];
     let mut out = Cow::Borrowed(sentence);
     for step in steps {
         let changed = match step(&out) {

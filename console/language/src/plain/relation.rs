@@ -1,9 +1,11 @@
 //! A place said through another one: "the corner opposite the south-west one" is the
 //! north-east corner, "the wall facing the west wall" the east wall, "the corner diagonal
-//! from the bottom right" the top left one, and "between the NE and NW corners" the north
-//! edge. The stage reads place words, not the relations between them, so the relation is put
-//! as the place it names. A relation whose reference has no direction word ("next to the
-//! door", "across the pen") is left as it is, and asked about ([`crate::relations`]).
+//! from the bottom right" the top left one, "the corner farthest from the NE corner" the
+//! south-west one, "the corner below the top right one" the bottom right one, and "between
+//! the NE and NW corners" the north edge. The stage reads place words, not the relations
+//! between them, so the relation is put as the place it names. A relation whose reference has
+//! no direction word ("next to the door", "across the pen"), or that lands on no corner
+//! ("above the NE corner"), is left as it is, and asked about ([`crate::relations`]).
 
 use std::borrow::Cow;
 
@@ -13,7 +15,26 @@ use crate::spelling::is_or_slip_of;
 
 /// Relations that name the place across the arena from their reference ("across" only as
 /// "across (the arena) from": "make your way across to the east wall" is a path).
-const OPPOSED: &[&str] = &["opposite", "facing", "faces", "diagonal", "diagonally"];
+const OPPOSED: &[&str] =
+    &["opposite", "facing", "faces", "diagonal", "diagonally", "farthest", "furthest"];
+/// Relations that name the corner one step along an axis from a corner ("the corner above
+/// the south-east one" is the north-east corner), with that step's compass point.
+const SHIFTS: &[(&str, &str)] = &[
+    ("above", "north"),
+    ("below", "south"),
+    ("under", "south"),
+    ("beneath", "south"),
+    ("underneath", "south"),
+];
+/// Two-word shifts ("left of", "north of"); "to the" before them is part of the relation.
+const SHIFT_PAIRS: &[(&str, &str)] = &[
+    ("left", "west"),
+    ("right", "east"),
+    ("north", "north"),
+    ("south", "south"),
+    ("east", "east"),
+    ("west", "west"),
+];
 /// Words between such a relation and its reference besides [`OPPOSED`] ("diagonally
 /// opposite to the ...", "diagonally across from the ...").
 const LINKS: &[&str] = &["to", "from", "of", "the"];
@@ -44,7 +65,10 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     // Left to right, on past each rewrite: a place put is never read as a reference again.
     let mut i = 0;
     while i < tokens.len() {
-        match opposed_at(&tokens, i).or_else(|| between_at(&tokens, i)) {
+        let rewrite = opposed_at(&tokens, i)
+            .or_else(|| between_at(&tokens, i))
+            .or_else(|| shifted_at(&tokens, i));
+        match rewrite {
             Some((from, to, text)) => {
                 let put: Vec<String> = text.split(' ').map(str::to_string).collect();
                 i = from + put.len();
@@ -96,6 +120,50 @@ fn opposed_at(tokens: &[String], r: usize) -> Option<Rewrite> {
         });
     let tail = punctuation(&tokens[end - 1]);
     Some((head.unwrap_or(r), end, format!("{} {noun}{tail}", flipped.join(" "))))
+}
+
+/// "(the corner) above / below / left of / south of (the) <corner>" at token `r`: the corner
+/// one step from the reference along the relation's axis. Only where that step lands on a
+/// corner: "above the NE corner" and "below the north wall" are left to be asked about.
+fn shifted_at(tokens: &[String], r: usize) -> Option<Rewrite> {
+    let word = bare(&tokens[r]);
+    let (step, start) = match SHIFTS.iter().find(|(w, _)| *w == word) {
+        Some((_, p)) => (*p, r + 1),
+        None => {
+            let (_, p) = SHIFT_PAIRS.iter().find(|(w, _)| *w == word)?;
+            tokens.get(r + 1).filter(|t| bare(t) == "of")?;
+            (*p, r + 2)
+        }
+    };
+    if ends_clause(&tokens[r]) {
+        return None;
+    }
+    let start = skip(tokens, start, &["the", "a"]);
+    let end = reference_end(tokens, start);
+    let points: Vec<&str> = tokens[start..end].iter().flat_map(|t| compass(&bare(t))).collect();
+    let from = opposite(step)?;
+    let [a, b] = points.as_slice() else { return None };
+    let kept = match (*a == from, *b == from) {
+        (true, false) => *b,
+        (false, true) => *a,
+        _ => return None,
+    };
+    let (ns, ew) = if matches!(step, "north" | "south") { (step, kept) } else { (kept, step) };
+    let to = r.checked_sub(2).filter(|&k| {
+        bare(&tokens[k]) == "to"
+            && bare(&tokens[k + 1]) == "the"
+            && !SHIFTS.iter().any(|(w, _)| *w == word)
+    });
+    let tail = punctuation(&tokens[end - 1]);
+    Some((to.unwrap_or(r), end, format!("{ns} {ew} corner{tail}")))
+}
+
+/// The first token at or after `k` that is not one of `words`.
+fn skip(tokens: &[String], mut k: usize, words: &[&str]) -> usize {
+    while tokens.get(k).is_some_and(|t| words.contains(&bare(t).as_str())) {
+        k += 1;
+    }
+    k
 }
 
 /// "(halfway) between <corner> and <corner>" or "between the two south corners" at token `b`:
@@ -167,6 +235,16 @@ mod tests {
                 "the spot straight north edge",
             ),
             ("across the diagonal from the south-east corner", "north-west corner"),
+            (
+                "the corner directly above the south-east corner",
+                "the corner directly north east corner",
+            ),
+            ("the corner to the left of the bottom right one", "the corner south west corner"),
+            ("the corner below the NW corner, please", "the corner south west corner, please"),
+            (
+                "whichever corner is farthest from the north-east corner",
+                "whichever corner is south-west corner",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -182,6 +260,9 @@ mod tests {
             "between the NE and SW corners",
             "the spot opposite the door",
             "the corner opposite",
+            "the corner above the NE corner",
+            "just below the north wall",
+            "go over to the NE corner",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }

@@ -7,15 +7,23 @@
 
 use std::borrow::Cow;
 
+use super::directions::axes;
 use super::{bare, PREFIX};
 
 /// After "right" and before the place part, a preposition makes it "exactly".
-const AT: &[&str] = &["in", "at", "on", "into", "against"];
+const AT: &[&str] = &["in", "at", "on", "into", "onto", "against"];
+/// Relations "right" makes exact ("right below the top left one", "right next to it").
+const RELATIONS: &[&str] =
+    &["below", "above", "under", "beneath", "underneath", "beside", "next", "opposite", "across"];
+/// A motion that may come between "right" and the preposition ("right down to the bottom").
+const MOTIONS: &[&str] = &["up", "down", "over", "across", "back", "out", "along", "round"];
 /// Optional between the preposition and the place part.
 const ARTICLES: &[&str] = &["the", "a", "its"];
 /// What "exactly" points at.
-const PLACE_PARTS: &[&str] =
-    &["middle", "centre", "center", "midpoint", "corner", "wall", "edge", "side", "half", "end"];
+const PLACE_PARTS: &[&str] = &[
+    "middle", "centre", "center", "midpoint", "corner", "wall", "edge", "side", "half", "end",
+    "it", "there",
+];
 /// Words before "right" that make it a direction ("top right in the corner").
 const DIRECTION_BEFORE: &[&str] =
     &["top", "bottom", "upper", "lower", "far", "north", "south", "the", "to", "and", "hand"];
@@ -46,7 +54,8 @@ fn discourse(tokens: &[&str], i: usize, start: usize) -> bool {
             || tokens.get(i + 1).is_some_and(|t| DISCOURSE_AFTER.contains(&bare(t).as_str())))
 }
 
-/// "right" + [`AT`] + (article) + a [`PLACE_PARTS`] word, not after a direction word.
+/// "right" + (a [`MOTIONS`] word) + [`AT`] + (article) + a [`PLACE_PARTS`] or direction
+/// word, not after a direction word.
 fn exactly(tokens: &[&str], i: usize) -> bool {
     let before = i.checked_sub(1).map(|k| tokens[k]);
     let directional =
@@ -54,15 +63,25 @@ fn exactly(tokens: &[&str], i: usize) -> bool {
     if directional || tokens[i].ends_with(',') {
         return false;
     }
-    let Some(at) = tokens.get(i + 1).map(|t| bare(t)) else { return false };
-    if !AT.contains(&at.as_str()) {
-        return false;
+    let is =
+        |k: usize, list: &[&str]| tokens.get(k).is_some_and(|t| list.contains(&bare(t).as_str()));
+    if is(i + 1, RELATIONS) {
+        return true;
     }
-    let mut k = i + 2;
-    if tokens.get(k).is_some_and(|t| ARTICLES.contains(&bare(t).as_str())) {
+    let mut k = i + 1;
+    // "right to the edge" is the right edge; "right down to the edge" is "exactly".
+    let moving = is(k, MOTIONS) && !tokens[k].ends_with(',');
+    if moving {
         k += 1;
     }
-    tokens.get(k).is_some_and(|t| PLACE_PARTS.contains(&bare(t).as_str()))
+    if !(is(k, AT) || moving && is(k, &["to"])) {
+        return false;
+    }
+    k += 1;
+    if is(k, ARTICLES) {
+        k += 1;
+    }
+    is(k, PLACE_PARTS) || tokens.get(k).is_some_and(|t| axes(&bare(t)) > 0)
 }
 
 #[cfg(test)]
@@ -87,6 +106,11 @@ mod tests {
                 "roll up to the top left, like right into the corner",
                 "roll up to the top left, like into the corner",
             ),
+            ("go right down to the bottom left", "go down to the bottom left"),
+            ("take it right up to the top edge", "take it up to the top edge"),
+            ("the NW corner, right into it", "the NW corner, into it"),
+            ("head right over to the west wall", "head over to the west wall"),
+            ("the corner right below the top left one", "the corner below the top left one"),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -102,6 +126,9 @@ mod tests {
             "go right",
             "right edge, middle",
             "head to the far right in the middle",
+            "go right, up to the top",
+            "turn right down the middle",
+            "Agent, drive right to the edge",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }
