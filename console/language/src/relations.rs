@@ -107,8 +107,8 @@ mod tests {
             "between the NE and SW corners, on the wall",
             "the corner above the top left one",
             "the edge to the left of the east one",
-            "the corner that shares the south wall with the south-east corner",
-            "the corner that's neither on the west wall nor on the south wall",
+            "the corner that shares a wall with the south-east corner",
+            "the corner that's neither the NE corner nor the SW one",
             "the spot opposite the door",
             "the corner oposite the charger",
         ] {
@@ -126,6 +126,8 @@ mod tests {
             "between the two south corners",
             "the corner below the top left one",
             "whichever corner is farthest from the north-east corner",
+            "the corner that shares the south wall with the south-east corner",
+            "the corner that's neither on the west wall nor on the south wall",
         ] {
             assert_eq!(doubt(s), None, "{s}");
         }

@@ -1,0 +1,222 @@
+//! A corner said by the walls it is on and the places it is not: "the corner next to the NW
+//! one along the north wall" (the north-east corner), "the far end of the north wall from the
+//! NW corner", "the corner that shares the south wall with the SE one", "the corner on neither
+//! the west nor the south wall", "the east wall's corner that isn't at the top", "any corner
+//! except the top ones or the bottom right one". Each names no corner outright, and the stage
+//! reads every place word it is given; the corners are counted instead: the one on every wall
+//! said and on no wall or corner ruled out or referred to. Read only when exactly one corner
+//! is left, the goal is a corner (a "corner" or "end" before the relation, no "middle"), and a
+//! word relates it to the others; else the sentence is left to be asked about.
+
+use std::borrow::Cow;
+
+use super::directions::compass;
+use super::{bare, ends_clause, PREFIX};
+
+/// Words and phrases that relate the corner meant to other places.
+const RELATING: &[&[&str]] = &[
+    &["next", "to"],
+    &["beside"],
+    &["adjacent"],
+    &["neighbouring"],
+    &["neighboring"],
+    &["along"],
+    &["following"],
+    &["follow"],
+    &["other"],
+    &["other", "corner"],
+    &["other", "end"],
+    &["other", "one"],
+    &["far", "end"],
+    &["opposite", "end"],
+    &["shares"],
+    &["share"],
+    &["sharing"],
+    &["same"],
+];
+/// Words after which the places said are ruled out, up to the next place not joined by a list
+/// word.
+const RULING_OUT: &[&str] =
+    &["neither", "nor", "not", "isn't", "isnt", "except", "excluding", "but"];
+/// Words that carry a ruling out on to the next place ("the top ones or the bottom right one").
+const LIST: &[&str] = &["or", "and", "nor"];
+/// Words that make the goal a midpoint, which this does not count.
+const MIDPOINT: &[&str] = &["middle", "centre", "center", "midpoint", "mid", "halfway"];
+/// Words that name the goal as a corner.
+const CORNER: &[&str] = &["corner", "corners", "end", "ends"];
+
+/// `sentence` as the one corner it leaves; unchanged (and not copied) when it does not say a
+/// corner this way, or leaves more or fewer than one.
+pub fn plain(sentence: &str) -> Cow<'_, str> {
+    let tokens: Vec<&str> = sentence.split_whitespace().collect();
+    let start = usize::from(tokens.first() == Some(&PREFIX));
+    let words: Vec<String> = tokens[start..].iter().map(|t| bare(t)).collect();
+    if words.iter().any(|w| MIDPOINT.contains(&w.as_str())) {
+        return Cow::Borrowed(sentence);
+    }
+    let Some(relation) = relates_a_corner(&tokens[start..]) else { return Cow::Borrowed(sentence) };
+    let places = places(&words);
+    // A corner named before the relation is the goal said outright ("the top right corner,
+    // along the east wall"), not a reference.
+    if places.iter().any(|p| p.points.len() == 2 && p.at < relation) {
+        return Cow::Borrowed(sentence);
+    }
+    match the_one_corner(&places) {
+        Some((ns, ew)) => {
+            let tail = tokens.last().map_or(String::new(), |t| super::punctuation(t));
+            Cow::Owned(format!(
+                "{}the {ns} {ew} corner{tail}",
+                if start == 1 { "Agent, " } else { "" }
+            ))
+        }
+        None => Cow::Borrowed(sentence),
+    }
+}
+
+/// Where the first relating word (or ruling out) that follows a corner word in its clause, or
+/// itself names one ("the far end of ..."), is.
+fn relates_a_corner(tokens: &[&str]) -> Option<usize> {
+    let mut corner_in_clause = false;
+    for i in 0..tokens.len() {
+        let w = bare(tokens[i]);
+        if let Some(n) = relating_at(tokens, i) {
+            let names_one = tokens[i..i + n].iter().any(|t| CORNER.contains(&bare(t).as_str()));
+            if corner_in_clause || names_one {
+                return Some(i);
+            }
+        }
+        corner_in_clause |= CORNER.contains(&w.as_str());
+        if ends_clause(tokens[i]) && !CORNER.contains(&w.as_str()) {
+            corner_in_clause = false;
+        }
+    }
+    None
+}
+
+/// How many tokens the [`RELATING`] phrase (or ruling-out word but "but") at `i` spans.
+fn relating_at(tokens: &[&str], i: usize) -> Option<usize> {
+    let w = bare(tokens[i]);
+    if w != "but" && RULING_OUT.contains(&w.as_str()) {
+        return Some(1);
+    }
+    RELATING
+        .iter()
+        .filter(|p| {
+            p.len() <= tokens.len() - i && p.iter().zip(&tokens[i..]).all(|(w, t)| bare(t) == *w)
+        })
+        .map(|p| p.len())
+        .max()
+}
+
+/// A place said: its compass points (one: a wall or side, two: a corner) and whether it is
+/// ruled out or referred to rather than said as where the corner is.
+struct Place {
+    points: Vec<&'static str>,
+    out: bool,
+    /// The word it starts at.
+    at: usize,
+}
+
+/// The places in `words`, in order: runs of direction words ("top left", "right-hand bottom")
+/// are one place while they name distinct axes.
+fn places(words: &[String]) -> Vec<Place> {
+    let mut found: Vec<Place> = Vec::new();
+    let mut gap: Vec<&str> = Vec::new();
+    for (at, w) in words.iter().enumerate() {
+        let points = compass(w);
+        if points.is_empty() {
+            gap.push(w.as_str());
+            continue;
+        }
+        let joins = gap.is_empty()
+            && found
+                .last()
+                .is_some_and(|p| p.points.len() == 1 && !shares_axis(&p.points, &points));
+        if joins {
+            if let Some(last) = found.last_mut() {
+                last.points.extend(points);
+            }
+            continue;
+        }
+        let ruled = gap.iter().any(|g| RULING_OUT.contains(g));
+        let listed = gap.iter().any(|g| LIST.contains(g)) && found.last().is_some_and(|p| p.out);
+        found.push(Place { points, out: ruled || listed, at });
+        gap.clear();
+    }
+    found
+}
+
+fn shares_axis(a: &[&str], b: &[&str]) -> bool {
+    let axis = |p: &str| matches!(p, "north" | "south");
+    a.iter().any(|p| b.iter().any(|q| axis(p) == axis(q)))
+}
+
+/// The one corner on every wall said, on no wall ruled out, and none of the corners said
+/// (those are references: "next to the NW one"); `None` unless exactly one.
+fn the_one_corner(places: &[Place]) -> Option<(&'static str, &'static str)> {
+    let corners = [("north", "east"), ("north", "west"), ("south", "east"), ("south", "west")];
+    let mut left = corners.iter().copied().filter(|&(ns, ew)| {
+        places.iter().all(|p| {
+            let on = p.points.iter().all(|q| *q == ns || *q == ew);
+            match (p.points.len(), p.out) {
+                (1, false) => on,
+                _ => !on,
+            }
+        })
+    });
+    let one = left.next()?;
+    left.next().is_none().then_some(one)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_corner_left_is_read() {
+        for (s, want) in [
+            ("the corner next to the NW one along the north wall", "the north east corner"),
+            (
+                "Head for the far end of the north wall from the north-west corner.",
+                "the north east corner.",
+            ),
+            ("the corner that shares the south wall with the SE corner", "the south west corner"),
+            (
+                "Go to the corner that's neither on the west wall nor on the south wall.",
+                "the north east corner.",
+            ),
+            (
+                "Go to the east wall, the corner end of it that isn't at the top.",
+                "the south east corner.",
+            ),
+            (
+                "Any corner except the top ones or the right-hand bottom one.",
+                "the south west corner.",
+            ),
+            (
+                "Agent, the corner you reach following the east wall down from the NE corner",
+                "Agent, the south east corner",
+            ),
+            ("the other corner on the top edge, not the top left", "the north east corner"),
+        ] {
+            assert_eq!(plain(s), want, "{s}");
+        }
+    }
+
+    #[test]
+    fn what_leaves_no_one_corner_stays() {
+        for s in [
+            "the corner next to the NE corner",
+            "go to the north wall, next to the NE corner",
+            "the middle of the wall next to the NW corner along the west wall",
+            "the north-east corner",
+            "head along the north wall to the NE corner",
+            "the south-west corner, not the north-west one",
+            "the other corner",
+            "the top right corner, along the east wall",
+            "the NE corner, not the NW one",
+        ] {
+            assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
+        }
+    }
+}
