@@ -39,6 +39,7 @@ const RELATIONS: &[&str] = &[
     "share",
     "shares",
     "sharing",
+    "equidistant",
 ];
 
 /// Two-word relations ("next to", "away from"), first word then second.

@@ -5,8 +5,8 @@
 //! except the top ones or the bottom right one". Each names no corner outright, and the stage
 //! reads every place word it is given; the corners are counted instead: the one on every wall
 //! said and on no wall or corner ruled out or referred to. Read only when exactly one corner
-//! is left, the goal is a corner (a "corner" or "end" before the relation, no "middle"), and a
-//! word relates it to the others; else the sentence is left to be asked about.
+//! is left, the goal is a corner (a "corner" or "end" before the relation, no "middle" before
+//! it), and a word relates it to the others; else the sentence is left to be asked about.
 
 use std::borrow::Cow;
 
@@ -36,11 +36,10 @@ const RELATING: &[&[&str]] = &[
 ];
 /// Words after which the places said are ruled out, up to the next place not joined by a list
 /// word.
-const RULING_OUT: &[&str] =
-    &["neither", "nor", "not", "isn't", "isnt", "except", "excluding", "but"];
+const RULING_OUT: &[&str] = &["neither", "nor", "not", "isn't", "isnt", "except", "excluding"];
 /// Words that carry a ruling out on to the next place ("the top ones or the bottom right one").
 const LIST: &[&str] = &["or", "and", "nor"];
-/// Words that make the goal a midpoint, which this does not count.
+/// Words that make the goal a midpoint (before the relation), which this does not count.
 const MIDPOINT: &[&str] = &["middle", "centre", "center", "midpoint", "mid", "halfway"];
 /// Words that name the goal as a corner.
 const CORNER: &[&str] = &["corner", "corners", "end", "ends"];
@@ -51,17 +50,16 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let start = usize::from(tokens.first() == Some(&PREFIX));
     let words: Vec<String> = tokens[start..].iter().map(|t| bare(t)).collect();
-    if words.iter().any(|w| MIDPOINT.contains(&w.as_str())) {
+    let Some(relation) = relates_a_corner(&tokens[start..]) else { return Cow::Borrowed(sentence) };
+    if words[..relation].iter().any(|w| MIDPOINT.contains(&w.as_str())) {
         return Cow::Borrowed(sentence);
     }
-    let Some(relation) = relates_a_corner(&tokens[start..]) else { return Cow::Borrowed(sentence) };
-    let places = places(&words);
     // A corner named before the relation is the goal said outright ("the top right corner,
     // along the east wall"), not a reference.
-    if places.iter().any(|p| p.points.len() == 2 && p.at < relation) {
+    if places(&words, relation).iter().any(|p| p.points.len() == 2 && p.at < relation) {
         return Cow::Borrowed(sentence);
     }
-    match the_one_corner(&places) {
+    match the_one_corner(&places(&words, relation)) {
         Some((ns, ew)) => {
             let tail = tokens.last().map_or(String::new(), |t| super::punctuation(t));
             Cow::Owned(format!(
@@ -93,10 +91,10 @@ fn relates_a_corner(tokens: &[&str]) -> Option<usize> {
     None
 }
 
-/// How many tokens the [`RELATING`] phrase (or ruling-out word but "but") at `i` spans.
+/// How many tokens the [`RELATING`] phrase (or ruling-out word) at `i` spans.
 fn relating_at(tokens: &[&str], i: usize) -> Option<usize> {
     let w = bare(tokens[i]);
-    if w != "but" && RULING_OUT.contains(&w.as_str()) {
+    if RULING_OUT.contains(&w.as_str()) {
         return Some(1);
     }
     RELATING
@@ -118,12 +116,17 @@ struct Place {
 }
 
 /// The places in `words`, in order: runs of direction words ("top left", "right-hand bottom")
-/// are one place while they name distinct axes.
-fn places(words: &[String]) -> Vec<Place> {
+/// are one place while they name distinct axes. After the relating word at `relation`, "up"
+/// and "down" say a direction too ("follow the right wall up from its midpoint").
+fn places(words: &[String], relation: usize) -> Vec<Place> {
     let mut found: Vec<Place> = Vec::new();
     let mut gap: Vec<&str> = Vec::new();
     for (at, w) in words.iter().enumerate() {
-        let points = compass(w);
+        let points = match w.as_str() {
+            "up" | "upwards" | "upward" if at > relation => vec!["north"],
+            "down" | "downwards" | "downward" if at > relation => vec!["south"],
+            _ => compass(w),
+        };
         if points.is_empty() {
             gap.push(w.as_str());
             continue;
@@ -198,6 +201,14 @@ mod tests {
                 "Agent, the south east corner",
             ),
             ("the other corner on the top edge, not the top left", "the north east corner"),
+            (
+                "take the corner you reach if you follow the right wall up from its midpoint",
+                "the north east corner",
+            ),
+            (
+                "the corner on the same wall as the middle of the west wall, but at the top end",
+                "the north west corner",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }

@@ -3,7 +3,7 @@
 //! place through another, and use words in other senses. In order: "right" that means "exactly"
 //! or is a discourse word is left out ([`right`], first, so no later reader takes it for east);
 //! a corner said by the walls it is on and the places it is not becomes that corner
-//! ([`corner_constraints`], before a ruled-out reference is dropped as a negation); a correction or a negated place keeps only the place meant ([`correction`]); a place said
+//! ([`corner_constraints`], before a ruled-out reference is dropped as a negation); a correction or a negated place keeps only the place meant ([`correction`]); a path's start is left out ([`path`]); a place said
 //! through another becomes the place it names ([`relation`]); a motion that names two axes ("up
 //! and to the left") becomes the corner's words ([`motion`]). No training sentence holds any of
 //! them, so a fitted stage reads its catalogue as before. The sentence shown and logged is the
@@ -15,6 +15,7 @@ pub mod corner_constraints;
 pub mod correction;
 pub mod directions;
 pub mod motion;
+pub mod path;
 pub mod relation;
 pub mod right;
 
@@ -23,10 +24,11 @@ const PREFIX: &str = "Agent,";
 
 /// `sentence` in the catalogue's words; unchanged (and not copied) when nothing applies.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
-    let steps: [fn(&str) -> Cow<'_, str>; 5] = [
+    let steps: [fn(&str) -> Cow<'_, str>; 6] = [
         right::plain,
         corner_constraints::plain,
         correction::plain,
+        path::plain,
         relation::plain,
         motion::plain,
     ];

@@ -166,14 +166,21 @@ fn skip(tokens: &[String], mut k: usize, words: &[&str]) -> usize {
     k
 }
 
-/// "(halfway) between <corner> and <corner>" or "between the two south corners" at token `b`:
-/// the edge both corners lie on.
+/// "(halfway) between <corner> and <corner>", "between the two south corners" or "equidistant
+/// from the two south corners" at token `b`: the edge both corners lie on.
 fn between_at(tokens: &[String], b: usize) -> Option<Rewrite> {
-    if bare(&tokens[b]) != "between" || ends_clause(&tokens[b]) {
+    let word = bare(&tokens[b]);
+    let from = tokens.get(b + 1).is_some_and(|t| bare(t) == "from");
+    let first = match word.as_str() {
+        "between" => b + 1,
+        "equidistant" if from && !ends_clause(&tokens[b + 1]) => b + 2,
+        _ => return None,
+    };
+    if ends_clause(&tokens[b]) {
         return None;
     }
-    let end = reference_end_at_clause(tokens, b + 1);
-    let reference: Vec<String> = tokens[b + 1..end].iter().map(|t| bare(t)).collect();
+    let end = reference_end_at_clause(tokens, first);
+    let reference: Vec<String> = tokens[first..end].iter().map(|t| bare(t)).collect();
     // The walls a corner lies between ("the corner between the north and west walls") are
     // not this.
     if !corner_before_wall(&reference) {
@@ -228,6 +235,10 @@ mod tests {
             ("go diagonally opposite the top left corner", "go bottom right corner"),
             ("halfway between the NE and NW corners, on the wall", "the north edge, on the wall"),
             ("between the two south corners", "the south edge"),
+            (
+                "the spot on the south wall equidistant from the two southern corners",
+                "the spot on the south wall the south edge",
+            ),
             ("the edge across from the north edge", "the south edge"),
             ("the corner diagonally across from the north-east one", "the south-west corner"),
             (
