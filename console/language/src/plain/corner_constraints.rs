@@ -36,9 +36,28 @@ const RELATING: &[&[&str]] = &[
 ];
 /// Words after which the places said are ruled out, up to the next place not joined by a list
 /// word.
-const RULING_OUT: &[&str] = &["neither", "nor", "not", "isn't", "isnt", "except", "excluding"];
+const RULING_OUT: &[&str] = &[
+    "neither",
+    "nor",
+    "not",
+    "isn't",
+    "isnt",
+    "except",
+    "excluding",
+    "don't",
+    "dont",
+    "never",
+    "without",
+    "avoid",
+    "skip",
+    "forget",
+];
 /// Words that carry a ruling out on to the next place ("the top ones or the bottom right one").
 const LIST: &[&str] = &["or", "and", "nor"];
+/// Words after which a corner is a reference, not the goal ("next to the NW one", "from the
+/// NE corner", "shares the south wall with the SE one").
+const REFERRING: &[&str] =
+    &["to", "from", "with", "as", "than", "beside", "adjacent", "neighbouring", "neighboring"];
 /// Words that make the goal a midpoint (before the relation), which this does not count.
 const MIDPOINT: &[&str] = &["middle", "centre", "center", "midpoint", "mid", "halfway"];
 /// Words that name the goal as a corner.
@@ -54,12 +73,13 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     if words[..relation].iter().any(|w| MIDPOINT.contains(&w.as_str())) {
         return Cow::Borrowed(sentence);
     }
-    // A corner named before the relation is the goal said outright ("the top right corner,
-    // along the east wall"), not a reference.
-    if places(&words, relation).iter().any(|p| p.points.len() == 2 && p.at < relation) {
+    let places = places(&words, relation);
+    // A corner neither ruled out nor referred to is the goal said outright ("the top right
+    // corner, along the east wall"; "not the NE corner, the bottom right").
+    if places.iter().any(|p| p.points.len() == 2 && !p.out && !p.referred) {
         return Cow::Borrowed(sentence);
     }
-    match the_one_corner(&places(&words, relation)) {
+    match the_one_corner(&places) {
         Some((ns, ew)) => {
             let tail = tokens.last().map_or(String::new(), |t| super::punctuation(t));
             Cow::Owned(format!(
@@ -111,8 +131,8 @@ fn relating_at(tokens: &[&str], i: usize) -> Option<usize> {
 struct Place {
     points: Vec<&'static str>,
     out: bool,
-    /// The word it starts at.
-    at: usize,
+    /// Said after a word that refers to it ("next to", "from", "with"): a reference.
+    referred: bool,
 }
 
 /// The places in `words`, in order: runs of direction words ("top left", "right-hand bottom")
@@ -143,7 +163,8 @@ fn places(words: &[String], relation: usize) -> Vec<Place> {
         }
         let ruled = gap.iter().any(|g| RULING_OUT.contains(g));
         let listed = gap.iter().any(|g| LIST.contains(g)) && found.last().is_some_and(|p| p.out);
-        found.push(Place { points, out: ruled || listed, at });
+        let referred = gap.iter().any(|g| REFERRING.contains(g));
+        found.push(Place { points, out: ruled || listed, referred });
         gap.clear();
     }
     found
@@ -226,6 +247,7 @@ mod tests {
             "the other corner",
             "the top right corner, along the east wall",
             "the NE corner, not the NW one",
+            "Not the top right corner and not the bottom left one; the bottom right.",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }

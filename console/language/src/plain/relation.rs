@@ -16,7 +16,7 @@ use crate::spelling::is_or_slip_of;
 /// Relations that name the place across the arena from their reference ("across" only as
 /// "across (the arena) from": "make your way across to the east wall" is a path).
 const OPPOSED: &[&str] =
-    &["opposite", "facing", "faces", "diagonal", "diagonally", "farthest", "furthest"];
+    &["opposite", "facing", "faces", "diagonal", "diagonally", "farthest", "furthest", "away"];
 /// Relations that name the corner one step along an axis from a corner ("the corner above
 /// the south-east one" is the north-east corner), with that step's compass point.
 const SHIFTS: &[(&str, &str)] = &[
@@ -47,6 +47,13 @@ const STOPS: &[&str] = &["and", "then", "but", "across", "go", "please", "pls"];
 
 fn is_opposed(word: &str) -> bool {
     OPPOSED.iter().any(|o| is_or_slip_of(word, o))
+}
+
+/// [`is_opposed`] at token `r`, where "away" counts only as "away from".
+fn opposed_word_at(tokens: &[String], r: usize) -> bool {
+    let word = bare(&tokens[r]);
+    let from_follows = tokens.get(r + 1).is_some_and(|t| bare(t) == "from");
+    is_opposed(&word) && (word != "away" || from_follows)
 }
 
 /// The "from" of "across from" or "across the <room> from" after token `r`.
@@ -94,7 +101,7 @@ type Rewrite = (usize, usize, String);
 fn opposed_at(tokens: &[String], r: usize) -> Option<Rewrite> {
     let mut start = match across_from(tokens, r) {
         Some(from) => from + 1,
-        None if is_opposed(&bare(&tokens[r])) && !ends_clause(&tokens[r]) => r + 1,
+        None if opposed_word_at(tokens, r) && !ends_clause(&tokens[r]) => r + 1,
         None => return None,
     };
     while tokens.get(start).is_some_and(|t| {
@@ -274,6 +281,7 @@ mod tests {
             "the corner above the NE corner",
             "just below the north wall",
             "go over to the NE corner",
+            "stay away",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }
