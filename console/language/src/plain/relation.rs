@@ -40,6 +40,10 @@ const SHIFT_PAIRS: &[(&str, &str)] = &[
 const LINKS: &[&str] = &["to", "from", "of", "the"];
 /// Words the relation may follow as the place it describes ("the corner opposite ...").
 const HEADS: &[&str] = &["corner", "wall", "edge", "side", "one", "spot", "place", "point"];
+/// Words that name a wall by the corners at its ends, as "between" does ("the wall that joins
+/// the NE corner to the SE corner").
+const JOINS: &[&str] =
+    &["joins", "joining", "connects", "connecting", "links", "linking", "join", "connect"];
 /// Words before "between" that belong to it ("halfway between ...").
 const BETWEEN_BEFORE: &[&str] = &["halfway", "half-way", "midway", "mid-way"];
 /// Words that end a reference besides the end of its clause.
@@ -173,13 +177,15 @@ fn skip(tokens: &[String], mut k: usize, words: &[&str]) -> usize {
     k
 }
 
-/// "(halfway) between <corner> and <corner>", "between the two south corners" or "equidistant
-/// from the two south corners" at token `b`: the edge both corners lie on.
+/// "(halfway) between <corner> and <corner>", "between the two south corners", "equidistant
+/// from the two south corners" or "joins <corner> to <corner>" at token `b`: the edge both
+/// corners lie on.
 fn between_at(tokens: &[String], b: usize) -> Option<Rewrite> {
     let word = bare(&tokens[b]);
     let from = tokens.get(b + 1).is_some_and(|t| bare(t) == "from");
     let first = match word.as_str() {
         "between" => b + 1,
+        w if JOINS.contains(&w) => b + 1,
         "equidistant" if from && !ends_clause(&tokens[b + 1]) => b + 2,
         _ => return None,
     };
@@ -194,7 +200,7 @@ fn between_at(tokens: &[String], b: usize) -> Option<Rewrite> {
         return None;
     }
     let named: Vec<Vec<&str>> = reference
-        .split(|w| w == "and" || w == "&")
+        .split(|w| w == "and" || w == "&" || w == "to" || w == "with")
         .map(|part| part.iter().flat_map(|w| compass(w)).collect::<Vec<_>>())
         .filter(|c| !c.is_empty())
         .collect();
@@ -242,6 +248,10 @@ mod tests {
             ("go diagonally opposite the top left corner", "go bottom right corner"),
             ("halfway between the NE and NW corners, on the wall", "the north edge, on the wall"),
             ("between the two south corners", "the south edge"),
+            (
+                "the middle of the wall that joins the north-west corner to the south-west corner",
+                "the middle of the wall that the west edge",
+            ),
             (
                 "the spot on the south wall equidistant from the two southern corners",
                 "the spot on the south wall the south edge",
