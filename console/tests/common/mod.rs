@@ -13,7 +13,7 @@ pub const SENSE_SENTENCES: [&str; 6] = [
     "Agent, stop right at the middle of the lower wall",
     "Agent, right, off you trot to the upper left bit",
     "Agent, make for the corner that is top right",
-    "Agent, right away, the west edge please",
+    "Agent, all right, the north edge please",
     "Agent, trundle over to the north edge",
     "Agent, go to the upper left corner",
 ];

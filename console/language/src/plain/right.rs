@@ -29,6 +29,8 @@ const DIRECTION_BEFORE: &[&str] =
     &["top", "bottom", "upper", "lower", "far", "north", "south", "the", "to", "and", "hand"];
 /// Words after a leading "right" that make it a discourse word ("right then", "right so").
 const DISCOURSE_AFTER: &[&str] = &["then", "so", "now", "ok", "okay"];
+/// Words after "right" anywhere that make it "at once" ("the NE corner, right away").
+const AT_ONCE: &[&str] = &["away", "now", "quick", "quickly"];
 
 /// `sentence` without a "right" that means "exactly" or is a discourse word; unchanged (and
 /// not copied) when it has none.
@@ -47,11 +49,11 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     Cow::Owned(kept.join(" "))
 }
 
-/// A leading "right," or "right then".
+/// A leading "right," or "right then"; "right away" / "right now" anywhere.
 fn discourse(tokens: &[&str], i: usize, start: usize) -> bool {
-    i == start
-        && (tokens[i].ends_with(',')
-            || tokens.get(i + 1).is_some_and(|t| DISCOURSE_AFTER.contains(&bare(t).as_str())))
+    let next = |list: &[&str]| tokens.get(i + 1).is_some_and(|t| list.contains(&bare(t).as_str()));
+    let leading = i == start && (tokens[i].ends_with(',') || next(DISCOURSE_AFTER));
+    leading || !tokens[i].ends_with(',') && next(AT_ONCE)
 }
 
 /// "right" + (a [`MOTIONS`] word) + [`AT`] + (article) + a [`PLACE_PARTS`] or direction
@@ -111,6 +113,8 @@ mod tests {
             ("the NW corner, right into it", "the NW corner, into it"),
             ("head right over to the west wall", "head over to the west wall"),
             ("the corner right below the top left one", "the corner below the top left one"),
+            ("Agent, right away, the west edge please", "Agent, away, the west edge please"),
+            ("the NE corner right now", "the NE corner now"),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
