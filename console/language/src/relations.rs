@@ -40,6 +40,10 @@ const RELATIONS: &[&str] = &[
     "shares",
     "sharing",
     "equidistant",
+    "kitty-corner",
+    "catty-corner",
+    "cater-corner",
+    "catercorner",
 ];
 
 /// Two-word relations ("next to", "away from"), first word then second.
@@ -73,12 +77,26 @@ pub fn doubt_plain(sentence: &str) -> Option<String> {
     if let Some(w) = ws.iter().find(|w| RELATIONS.iter().any(|r| is_or_slip_of(w, r))) {
         return Some(relation(w));
     }
-    if let Some((a, b)) =
-        ws.windows(2).find_map(|p| RELATION_PAIRS.iter().find(|(a, b)| p[0] == *a && p[1] == *b))
-    {
+    let pair_at = |i: usize| {
+        let found = RELATION_PAIRS
+            .iter()
+            .find(|(a, b)| ws[i] == *a && ws.get(i + 1) == Some(&b.to_string()));
+        found.filter(|_| !of_the_area(&ws[i + 2..]))
+    };
+    if let Some((a, b)) = (0..ws.len()).find_map(pair_at) {
         return Some(relation(&format!("{a} {b}")));
     }
     between_corners(&ws).then(|| relation("between"))
+}
+
+/// Whether the words after a pair's "of" are the whole area ("the upper right of the map"):
+/// a part of the arena, not a place beside another.
+fn of_the_area(after: &[String]) -> bool {
+    const AREA: &[&str] = &[
+        "map", "arena", "room", "screen", "area", "field", "space", "pen", "grid", "floor", "board",
+    ];
+    let first = after.iter().find(|w| !matches!(w.as_str(), "the" | "this" | "our" | "whole"));
+    first.is_some_and(|w| AREA.contains(&w.as_str()))
 }
 
 /// "between" whose first corner-or-wall word after it is a corner ("between the two south
@@ -144,6 +162,8 @@ mod tests {
             "the far right side",
             "Agent, go to the bottom right",
             "the corner between the north wall and the west wall",
+            "finish up in the lower left of the map, in the corner",
+            "over on the right of the arena, at the middle of that edge",
             "right then, the top edge",
             "alright, the NE corner",
             "go right up to the north-west corner",

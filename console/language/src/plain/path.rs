@@ -1,10 +1,10 @@
-//! A path's start is not its goal: "cross over from the middle of the north wall to the
-//! middle of the south wall" goes to the south wall, but the stage reads every place word it is
-//! given and lands between the two. The start ("from X") is left out when a place follows it
-//! after "to"; an "it" the goal says through a relation is the start ("... to the middle of the
-//! wall facing it"), put in its place first so the relation reader can read it. "Away from",
-//! "across from" and the other relations that take "from" are not starts; "the wall that runs
-//! from X to Y" is the wall between X and Y.
+//! A path's start is not its goal: "cross over from the middle of the north wall to the middle
+//! of the south wall" goes to the south wall, but the stage reads every place word it is given
+//! and lands between the two. The start ("from X") is left out when a place follows it after
+//! "to", or after the "and" of "start from X and ..."; an "it" the goal says through a relation
+//! is the start ("... to the middle of the wall facing it"), put in its place first so the
+//! relation reader can read it. "Away from", "across from" and the other relations that take
+//! "from" are not starts; "the wall that runs from X to Y" is the wall between X and Y.
 
 use std::borrow::Cow;
 
@@ -46,6 +46,11 @@ const EXTENT_BEFORE: &[&str] = &[
     "side",
     "line",
 ];
+/// Words before "from" (or before the start itself) that make it a start with no "to" after
+/// it ("start from the NE corner and come halfway down the east side").
+const START: &[&str] = &["start", "starting", "begin", "beginning", "leave", "leaving"];
+/// Words that end such a start.
+const START_END: &[&str] = &["and", "then"];
 /// Words that end a start and begin the goal.
 const TO: &[&str] = &["to", "into", "towards", "toward", "till", "until"];
 /// Relation words after which "it" is a place ("the wall facing it").
@@ -106,8 +111,14 @@ fn path_start(tokens: &[&str], start: usize) -> Option<(usize, usize)> {
     if let Some(to) = (from + 1..tokens.len()).find(is_to) {
         return (places(&tokens[from + 1..to]) && places(&tokens[to..])).then_some((from, to));
     }
-    let to = (start..from).rev().find(is_to)?;
-    (places(&tokens[from + 1..end]) && places(&tokens[to..from])).then_some((from, to))
+    if let Some(to) = (start..from).rev().find(is_to) {
+        return (places(&tokens[from + 1..end]) && places(&tokens[to..from])).then_some((from, to));
+    }
+    // "start from X and come ...": the goal follows the start's end.
+    let starts = from.checked_sub(1).is_some_and(|b| START.contains(&bare(tokens[b]).as_str()));
+    let goal = (from + 1..tokens.len())
+        .find(|&k| START_END.contains(&bare(tokens[k]).as_str()) || ends_clause(tokens[k - 1]))?;
+    (starts && places(&tokens[from + 1..goal]) && places(&tokens[goal..])).then_some((from, goal))
 }
 
 #[cfg(test)]
@@ -124,6 +135,10 @@ mod tests {
             ("from the NW corner, go to the SE corner", "go to the SE corner"),
             ("Agent, drive from the west wall into the NE corner", "Agent, drive into the NE corner"),
             ("go to the SE corner from the west wall, please", "go to the SE corner please"),
+            (
+                "start from the north-east corner and come halfway down the east side, stop there",
+                "start and come halfway down the east side, stop there",
+            ),
             (
                 "the wall that runs from the south-east corner to the north-east corner",
                 "the wall that runs between the south-east corner and the north-east corner",

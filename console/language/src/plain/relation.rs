@@ -15,8 +15,22 @@ use crate::spelling::is_or_slip_of;
 
 /// Relations that name the place across the arena from their reference ("across" only as
 /// "across (the arena) from": "make your way across to the east wall" is a path).
-const OPPOSED: &[&str] =
-    &["opposite", "facing", "faces", "diagonal", "diagonally", "farthest", "furthest", "away"];
+const OPPOSED: &[&str] = &[
+    "opposite",
+    "facing",
+    "faces",
+    "diagonal",
+    "diagonally",
+    "farthest",
+    "furthest",
+    "away",
+    "kitty-corner",
+    "catty-corner",
+    "cater-corner",
+    "catercorner",
+    "kitty",
+    "catty",
+];
 /// Relations that name the corner one step along an axis from a corner ("the corner above
 /// the south-east one" is the north-east corner), with that step's compass point.
 const SHIFTS: &[(&str, &str)] = &[
@@ -78,7 +92,8 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     while i < tokens.len() {
         let rewrite = opposed_at(&tokens, i)
             .or_else(|| between_at(&tokens, i))
-            .or_else(|| shifted_at(&tokens, i));
+            .or_else(|| shifted_at(&tokens, i))
+            .or_else(|| meeting_at(&tokens, i));
         match rewrite {
             Some((from, to, text)) => {
                 let put: Vec<String> = text.split(' ').map(str::to_string).collect();
@@ -167,6 +182,51 @@ fn shifted_at(tokens: &[String], r: usize) -> Option<Rewrite> {
     });
     let tail = punctuation(&tokens[end - 1]);
     Some((to.unwrap_or(r), end, format!("{ns} {ew} corner{tail}")))
+}
+
+/// Words that say two walls meet, first word then the rest.
+const MEET: &[&[&str]] = &[
+    &["meet"],
+    &["meets"],
+    &["meeting"],
+    &["intersect"],
+    &["intersects"],
+    &["touch"],
+    &["touches"],
+    &["join"],
+    &["come", "together"],
+    &["comes", "together"],
+    &["coming", "together"],
+];
+
+/// "(where) the top edge and the left edge come together" at token `m` (the meeting word):
+/// the corner of two walls on different axes, from its clause's start (or "where") to the
+/// meeting. Not where the clause says "corner" itself: the stage reads those already.
+fn meeting_at(tokens: &[String], m: usize) -> Option<Rewrite> {
+    let len = MEET
+        .iter()
+        .find(|p| {
+            p.iter().enumerate().all(|(k, w)| tokens.get(m + k).is_some_and(|t| bare(t) == *w))
+        })?
+        .len();
+    let from = (0..m).rev().find(|&k| ends_clause(&tokens[k])).map_or(0, |k| k + 1);
+    let from = (from..m).find(|&k| bare(&tokens[k]) == "where").unwrap_or(from);
+    let words: Vec<String> = tokens[from..m].iter().map(|t| bare(t)).collect();
+    let walls = words.iter().any(|w| ["wall", "edge", "side"].iter().any(|n| w.starts_with(n)));
+    if !walls || words.iter().any(|w| w.starts_with("corner")) {
+        return None;
+    }
+    let mut points: Vec<&str> = words.iter().flat_map(|w| compass(w)).collect();
+    points.sort_unstable();
+    points.dedup();
+    let ns = points.iter().find(|p| matches!(**p, "north" | "south"))?;
+    let ew = points.iter().find(|p| matches!(**p, "east" | "west"))?;
+    if points.len() != 2 {
+        return None;
+    }
+    let end = m + len;
+    let tail = punctuation(&tokens[end - 1]);
+    Some((from, end, format!("the {ns} {ew} corner{tail}")))
 }
 
 /// The first token at or after `k` that is not one of `words`.
@@ -292,6 +352,8 @@ mod tests {
             "just below the north wall",
             "go over to the NE corner",
             "stay away",
+            "the corner where the south wall meets the east wall",
+            "where the north and south walls meet",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }
