@@ -513,14 +513,21 @@ fn with_the_sense_check_eval_bench_and_console_say_what_was_read_again() {
 fn site_places_by_name(run: &std::path::Path) {
     let site = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/site.toml");
     let script = "robot 1, head over to the Charger please\nrobot 2, roll over to the bay\n\
-                  robot 3, go to the dock\nrobot 3, go from the charger to the tool rack\nwait 1\n";
+                  robot 3, go to the dock\nrobot 3, go from the charger to the tool rack\n\
+                  robot 2, the spot opposite the charger\nwait 1\n";
     let (success, r, _) = console(run, script, &["--site", s(&site)]);
-    assert!(!success && r["refused"] == 2, "{r}");
+    assert!(!success && r["refused"] == 3, "{r}");
     assert_eq!(r["robots"][0]["goal"], serde_json::json!([0.5, -1.5]), "{r}");
+    // A site place said through another is asked about (a script refuses it): robot 2 keeps
+    // the bay.
     assert_eq!(r["robots"][1]["goal"], serde_json::json!([-1.5, 0.5]), "{r}");
-    let (dock, two) = (notes(&r, 2), notes(&r, 3));
+    let (dock, two, opposite) = (notes(&r, 2), notes(&r, 3), notes(&r, 4));
     assert!(dock[0].1.contains("\"dock\" could be \"charger\" or \"loading bay\""), "{dock:?}");
     assert!(two[0].1.contains("names two places"), "{two:?}");
+    assert!(
+        opposite.iter().any(|n| n.1.contains("relates to another (\"opposite\")")),
+        "{opposite:?}"
+    );
     let bad = run.with_extension("site.toml");
     let text =
         std::fs::read_to_string(&site).unwrap().replace("at = [0.5, 0.5]", "at = [0.5, 2.5]");
