@@ -65,7 +65,14 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     }
     let carried = carried_over(&tokens[start..from], &kept);
     let prefix = tokens[..start].iter().copied();
-    Cow::Owned(prefix.chain(carried).chain(kept).collect::<Vec<_>>().join(" "))
+    let own = kept.iter().any(|t| names_where(&bare(t)));
+    let said: Vec<&str> = prefix.chain(carried).chain(kept).collect();
+    // "the SW corner, scratch that, the corner directly above it": "it" is the place before.
+    // Only when the correction names no place of its own ("the right side, middle of it").
+    match super::last_place(&tokens[start..from]) {
+        Some(place) if from > start && !own => Cow::Owned(super::put_it(&said, &place).join(" ")),
+        _ => Cow::Owned(said.join(" ")),
+    }
 }
 
 /// The compass point a correction of one axis keeps from the corner it corrects: "bottom
@@ -96,7 +103,8 @@ fn last_correction(tokens: &[&str], start: usize) -> Option<usize> {
     let starts = |&i: &usize| clause_starts(tokens, i) || phrase_at(tokens, i).is_some();
     (start + 1..tokens.len()).rev().filter(starts).find_map(|i| {
         let after = after_markers(tokens, i)?;
-        let named = tokens[after..].iter().any(|t| names_where(&bare(t)));
+        let named = tokens[after..].iter().any(|t| names_where(&bare(t)))
+            || super::says_it(&tokens[after..]);
         (has_place(&tokens[start..i]) && named).then_some(after)
     })
 }
@@ -299,6 +307,11 @@ mod tests {
                 "west the lower corner on that wall",
             ),
             ("the NE corner, no, west", "north west"),
+            ("the left side -- no, the right side, middle of it", "the right side, middle of it"),
+            (
+                "Go to the south-west corner, actually no, scratch that, the corner directly above it.",
+                "the corner directly above the south-west corner.",
+            ),
             (
                 "the middle of the east wall, north wall, the middle of the north wall",
                 "north wall, the middle of the north wall",

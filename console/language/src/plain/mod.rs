@@ -2,6 +2,7 @@
 //! sentence, in place words, each word in one sense; operators also correct themselves, name a
 //! place through another, and use words in other senses. In order: "right" that means "exactly"
 //! or is a discourse word is left out ([`right`], first, so no later reader takes it for east);
+//! a drive along a wall becomes where it ends ([`travel`]);
 //! a corner said by the walls it is on and the places it is not becomes that corner
 //! ([`corner_constraints`], before a ruled-out reference is dropped as a negation); a correction or a negated place keeps only the place meant ([`correction`]); a path's start is left out ([`path`]); a place said
 //! through another becomes the place it names ([`relation`]); a motion that names two axes ("up
@@ -18,14 +19,16 @@ pub mod motion;
 pub mod path;
 pub mod relation;
 pub mod right;
+pub mod travel;
 
 /// The catalogue's addressing prefix, kept as it is.
 const PREFIX: &str = "Agent,";
 
 /// `sentence` in the catalogue's words; unchanged (and not copied) when nothing applies.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
-    let steps: [fn(&str) -> Cow<'_, str>; 6] = [
+    let steps: [fn(&str) -> Cow<'_, str>; 7] = [
         right::plain,
+        travel::plain,
         corner_constraints::plain,
         correction::plain,
         path::plain,
@@ -43,6 +46,44 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
         }
     }
     out
+}
+
+/// Relation words after which "it" is a place ("the wall facing it", "the corner above it").
+const IT_AFTER: &[&str] =
+    &["facing", "opposite", "from", "across", "below", "above", "under", "beneath", "beside"];
+
+/// `tokens` with each "it" after a relation word put as `place` (what it stands for).
+fn put_it(tokens: &[&str], place: &str) -> Vec<String> {
+    (0..tokens.len())
+        .map(|k| {
+            if says_it(&tokens[k.saturating_sub(1)..=k]) {
+                format!("{place}{}", punctuation(tokens[k]))
+            } else {
+                tokens[k].to_string()
+            }
+        })
+        .collect()
+}
+
+/// Whether `tokens` say a place as "it" after a relation word ("the corner above it").
+fn says_it(tokens: &[&str]) -> bool {
+    (1..tokens.len())
+        .any(|k| IT_AFTER.contains(&bare(tokens[k - 1]).as_str()) && bare(tokens[k]) == "it")
+}
+
+/// The last place `tokens` name, as "the <direction words> <noun>" ("the south-west corner");
+/// `None` when they name none by direction.
+fn last_place(tokens: &[&str]) -> Option<String> {
+    let has = |t: &&str| !directions::compass(&bare(t)).is_empty();
+    let last = tokens.iter().rposition(|t| has(&t))?;
+    let first = (0..=last).rev().take_while(|&k| has(&tokens[k])).last()?;
+    let noun = tokens[last + 1..]
+        .iter()
+        .take(2)
+        .map(|t| bare(t))
+        .find(|w| directions::NOUNS.contains(&w.as_str()));
+    let words: Vec<String> = tokens[first..=last].iter().map(|t| bare(t)).collect();
+    Some(format!("the {} {}", words.join(" "), noun.unwrap_or_else(|| "corner".into())))
 }
 
 /// A token's letters, lowercased ("Right," -> "right").

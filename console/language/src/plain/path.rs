@@ -53,8 +53,6 @@ const START: &[&str] = &["start", "starting", "begin", "beginning", "leave", "le
 const START_END: &[&str] = &["and", "then"];
 /// Words that end a start and begin the goal.
 const TO: &[&str] = &["to", "into", "towards", "toward", "till", "until"];
-/// Relation words after which "it" is a place ("the wall facing it").
-const RELATIONS: &[&str] = &["facing", "opposite", "from", "across", "below", "above", "of"];
 
 /// `sentence` without the start of the path it says; unchanged (and not copied) when it says
 /// none.
@@ -81,17 +79,8 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let place = place.trim_end_matches(|c: char| !c.is_alphanumeric());
     // "from the NW corner, go to ...": the goal's clause starts after the start's.
     let goal = (from..to).find(|&k| ends_clause(tokens[k])).map_or(to, |k| k + 1);
-    let mut kept: Vec<String> = tokens[..from].iter().map(|t| t.to_string()).collect();
-    for k in goal..tokens.len() {
-        let after_relation = k > 0 && RELATIONS.contains(&bare(tokens[k - 1]).as_str());
-        if after_relation && bare(tokens[k]) == "it" {
-            let tail: String = tokens[k].chars().skip_while(|c| c.is_alphanumeric()).collect();
-            kept.push(format!("{place}{tail}"));
-        } else {
-            kept.push(tokens[k].to_string());
-        }
-    }
-    Cow::Owned(kept.join(" "))
+    let kept: Vec<&str> = tokens[..from].iter().chain(&tokens[goal..]).copied().collect();
+    Cow::Owned(super::put_it(&kept, place).join(" "))
 }
 
 /// The "from" that starts a path and the "to" that ends its start, when place words are on

@@ -168,10 +168,15 @@ fn shifted_at(tokens: &[String], r: usize) -> Option<Rewrite> {
     let end = reference_end(tokens, start);
     let points: Vec<&str> = tokens[start..end].iter().flat_map(|t| compass(&bare(t))).collect();
     let from = opposite(step)?;
-    let [a, b] = points.as_slice() else { return None };
-    let kept = match (*a == from, *b == from) {
-        (true, false) => *b,
-        (false, true) => *a,
+    let ns_axis = |p: &str| matches!(p, "north" | "south");
+    let kept = match points.as_slice() {
+        [a, b] => match (*a == from, *b == from) {
+            (true, false) => *b,
+            (false, true) => *a,
+            _ => return None,
+        },
+        // A wall's middle, for a corner: "the corner just below the middle of the west wall".
+        [p] if ns_axis(p) != ns_axis(step) && corner_head(tokens, r) => *p,
         _ => return None,
     };
     let (ns, ew) = if matches!(step, "north" | "south") { (step, kept) } else { (kept, step) };
@@ -227,6 +232,11 @@ fn meeting_at(tokens: &[String], m: usize) -> Option<Rewrite> {
     let end = m + len;
     let tail = punctuation(&tokens[end - 1]);
     Some((from, end, format!("the {ns} {ew} corner{tail}")))
+}
+
+/// Whether "corner" comes just before the relation at `r` ("the corner (just) below ...").
+fn corner_head(tokens: &[String], r: usize) -> bool {
+    tokens[r.saturating_sub(4)..r].iter().any(|t| bare(t) == "corner")
 }
 
 /// The first token at or after `k` that is not one of `words`.
@@ -330,6 +340,10 @@ mod tests {
             ("the corner to the left of the bottom right one", "the corner south west corner"),
             ("the corner below the NW corner, please", "the corner south west corner, please"),
             (
+                "the corner just below the middle of the west wall, on the map I mean",
+                "the corner just south west corner, on the map I mean",
+            ),
+            (
                 "whichever corner is farthest from the north-east corner",
                 "whichever corner is south-west corner",
             ),
@@ -350,6 +364,7 @@ mod tests {
             "the corner opposite",
             "the corner above the NE corner",
             "just below the north wall",
+            "the spot just below the middle of the west wall",
             "go over to the NE corner",
             "stay away",
             "the corner where the south wall meets the east wall",

@@ -13,8 +13,18 @@ use super::{bare, PREFIX};
 /// After "right" and before the place part, a preposition makes it "exactly".
 const AT: &[&str] = &["in", "at", "on", "into", "onto", "against"];
 /// Relations "right" makes exact ("right below the top left one", "right next to it").
-const RELATIONS: &[&str] =
-    &["below", "above", "under", "beneath", "underneath", "beside", "next", "opposite", "across"];
+const RELATIONS: &[&str] = &[
+    "below",
+    "above",
+    "under",
+    "beneath",
+    "underneath",
+    "beside",
+    "next",
+    "opposite",
+    "across",
+    "between",
+];
 /// A motion that may come between "right" and the preposition ("right down to the bottom").
 const MOTIONS: &[&str] = &["up", "down", "over", "across", "back", "out", "along", "round"];
 /// Optional between the preposition and the place part.

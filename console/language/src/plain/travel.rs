@@ -1,0 +1,208 @@
+//! A goal said as a drive along a wall: "from the NE corner, go down the right-hand wall and
+//! stop halfway" is the middle of the east wall, "from the middle of the south wall, go left
+//! along it until you hit the corner" the south-west corner, "go the full length of the top
+//! wall from the NE corner" the north-west one. The stage reads the start's place words and
+//! the travel's direction as places; the drive is put as where it ends instead: the wall's
+//! middle when it stops halfway, else the corner at its end, in the direction of travel (or
+//! away from the corner it starts at). A corner said outright ("along the north wall to the
+//! NE corner") leaves the sentence as it is.
+
+use std::borrow::Cow;
+
+use super::directions::compass;
+use super::{bare, punctuation, PREFIX};
+
+/// Words that say the drive follows a wall.
+const ALONG: &[&str] = &["along", "follow", "following", "followed", "length", "hug", "hugging"];
+/// Words that say the drive stops at the wall's middle.
+const HALF: &[&str] = &["halfway", "half", "midpoint", "middle", "midway", "centre", "center"];
+/// Words that say the drive goes on to the wall's end.
+const END: &[&str] = &["corner", "end", "nowhere", "far", "full", "whole", "hit", "stops"];
+/// The nouns of a wall.
+const WALLS: &[&str] = &["wall", "walls", "edge", "side"];
+/// Travel words that are directions only here.
+const MOTION: &[(&str, &str)] = &[
+    ("up", "north"),
+    ("upwards", "north"),
+    ("down", "south"),
+    ("downwards", "south"),
+    ("leftwards", "west"),
+    ("rightwards", "east"),
+    ("eastward", "east"),
+    ("eastwards", "east"),
+    ("westward", "west"),
+    ("westwards", "west"),
+    ("northward", "north"),
+    ("northwards", "north"),
+    ("southward", "south"),
+    ("southwards", "south"),
+];
+
+/// `sentence` as where its drive along a wall ends; unchanged (and not copied) when it says
+/// no such drive.
+pub fn plain(sentence: &str) -> Cow<'_, str> {
+    let tokens: Vec<&str> = sentence.split_whitespace().collect();
+    let start = usize::from(tokens.first() == Some(&PREFIX));
+    let words: Vec<String> = tokens[start..].iter().map(|t| bare(t)).collect();
+    match drive_end(&words) {
+        Some(place) => {
+            let tail = tokens.last().map_or(String::new(), |t| punctuation(t));
+            let prefix = if start == 1 { "Agent, " } else { "" };
+            Cow::Owned(format!("{prefix}{place}{tail}"))
+        }
+        None => Cow::Borrowed(sentence),
+    }
+}
+
+/// A run of direction words: its compass points, where it starts, and whether a wall noun
+/// follows it (within two words: "the right-hand wall", "the north side").
+struct Group {
+    points: Vec<&'static str>,
+    at: usize,
+    last: usize,
+    wall: bool,
+}
+
+/// Words before "left" that make it "remaining" ("nowhere left to go", "what's left").
+const LEFT_OVER: &[&str] = &["nowhere", "nothing", "what's", "whats", "anything", "one", "is"];
+
+fn groups(words: &[String]) -> Vec<Group> {
+    let mut found: Vec<Group> = Vec::new();
+    for (at, w) in words.iter().enumerate() {
+        let remaining = w == "left" && at > 0 && LEFT_OVER.contains(&words[at - 1].as_str());
+        let points = compass(w);
+        if points.is_empty() || remaining {
+            continue;
+        }
+        let wall = words[at + 1..].iter().take(2).any(|n| WALLS.contains(&n.as_str()));
+        match found.last_mut() {
+            Some(g) if g.last + 1 == at && !g.points.iter().any(|p| same_axis(p, points[0])) => {
+                g.points.extend(points);
+                g.last = at;
+                g.wall |= wall;
+            }
+            _ => found.push(Group { points, at, last: at, wall }),
+        }
+    }
+    found
+}
+
+fn same_axis(a: &str, b: &str) -> bool {
+    let ns = |p: &str| matches!(p, "north" | "south");
+    ns(a) == ns(b)
+}
+
+fn opposite(p: &str) -> &'static str {
+    match p {
+        "north" => "south",
+        "south" => "north",
+        "east" => "west",
+        _ => "east",
+    }
+}
+
+/// Where the drive in `words` ends, in the catalogue's words.
+fn drive_end(words: &[String]) -> Option<String> {
+    let along =
+        words.iter().position(|w| ALONG.contains(&w.as_str())).or_else(|| down_the_wall(words))?;
+    let groups = groups(words);
+    let is_start =
+        |g: &Group| g.at > 0 && words[g.at - 1] == "from" || g.at > 1 && words[g.at - 2] == "from";
+    // The wall driven along: the first wall said after the travel word, else (for "along
+    // it") the last wall said before it.
+    let wall =
+        groups.iter().find(|g| g.at > along && g.wall && g.points.len() == 1).or_else(|| {
+            refers_back(words, along)
+                .then(|| {
+                    groups.iter().rev().find(|g| g.at < along && g.wall && g.points.len() == 1)
+                })
+                .flatten()
+        })?;
+    let side = wall.points[0];
+    // A corner that is not where the drive starts is a goal said outright.
+    let starts_from_it = words
+        .windows(2)
+        .any(|p| p[0] == "from" && matches!(p[1].as_str(), "it" | "there" | "here"));
+    let corners: Vec<&Group> = groups.iter().filter(|g| g.points.len() == 2).collect();
+    if corners.iter().any(|g| !is_start(g) && !starts_from_it) || corners.len() > 1 {
+        return None;
+    }
+    // From the word before the travel word: "the full length of ...".
+    let after = &words[along.saturating_sub(1)..];
+    // "from its midpoint" is where the drive starts, not where it stops.
+    let stops_half = (0..after.len()).any(|k| {
+        let from = after[k.saturating_sub(3)..k].iter().any(|w| w == "from");
+        HALF.contains(&after[k].as_str()) && !from
+    });
+    if stops_half {
+        return Some(format!("the middle of the {side} wall"));
+    }
+    if !after.iter().any(|w| END.contains(&w.as_str())) {
+        return None;
+    }
+    let mut heading: Vec<&str> = groups
+        .iter()
+        .filter(|g| !g.wall && g.points.len() == 1 && !is_start(g) && !same_axis(g.points[0], side))
+        .map(|g| g.points[0])
+        .chain(words.iter().filter_map(|w| MOTION.iter().find(|(m, _)| m == w).map(|(_, p)| *p)))
+        .filter(|p| !same_axis(p, side))
+        .collect();
+    heading.sort_unstable();
+    heading.dedup();
+    let towards = match (heading.as_slice(), corners.first()) {
+        ([d], _) => *d,
+        ([], Some(c)) => opposite(c.points.iter().copied().find(|p| !same_axis(p, side))?),
+        _ => return None,
+    };
+    let (ns, ew) = if same_axis(side, "north") { (side, towards) } else { (towards, side) };
+    Some(format!("the {ns} {ew} corner"))
+}
+
+/// "down / up (along) the ... wall": a drive along it.
+fn down_the_wall(words: &[String]) -> Option<usize> {
+    (0..words.len()).find(|&i| {
+        matches!(words[i].as_str(), "down" | "up")
+            && words[i + 1..].iter().take(4).any(|w| WALLS.contains(&w.as_str()))
+            && words.get(i + 1).is_some_and(|w| w == "the")
+    })
+}
+
+/// Whether the travel word at `along` is followed by a pronoun for a wall said before
+/// ("along it", "follow that wall").
+fn refers_back(words: &[String], along: usize) -> bool {
+    words[along + 1..].iter().take(2).any(|w| matches!(w.as_str(), "it" | "that" | "this"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_drive_is_where_it_ends() {
+        for (s, want) in [
+            ("From the north-east corner, go down the right-hand wall and stop halfway.", "the middle of the east wall."),
+            ("From the south-west corner, go right along the bottom wall and stop halfway.", "the middle of the south wall."),
+            ("From the middle of the south wall, go left along it until you hit the corner.", "the south west corner."),
+            ("Slide along the top wall to the right, keep going till there's nowhere left to go.", "the north east corner."),
+            ("Think of the north-east corner, and go the full length of the top wall leftwards from it.", "the north west corner."),
+            ("Agent, follow the north wall east from the NW corner and stop at the halfway point", "Agent, the middle of the north wall"),
+            ("go the whole length of the west wall from the SW corner", "the north west corner"),
+            ("follow the top wall left from its middle until you hit the corner", "the north west corner"),
+        ] {
+            assert_eq!(plain(s), want, "{s}");
+        }
+    }
+
+    #[test]
+    fn no_drive_stays() {
+        for s in [
+            "head along the north wall to the NE corner",
+            "go to the middle of the east wall",
+            "along the north wall",
+            "follow the east wall",
+            "the corner next to the NW one along the north wall",
+        ] {
+            assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
+        }
+    }
+}
