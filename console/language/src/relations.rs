@@ -44,6 +44,9 @@ const RELATIONS: &[&str] = &[
     "catty-corner",
     "cater-corner",
     "catercorner",
+    "remaining",
+    "leaves",
+    "none",
 ];
 
 /// Two-word relations ("next to", "away from"), first word then second.

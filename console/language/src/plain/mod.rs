@@ -4,7 +4,7 @@
 //! or is a discourse word is left out ([`right`], first, so no later reader takes it for east);
 //! a drive along a wall becomes where it ends ([`travel`]);
 //! a corner said by the walls it is on and the places it is not becomes that corner
-//! ([`corner_constraints`], before a ruled-out reference is dropped as a negation); a correction or a negated place keeps only the place meant ([`correction`]); a path's start is left out ([`path`]); a place said
+//! ([`place_constraints`], before a ruled-out reference is dropped as a negation); a correction or a negated place keeps only the place meant ([`correction`]); a path's start is left out ([`path`]); a place said
 //! through another becomes the place it names ([`relation`]); a motion that names two axes ("up
 //! and to the left") becomes the corner's words ([`motion`]). No training sentence holds any of
 //! them, so a fitted stage reads its catalogue as before. The sentence shown and logged is the
@@ -12,11 +12,11 @@
 
 use std::borrow::Cow;
 
-pub mod corner_constraints;
 pub mod correction;
 pub mod directions;
 pub mod motion;
 pub mod path;
+pub mod place_constraints;
 pub mod relation;
 pub mod right;
 pub mod travel;
@@ -29,7 +29,7 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let steps: [fn(&str) -> Cow<'_, str>; 7] = [
         right::plain,
         travel::plain,
-        corner_constraints::plain,
+        place_constraints::plain,
         correction::plain,
         path::plain,
         relation::plain,

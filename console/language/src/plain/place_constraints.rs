@@ -1,4 +1,4 @@
-//! A corner said by the walls it is on and the places it is not: "the corner next to the NW
+//! A place said by the walls it is on and the places it is not. A corner: "the corner next to the NW
 //! one along the north wall" (the north-east corner), "the far end of the north wall from the
 //! NW corner", "the corner that shares the south wall with the SE one", "the corner on neither
 //! the west nor the south wall", "the east wall's corner that isn't at the top", "any corner
@@ -6,7 +6,8 @@
 //! reads every place word it is given; the corners are counted instead: the one on every wall
 //! said and on no wall or corner ruled out or referred to. Read only when exactly one corner
 //! is left, the goal is a corner (a "corner" or "end" before the relation, no "middle" before
-//! it), and a word relates it to the others; else the sentence is left to be asked about.
+//! it), and a word relates it to the others; else the sentence is left to be asked about. A
+//! wall's middle: "not a corner, not the north, south or east middles" is the west one.
 
 use std::borrow::Cow;
 
@@ -69,6 +70,11 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let start = usize::from(tokens.first() == Some(&PREFIX));
     let words: Vec<String> = tokens[start..].iter().map(|t| bare(t)).collect();
+    let tail = tokens.last().map_or(String::new(), |t| super::punctuation(t));
+    let prefix = if start == 1 { "Agent, " } else { "" };
+    if let Some(side) = the_one_middle(&words) {
+        return Cow::Owned(format!("{prefix}the middle of the {side} wall{tail}"));
+    }
     let Some(relation) = relates_a_corner(&tokens[start..]) else { return Cow::Borrowed(sentence) };
     if words[..relation].iter().any(|w| MIDPOINT.contains(&w.as_str())) {
         return Cow::Borrowed(sentence);
@@ -80,14 +86,38 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
         return Cow::Borrowed(sentence);
     }
     match the_one_corner(&places) {
-        Some((ns, ew)) => {
-            let tail = tokens.last().map_or(String::new(), |t| super::punctuation(t));
-            Cow::Owned(format!(
-                "{}the {ns} {ew} corner{tail}",
-                if start == 1 { "Agent, " } else { "" }
-            ))
-        }
+        Some((ns, ew)) => Cow::Owned(format!("{prefix}the {ns} {ew} corner{tail}")),
         None => Cow::Borrowed(sentence),
+    }
+}
+
+/// The one wall's middle left when every corner and three walls' middles are ruled out ("not
+/// a corner, not the north, south or east middles"); `None` unless exactly one.
+fn the_one_middle(words: &[String]) -> Option<&'static str> {
+    let no_corner = (0..words.len()).any(|i| {
+        matches!(words[i].as_str(), "not" | "no" | "none" | "isn't" | "never")
+            && words[i + 1..].iter().take(3).any(|w| matches!(w.as_str(), "corner" | "corners"))
+    });
+    if !no_corner || !words.iter().any(|w| w.starts_with("middle") || w.starts_with("midpoint")) {
+        return None;
+    }
+    // Every side said after the first ruling out is ruled out: one said as the goal leaves
+    // none.
+    let first = words.iter().position(|w| RULING_OUT.contains(&w.as_str()))?;
+    let mut out: Vec<&str> = words[first..]
+        .iter()
+        .filter_map(|w| match compass(w).as_slice() {
+            [p] => Some(*p),
+            _ => None,
+        })
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    let left: Vec<&str> =
+        ["north", "south", "east", "west"].into_iter().filter(|p| !out.contains(p)).collect();
+    match left.as_slice() {
+        [one] if out.len() >= 3 => Some(one),
+        _ => None,
     }
 }
 
@@ -162,7 +192,9 @@ fn places(words: &[String], relation: usize) -> Vec<Place> {
             continue;
         }
         let ruled = gap.iter().any(|g| RULING_OUT.contains(g));
-        let listed = gap.iter().any(|g| LIST.contains(g)) && found.last().is_some_and(|p| p.out);
+        // A list goes on after a comma too ("not the north, south or east middles").
+        let listed = (gap.is_empty() || gap.iter().any(|g| LIST.contains(g)))
+            && found.last().is_some_and(|p| p.out);
         let referred = gap.iter().any(|g| REFERRING.contains(g));
         found.push(Place { points, out: ruled || listed, referred });
         gap.clear();
@@ -233,6 +265,29 @@ mod tests {
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
+    }
+
+    #[test]
+    fn the_middle_left_is_read() {
+        for (s, want) in [
+            (
+                "Not a corner, not the north, south or east middles, that leaves one.",
+                "the middle of the west wall.",
+            ),
+            (
+                "Not a corner, and it's not the north, south or west middle either.",
+                "the middle of the east wall.",
+            ),
+            (
+                "Not any corner, not the north, east or west middles, so you know which",
+                "the middle of the south wall",
+            ),
+        ] {
+            assert_eq!(plain(s), want, "{s}");
+        }
+        assert!(matches!(plain("not a corner, not the north middle"), Cow::Borrowed(_)));
+        let said = "not a corner, not the north, south or east middles, the west one";
+        assert!(matches!(plain(said), Cow::Borrowed(_)), "{}", plain(said));
     }
 
     #[test]
