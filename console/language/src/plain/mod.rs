@@ -74,9 +74,9 @@ fn says_it(tokens: &[&str]) -> bool {
 /// The last place `tokens` name, as "the <direction words> <noun>" ("the south-west corner");
 /// `None` when they name none by direction.
 fn last_place(tokens: &[&str]) -> Option<String> {
-    let has = |t: &&str| !directions::compass(&bare(t)).is_empty();
-    let last = tokens.iter().rposition(|t| has(&t))?;
-    let first = (0..=last).rev().take_while(|&k| has(&tokens[k])).last()?;
+    let has = |t: &str| !directions::compass(&bare(t)).is_empty();
+    let last = tokens.iter().rposition(|t| has(t))?;
+    let first = (0..=last).rev().take_while(|&k| has(tokens[k])).last()?;
     let noun = tokens[last + 1..]
         .iter()
         .take(2)
