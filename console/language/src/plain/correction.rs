@@ -9,7 +9,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{axes, compass, is_place_word};
+use super::directions::{axes, compass, is_place_word, opposite_point, same_axis};
 use super::{bare, ends_clause, PREFIX};
 
 /// Words and phrases that start a correction at the start of a clause.
@@ -84,7 +84,7 @@ fn carried_over(before: &[&str], kept: &[&str]) -> Option<&'static str> {
         |ts: &[&str]| -> Vec<&'static str> { ts.iter().flat_map(|t| compass(&bare(t))).collect() };
     let said = named(before);
     let now = named(kept);
-    let on_axis = |p: &str, q: &str| opposite_point(p) == q || p == q;
+    let on_axis = |p: &str, q: &str| same_axis(p, q);
     let [first, rest @ ..] = now.as_slice() else { return None };
     if !rest.iter().all(|p| on_axis(first, p)) {
         return None;
@@ -155,15 +155,6 @@ fn reverses(before: &[&str], after: &[&str]) -> bool {
     points(after).iter().any(|p| said.contains(&opposite_point(p)))
 }
 
-fn opposite_point(point: &str) -> &'static str {
-    match point {
-        "north" => "south",
-        "south" => "north",
-        "east" => "west",
-        _ => "east",
-    }
-}
-
 /// Whether token `k` negates what follows: a [`NEGATIONS`] word (but not the "never" of
 /// "never mind", a correction marker) or the first of a [`NEGATION_PAIRS`] pair.
 fn negation_at(tokens: &[&str], k: usize) -> bool {
@@ -229,13 +220,7 @@ fn marker_at(tokens: &[&str], k: usize) -> Option<usize> {
 
 /// How many tokens the [`MARKERS`] phrase at `k` spans (the longest that matches).
 fn phrase_at(tokens: &[&str], k: usize) -> Option<usize> {
-    MARKERS
-        .iter()
-        .filter(|m| {
-            m.len() <= tokens.len() - k && m.iter().zip(&tokens[k..]).all(|(w, t)| bare(t) == *w)
-        })
-        .map(|m| m.len())
-        .max()
+    super::phrase_at(tokens, k, MARKERS)
 }
 
 /// Whether another marker follows the one at `k` ("no wait").

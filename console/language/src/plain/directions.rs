@@ -85,6 +85,22 @@ pub fn is_place_word(word: &str) -> bool {
         || lower.chars().any(|c| c.is_ascii_digit())
 }
 
+/// The compass point across from `point` ("north" -> "south").
+pub fn opposite_point(point: &str) -> &'static str {
+    match point {
+        "north" => "south",
+        "south" => "north",
+        "east" => "west",
+        _ => "east",
+    }
+}
+
+/// Whether two compass points lie on one axis ("north" and "south" do).
+pub fn same_axis(a: &str, b: &str) -> bool {
+    let ns = |p: &str| matches!(p, "north" | "south");
+    ns(a) == ns(b)
+}
+
 /// Each direction word's compass points.
 const COMPASS: &[(&str, &[&str])] = &[
     ("north", &["north"]),

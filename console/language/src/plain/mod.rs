@@ -86,6 +86,18 @@ fn last_place(tokens: &[&str]) -> Option<String> {
     Some(format!("the {} {}", words.join(" "), noun.unwrap_or_else(|| "corner".into())))
 }
 
+/// How many tokens the longest of `phrases` that starts at token `k` spans (words compared
+/// by their letters, lowercased).
+fn phrase_at(tokens: &[&str], k: usize, phrases: &[&[&str]]) -> Option<usize> {
+    phrases
+        .iter()
+        .filter(|p| {
+            p.len() <= tokens.len() - k && p.iter().zip(&tokens[k..]).all(|(w, t)| bare(t) == *w)
+        })
+        .map(|p| p.len())
+        .max()
+}
+
 /// A token's letters, lowercased ("Right," -> "right").
 fn bare(token: &str) -> String {
     token.trim_matches(|c: char| !c.is_alphanumeric()).to_lowercase()

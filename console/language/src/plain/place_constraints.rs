@@ -11,7 +11,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::compass;
+use super::directions::{compass, same_axis};
 use super::{bare, ends_clause, PREFIX};
 
 /// Words and phrases that relate the corner meant to other places.
@@ -147,13 +147,7 @@ fn relating_at(tokens: &[&str], i: usize) -> Option<usize> {
     if RULING_OUT.contains(&w.as_str()) {
         return Some(1);
     }
-    RELATING
-        .iter()
-        .filter(|p| {
-            p.len() <= tokens.len() - i && p.iter().zip(&tokens[i..]).all(|(w, t)| bare(t) == *w)
-        })
-        .map(|p| p.len())
-        .max()
+    super::phrase_at(tokens, i, RELATING)
 }
 
 /// A place said: its compass points (one: a wall or side, two: a corner) and whether it is
@@ -203,8 +197,7 @@ fn places(words: &[String], relation: usize) -> Vec<Place> {
 }
 
 fn shares_axis(a: &[&str], b: &[&str]) -> bool {
-    let axis = |p: &str| matches!(p, "north" | "south");
-    a.iter().any(|p| b.iter().any(|q| axis(p) == axis(q)))
+    a.iter().any(|p| b.iter().any(|q| same_axis(p, q)))
 }
 
 /// The one corner on every wall said, on no wall ruled out, and none of the corners said

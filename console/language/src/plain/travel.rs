@@ -9,7 +9,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::compass;
+use super::directions::{compass, opposite_point, same_axis};
 use super::{bare, punctuation, PREFIX};
 
 /// Words that say the drive follows a wall.
@@ -87,20 +87,6 @@ fn groups(words: &[String]) -> Vec<Group> {
     found
 }
 
-fn same_axis(a: &str, b: &str) -> bool {
-    let ns = |p: &str| matches!(p, "north" | "south");
-    ns(a) == ns(b)
-}
-
-fn opposite(p: &str) -> &'static str {
-    match p {
-        "north" => "south",
-        "south" => "north",
-        "east" => "west",
-        _ => "east",
-    }
-}
-
 /// Where the drive in `words` ends, in the catalogue's words.
 fn drive_end(words: &[String]) -> Option<String> {
     let along =
@@ -151,7 +137,7 @@ fn drive_end(words: &[String]) -> Option<String> {
     heading.dedup();
     let towards = match (heading.as_slice(), corners.first()) {
         ([d], _) => *d,
-        ([], Some(c)) => opposite(c.points.iter().copied().find(|p| !same_axis(p, side))?),
+        ([], Some(c)) => opposite_point(c.points.iter().copied().find(|p| !same_axis(p, side))?),
         _ => return None,
     };
     let (ns, ew) = if same_axis(side, "north") { (side, towards) } else { (towards, side) };
