@@ -76,7 +76,8 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
         return Cow::Owned(format!("{prefix}the middle of the {side} wall{tail}"));
     }
     let Some(relation) = relates_a_corner(&tokens[start..]) else { return Cow::Borrowed(sentence) };
-    if words[..relation].iter().any(|w| MIDPOINT.contains(&w.as_str())) {
+    // "mid-wall", "midpoint", "midway" too.
+    if words[..relation].iter().any(|w| MIDPOINT.contains(&w.as_str()) || w.starts_with("mid")) {
         return Cow::Borrowed(sentence);
     }
     let places = places(&words, relation);
@@ -289,6 +290,7 @@ mod tests {
             "the corner next to the NE corner",
             "go to the north wall, next to the NE corner",
             "the middle of the wall next to the NW corner along the west wall",
+            "the mid-wall point that sits next to the north-west corner along the west wall",
             "the north-east corner",
             "head along the north wall to the NE corner",
             "the south-west corner, not the north-west one",
