@@ -7,6 +7,7 @@
 //! top left one"). Not doubted: "between" naming the walls a corner lies between ("the corner
 //! between the north and west walls").
 
+use crate::plain::directions::is_place_word;
 use crate::spelling::{is_or_slip_of, words};
 
 /// Words that place the goal relative to another place.
@@ -77,7 +78,7 @@ pub fn doubt(sentence: &str) -> Option<String> {
 /// [`doubt`] of a sentence already in the catalogue's words (a [`crate::Reading`]'s `plain`).
 pub fn doubt_plain(sentence: &str) -> Option<String> {
     let ws = words(sentence);
-    if let Some(w) = ws.iter().find(|w| RELATIONS.iter().any(|r| is_or_slip_of(w, r))) {
+    if let Some(w) = ws.iter().find(|w| RELATIONS.iter().any(|r| is_relation(w, r))) {
         return Some(relation(w));
     }
     let pair_at = |i: usize| {
@@ -100,6 +101,12 @@ fn of_the_area(after: &[String]) -> bool {
     ];
     let first = after.iter().find(|w| !matches!(w.as_str(), "the" | "this" | "our" | "whole"));
     first.is_some_and(|w| AREA.contains(&w.as_str()))
+}
+
+/// Whether `word` is `relation` or a slip of it; a place word ("middle", "corner") is never
+/// a slip of a relation word one edit away.
+fn is_relation(word: &str, relation: &str) -> bool {
+    word == relation || !is_place_word(word) && is_or_slip_of(word, relation)
 }
 
 /// "between" whose first corner-or-wall word after it is a corner ("between the two south
@@ -137,6 +144,12 @@ mod tests {
             assert!(doubt(s).is_some(), "{s}");
         }
         assert!(doubt("the spot opposite the door").unwrap().contains("\"opposite\""));
+    }
+
+    #[test]
+    fn a_place_word_is_no_slip_of_a_relation() {
+        assert!(!is_relation("middle", "middles"), "one edit, but a place word");
+        assert!(is_relation("oposite", "opposite"));
     }
 
     #[test]

@@ -9,7 +9,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{axes, compass, is_place_word, opposite_point, same_axis};
+use super::directions::{axes, compass, is_place_word, is_wall_noun, opposite_point, same_axis};
 use super::{bare, ends_clause, PREFIX};
 
 /// Words and phrases that start a correction at the start of a clause.
@@ -84,16 +84,15 @@ fn carried_over(before: &[&str], kept: &[&str]) -> Option<&'static str> {
         |ts: &[&str]| -> Vec<&'static str> { ts.iter().flat_map(|t| compass(&bare(t))).collect() };
     let said = named(before);
     let now = named(kept);
-    let on_axis = |p: &str, q: &str| same_axis(p, q);
     let [first, rest @ ..] = now.as_slice() else { return None };
-    if !rest.iter().all(|p| on_axis(first, p)) {
+    if !rest.iter().all(|p| same_axis(first, p)) {
         return None;
     }
     let nouns: Vec<String> = kept.iter().map(|t| bare(t)).collect();
     let corner = nouns.iter().any(|w| w == "corner");
-    let wall = nouns.iter().any(|w| matches!(w.as_str(), "wall" | "edge" | "side"));
-    let other = said.iter().copied().find(|p| !on_axis(first, p))?;
-    let corner_before = said.iter().any(|p| on_axis(first, p));
+    let wall = nouns.iter().any(|w| is_wall_noun(w));
+    let other = said.iter().copied().find(|p| !same_axis(first, p))?;
+    let corner_before = said.iter().any(|p| same_axis(first, p));
     (corner || corner_before && !wall).then_some(other)
 }
 
@@ -137,7 +136,7 @@ fn names_another_wall(before: &[&str], after: &[&str]) -> bool {
     let wall = |ws: &[&str]| {
         let mut points: Vec<&str> = ws.iter().flat_map(|t| compass(&bare(t))).collect();
         points.dedup();
-        let noun = ws.iter().any(|t| matches!(bare(t).as_str(), "wall" | "edge" | "side"));
+        let noun = ws.iter().any(|t| is_wall_noun(&bare(t)));
         match points.as_slice() {
             [p] if noun => Some(*p),
             _ => None,

@@ -28,12 +28,16 @@ const OPPOSITES: &[(&str, &str)] = &[
 /// The nouns of the arena's places.
 pub const NOUNS: &[&str] = &["corner", "wall", "edge", "side"];
 
+/// Whether a word (lowercase) is a wall's noun, one or several ("wall", "edges").
+pub fn is_wall_noun(word: &str) -> bool {
+    matches!(word, "wall" | "walls" | "edge" | "edges" | "side" | "sides")
+}
+
 /// Whether the first corner-or-wall word of `words` (lowercase) is a corner: "between the two
 /// south corners" names a corner pair, "the corner between the north and west walls" walls.
 pub fn corner_before_wall(words: &[String]) -> bool {
     const CORNERS: &[&str] = &["corner", "corners"];
-    const WALLS: &[&str] = &["wall", "walls", "side", "sides", "edge", "edges"];
-    let first = words.iter().find(|w| CORNERS.contains(&w.as_str()) || WALLS.contains(&w.as_str()));
+    let first = words.iter().find(|w| CORNERS.contains(&w.as_str()) || is_wall_noun(w));
     first.is_some_and(|w| CORNERS.contains(&w.as_str()))
 }
 

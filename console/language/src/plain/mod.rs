@@ -56,7 +56,7 @@ const IT_AFTER: &[&str] =
 fn put_it(tokens: &[&str], place: &str) -> Vec<String> {
     (0..tokens.len())
         .map(|k| {
-            if says_it(&tokens[k.saturating_sub(1)..=k]) {
+            if it_after_relation(tokens, k) {
                 format!("{place}{}", punctuation(tokens[k]))
             } else {
                 tokens[k].to_string()
@@ -67,8 +67,12 @@ fn put_it(tokens: &[&str], place: &str) -> Vec<String> {
 
 /// Whether `tokens` say a place as "it" after a relation word ("the corner above it").
 fn says_it(tokens: &[&str]) -> bool {
-    (1..tokens.len())
-        .any(|k| IT_AFTER.contains(&bare(tokens[k - 1]).as_str()) && bare(tokens[k]) == "it")
+    (1..tokens.len()).any(|k| it_after_relation(tokens, k))
+}
+
+/// Whether token `k` is an "it" after a relation word.
+fn it_after_relation(tokens: &[&str], k: usize) -> bool {
+    k > 0 && IT_AFTER.contains(&bare(tokens[k - 1]).as_str()) && bare(tokens[k]) == "it"
 }
 
 /// The last place `tokens` name, as "the <direction words> <noun>" ("the south-west corner");

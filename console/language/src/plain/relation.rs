@@ -9,7 +9,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{axes, compass, corner_before_wall, opposite, NOUNS};
+use super::directions::{axes, compass, corner_before_wall, is_wall_noun, opposite, NOUNS};
 use super::{bare, ends_clause, punctuation};
 use crate::spelling::is_or_slip_of;
 
@@ -217,7 +217,7 @@ fn meeting_at(tokens: &[String], m: usize) -> Option<Rewrite> {
     let from = (0..m).rev().find(|&k| ends_clause(&tokens[k])).map_or(0, |k| k + 1);
     let from = (from..m).find(|&k| bare(&tokens[k]) == "where").unwrap_or(from);
     let words: Vec<String> = tokens[from..m].iter().map(|t| bare(t)).collect();
-    let walls = words.iter().any(|w| ["wall", "edge", "side"].iter().any(|n| w.starts_with(n)));
+    let walls = words.iter().any(|w| is_wall_noun(w));
     if !walls || words.iter().any(|w| w.starts_with("corner")) {
         return None;
     }

@@ -9,7 +9,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{compass, opposite_point, same_axis};
+use super::directions::{compass, is_wall_noun, opposite_point, same_axis};
 use super::{bare, punctuation, PREFIX};
 
 /// Words that say the drive follows a wall.
@@ -18,8 +18,6 @@ const ALONG: &[&str] = &["along", "follow", "following", "followed", "length", "
 const HALF: &[&str] = &["halfway", "half", "midpoint", "middle", "midway", "centre", "center"];
 /// Words that say the drive goes on to the wall's end.
 const END: &[&str] = &["corner", "end", "nowhere", "far", "full", "whole", "hit", "stops"];
-/// The nouns of a wall.
-const WALLS: &[&str] = &["wall", "walls", "edge", "side"];
 /// Travel words that are directions only here.
 const MOTION: &[(&str, &str)] = &[
     ("up", "north"),
@@ -74,7 +72,7 @@ fn groups(words: &[String]) -> Vec<Group> {
         if points.is_empty() || remaining {
             continue;
         }
-        let wall = words[at + 1..].iter().take(2).any(|n| WALLS.contains(&n.as_str()));
+        let wall = words[at + 1..].iter().take(2).any(|n| is_wall_noun(n));
         match found.last_mut() {
             Some(g) if g.last + 1 == at && !g.points.iter().any(|p| same_axis(p, points[0])) => {
                 g.points.extend(points);
@@ -148,7 +146,7 @@ fn drive_end(words: &[String]) -> Option<String> {
 fn down_the_wall(words: &[String]) -> Option<usize> {
     (0..words.len()).find(|&i| {
         matches!(words[i].as_str(), "down" | "up")
-            && words[i + 1..].iter().take(4).any(|w| WALLS.contains(&w.as_str()))
+            && words[i + 1..].iter().take(4).any(|w| is_wall_noun(w))
             && words.get(i + 1).is_some_and(|w| w == "the")
     })
 }
