@@ -1,4 +1,5 @@
-//! What evaluation needs from a policy (Q values per agent) and Boltzmann acting.
+//! The policy step the console's control loop and evaluation share: Q values per agent from a
+//! policy ([`QPolicy`]) and Boltzmann acting.
 
 use murmur_policy_api::host::ModelInstance;
 use rand::Rng;
