@@ -59,18 +59,24 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let start = usize::from(tokens.first() == Some(&PREFIX));
     let from =
         last_correction(&tokens, start).or_else(|| last_reversal(&tokens, start)).unwrap_or(start);
-    let kept = without_negations(&tokens[from..]);
-    if from == start && kept.len() == tokens.len() - start {
+    let (kept, dropped) = without_negations(&tokens[from..]);
+    if from == start && dropped.is_empty() {
         return Cow::Borrowed(sentence);
     }
     let carried = carried_over(&tokens[start..from], &kept);
     let prefix = tokens[..start].iter().copied();
     let own = kept.iter().any(|t| names_where(&bare(t)));
     let said: Vec<&str> = prefix.chain(carried).chain(kept).collect();
-    // "the SW corner, scratch that, the corner directly above it": "it" is the place before.
-    // Only when the correction names no place of its own ("the right side, middle of it").
-    match super::last_place(&tokens[start..from]) {
-        Some(place) if from > start && !own => Cow::Owned(super::put_it(&said, &place).join(" ")),
+    // "the SW corner, scratch that, the corner directly above it": "it" is the place before
+    // (or the place ruled out: "not the north wall, the one opposite"). Only when the
+    // correction names no place of its own ("the right side, middle of it").
+    let before = if from > start { &tokens[start..from] } else { &dropped[..] };
+    match super::last_place(before) {
+        Some(place) if !own => {
+            let wall = super::last_wall(before);
+            let back = super::Said { place: &place, wall: wall.as_deref() };
+            Cow::Owned(super::put_it(&said, &back).join(" "))
+        }
         _ => Cow::Owned(said.join(" ")),
     }
 }
@@ -164,8 +170,8 @@ fn negation_at(tokens: &[&str], k: usize) -> bool {
 }
 
 /// The tokens without each negated clause ("not the corner") whose place words are not the
-/// only ones; a "but" after it goes too.
-fn without_negations<'a>(tokens: &[&'a str]) -> Vec<&'a str> {
+/// only ones, a "but" after it too; and the tokens dropped.
+fn without_negations<'a>(tokens: &[&'a str]) -> (Vec<&'a str>, Vec<&'a str>) {
     let mut drop = vec![false; tokens.len()];
     for i in (0..tokens.len()).filter(|&i| negation_at(tokens, i)) {
         let end = (i..tokens.len())
@@ -173,17 +179,20 @@ fn without_negations<'a>(tokens: &[&'a str]) -> Vec<&'a str> {
                 k > i && (bare(tokens[k]) == "but" || is_dash(tokens[k])) || ends_clause(tokens[k])
             })
             .map_or(tokens.len(), |k| if bare(tokens[k]) == "but" { k } else { k + 1 });
-        let mut rest = tokens
+        let rest: Vec<&str> = tokens
             .iter()
             .enumerate()
             .filter(|&(k, _)| !drop[k] && !(i..end).contains(&k))
-            .map(|(_, t)| *t);
-        if has_place(&tokens[i + 1..end]) && rest.any(|t| is_place_word(&bare(t))) {
+            .map(|(_, t)| *t)
+            .collect();
+        // What is left says a place, or refers back to the one ruled out ("the one opposite").
+        if has_place(&tokens[i + 1..end]) && (has_place(&rest) || super::says_it(&rest)) {
             let but = tokens.get(end).is_some_and(|t| bare(t) == "but");
             drop[i..end + usize::from(but)].iter_mut().for_each(|d| *d = true);
         }
     }
-    tokens.iter().zip(drop).filter(|(_, d)| !d).map(|(t, _)| *t).collect()
+    let (kept, dropped): (Vec<_>, Vec<_>) = tokens.iter().zip(drop).partition(|(_, d)| !d);
+    (kept.into_iter().map(|(t, _)| *t).collect(), dropped.into_iter().map(|(t, _)| *t).collect())
 }
 
 /// The first token after the correction markers (and dashes) that start at `i`; `None` when
@@ -299,6 +308,15 @@ mod tests {
             (
                 "the middle of the east wall, north wall, the middle of the north wall",
                 "north wall, the middle of the north wall",
+            ),
+            (
+                "I don't mean the middle of the north wall, I mean the middle of the one opposite.",
+                "the middle of the one opposite the north wall.",
+            ),
+            ("not the west wall, the one opposite", "the one opposite the west wall"),
+            (
+                "West wall, the north end... er, never mind the end, its midpoint.",
+                "the end, the west wall's midpoint.",
             ),
         ] {
             assert_eq!(plain(s), want, "{s}");

@@ -41,6 +41,17 @@ pub fn corner_before_wall(words: &[String]) -> bool {
     first.is_some_and(|w| CORNERS.contains(&w.as_str()))
 }
 
+/// Words before "left" that make it "remaining" ("nowhere left to go", "what's left").
+const LEFT_OVER: &[&str] =
+    &["nowhere", "nothing", "what's", "whats", "anything", "one", "is", "that's", "are"];
+
+/// Whether word `at` of `words` (lowercase) is a "left" that means "remaining" ("what's
+/// left", "the one left"), not "west" ("the one left of the NE corner" is west of it).
+pub fn is_left_over(words: &[String], at: usize) -> bool {
+    let of_follows = words.get(at + 1).is_some_and(|w| w == "of");
+    words[at] == "left" && at > 0 && LEFT_OVER.contains(&words[at - 1].as_str()) && !of_follows
+}
+
 /// Words that name part of a place without a direction.
 const PARTS: &[&str] =
     &["corner", "corners", "wall", "walls", "edge", "edges", "side", "sides", "middle", "centre"];

@@ -2,6 +2,8 @@
 //! sentence, in place words, each word in one sense; operators also correct themselves, name a
 //! place through another, and use words in other senses. In order: "right" that means "exactly"
 //! or is a discourse word is left out ([`right`], first, so no later reader takes it for east);
+//! superlatives and "up" / "down" said as a place become the plain direction words
+//! ([`place_forms`]);
 //! a drive along a wall becomes where it ends ([`travel`]);
 //! a corner said by the walls it is on and the places it is not becomes that corner
 //! ([`place_constraints`], before a ruled-out reference is dropped as a negation); a correction or a negated place keeps only the place meant ([`correction`]); a path's start is left out ([`path`]); a place said
@@ -17,6 +19,7 @@ pub mod directions;
 pub mod motion;
 pub mod path;
 pub mod place_constraints;
+pub mod place_forms;
 pub mod relation;
 pub mod right;
 pub mod travel;
@@ -26,8 +29,9 @@ const PREFIX: &str = "Agent,";
 
 /// `sentence` in the catalogue's words; unchanged (and not copied) when nothing applies.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
-    let steps: [fn(&str) -> Cow<'_, str>; 7] = [
+    let steps: [fn(&str) -> Cow<'_, str>; 8] = [
         right::plain,
+        place_forms::plain,
         travel::plain,
         place_constraints::plain,
         correction::plain,
@@ -51,43 +55,105 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
 /// Relation words after which "it" is a place ("the wall facing it", "the corner above it").
 const IT_AFTER: &[&str] =
     &["facing", "opposite", "from", "across", "below", "above", "under", "beneath", "beside"];
+/// Words after "its" that make it a wall's ("its midpoint").
+const WALL_PARTS: &[&str] = &["middle", "midpoint", "centre", "center"];
+/// Words that may follow "opposite" when it has an object ("opposite the NE corner").
+const OBJECT_START: &[&str] = &["the", "to", "of", "from", "a", "an", "that", "this", "it"];
 
-/// `tokens` with each "it" after a relation word put as `place` (what it stands for).
-fn put_it(tokens: &[&str], place: &str) -> Vec<String> {
+/// A reference back to the place said before, and what it becomes.
+enum Back {
+    /// "it" after a relation word: the place.
+    It,
+    /// "opposite" with nothing after it ("the one opposite"): "opposite" and the place.
+    Opposite,
+    /// "its midpoint": the wall's.
+    Its,
+}
+
+/// The places a reference back stands for: the last place said, and the last wall.
+pub(crate) struct Said<'a> {
+    pub place: &'a str,
+    pub wall: Option<&'a str>,
+}
+
+/// `tokens` with each reference back ([`Back`]) put as what it stands for.
+fn put_it(tokens: &[&str], said: &Said<'_>) -> Vec<String> {
     (0..tokens.len())
         .map(|k| {
-            if it_after_relation(tokens, k) {
-                format!("{place}{}", punctuation(tokens[k]))
-            } else {
-                tokens[k].to_string()
+            let tail = punctuation(tokens[k]);
+            match back_at(tokens, k) {
+                Some(Back::It) => format!("{}{tail}", said.place),
+                Some(Back::Opposite) => format!("opposite {}{tail}", said.place),
+                Some(Back::Its) => format!("{}'s{tail}", said.wall.unwrap_or(said.place)),
+                None => tokens[k].to_string(),
             }
         })
         .collect()
 }
 
-/// Whether `tokens` say a place as "it" after a relation word ("the corner above it").
+/// Whether `tokens` refer back to a place said before ([`Back`]).
 fn says_it(tokens: &[&str]) -> bool {
-    (1..tokens.len()).any(|k| it_after_relation(tokens, k))
+    (0..tokens.len()).any(|k| back_at(tokens, k).is_some())
 }
 
-/// Whether token `k` is an "it" after a relation word.
-fn it_after_relation(tokens: &[&str], k: usize) -> bool {
-    k > 0 && IT_AFTER.contains(&bare(tokens[k - 1]).as_str()) && bare(tokens[k]) == "it"
+/// The reference back at token `k`, if it is one.
+fn back_at(tokens: &[&str], k: usize) -> Option<Back> {
+    let word = bare(tokens[k]);
+    let next = tokens.get(k + 1).map(|t| bare(t));
+    let before = k.checked_sub(1).map(|b| bare(tokens[b]));
+    if word == "it" && before.is_some_and(|b| IT_AFTER.contains(&b.as_str())) {
+        return Some(Back::It);
+    }
+    let no_object = ends_clause(tokens[k])
+        || next
+            .as_ref()
+            .is_none_or(|n| !OBJECT_START.contains(&n.as_str()) && !directions::is_place_word(n));
+    if word == "opposite" && no_object {
+        return Some(Back::Opposite);
+    }
+    let part = next.is_some_and(|n| WALL_PARTS.contains(&n.as_str()));
+    (word == "its" && !ends_clause(tokens[k]) && part).then_some(Back::Its)
 }
 
 /// The last place `tokens` name, as "the <direction words> <noun>" ("the south-west corner");
 /// `None` when they name none by direction.
 fn last_place(tokens: &[&str]) -> Option<String> {
+    let (words, noun) = direction_runs(tokens).pop()?;
+    Some(format!("the {words} {}", noun.unwrap_or_else(|| "corner".into())))
+}
+
+/// The last wall `tokens` name by one direction and a wall noun ("the west wall").
+fn last_wall(tokens: &[&str]) -> Option<String> {
+    let mut runs = direction_runs(tokens).into_iter().rev();
+    let (words, noun) = runs.find(|(w, n)| {
+        n.as_deref().is_some_and(directions::is_wall_noun) && directions::axes(w) == 1
+    })?;
+    Some(format!("the {words} {}", noun.unwrap_or_default()))
+}
+
+/// Each run of direction words in `tokens` with the place noun within two words after it.
+fn direction_runs(tokens: &[&str]) -> Vec<(String, Option<String>)> {
     let has = |t: &str| !directions::compass(&bare(t)).is_empty();
-    let last = tokens.iter().rposition(|t| has(t))?;
-    let first = (0..=last).rev().take_while(|&k| has(tokens[k])).last()?;
-    let noun = tokens[last + 1..]
-        .iter()
-        .take(2)
-        .map(|t| bare(t))
-        .find(|w| directions::NOUNS.contains(&w.as_str()));
-    let words: Vec<String> = tokens[first..=last].iter().map(|t| bare(t)).collect();
-    Some(format!("the {} {}", words.join(" "), noun.unwrap_or_else(|| "corner".into())))
+    let mut runs = Vec::new();
+    let mut k = 0;
+    while k < tokens.len() {
+        if !has(tokens[k]) {
+            k += 1;
+            continue;
+        }
+        let first = k;
+        while k < tokens.len() && has(tokens[k]) {
+            k += 1;
+        }
+        let noun = tokens[k..]
+            .iter()
+            .take(2)
+            .map(|t| bare(t))
+            .find(|w| directions::NOUNS.contains(&w.as_str()));
+        let words: Vec<String> = tokens[first..k].iter().map(|t| bare(t)).collect();
+        runs.push((words.join(" "), noun));
+    }
+    runs
 }
 
 /// How many tokens the longest of `phrases` that starts at token `k` spans (words compared

@@ -80,7 +80,7 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     // "from the NW corner, go to ...": the goal's clause starts after the start's.
     let goal = (from..to).find(|&k| ends_clause(tokens[k])).map_or(to, |k| k + 1);
     let kept: Vec<&str> = tokens[..from].iter().chain(&tokens[goal..]).copied().collect();
-    Cow::Owned(super::put_it(&kept, place).join(" "))
+    Cow::Owned(super::put_it(&kept, &super::Said { place, wall: None }).join(" "))
 }
 
 /// The "from" that starts a path and the "to" that ends its start, when place words are on

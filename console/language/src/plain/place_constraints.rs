@@ -11,7 +11,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{compass, same_axis};
+use super::directions::{compass, is_left_over, same_axis};
 use super::{bare, ends_clause, PREFIX};
 
 /// Words and phrases that relate the corner meant to other places.
@@ -40,6 +40,7 @@ const RELATING: &[&[&str]] = &[
 const RULING_OUT: &[&str] = &[
     "neither",
     "nor",
+    "none",
     "not",
     "isn't",
     "isnt",
@@ -52,7 +53,15 @@ const RULING_OUT: &[&str] = &[
     "avoid",
     "skip",
     "forget",
+    "rule",
+    "ruled",
+    "exclude",
 ];
+/// Words that say the goal is what the ruling out leaves ("so the last corner", "the
+/// remaining one", "what's left").
+const COUNTING: &[&str] = &["last", "remaining", "leaves", "leftover", "only"];
+/// Words between two runs of one place ("down at the bottom", "over on the right").
+const WITHIN_PLACE: &[&str] = &["at", "the", "in", "on", "by"];
 /// Words that carry a ruling out on to the next place ("the top ones or the bottom right one").
 const LIST: &[&str] = &["or", "and", "nor"];
 /// Words after which a corner is a reference, not the goal ("next to the NW one", "from the
@@ -75,12 +84,18 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     if let Some(side) = the_one_middle(&words) {
         return Cow::Owned(format!("{prefix}the middle of the {side} wall{tail}"));
     }
-    let Some(relation) = relates_a_corner(&tokens[start..]) else { return Cow::Borrowed(sentence) };
-    // "mid-wall", "midpoint", "midway" too.
-    if words[..relation].iter().any(|w| MIDPOINT.contains(&w.as_str()) || w.starts_with("mid")) {
+    let Some(relation) = relates_a_corner(&tokens[start..]).or_else(|| counts_corners(&words))
+    else {
         return Cow::Borrowed(sentence);
-    }
+    };
     let places = places(&words, relation);
+    // "mid-wall", "midpoint", "midway" too: the goal is the middle of the one wall it is on.
+    if words[..relation].iter().any(|w| MIDPOINT.contains(&w.as_str()) || w.starts_with("mid")) {
+        return match the_one_wall(&places) {
+            Some(side) => Cow::Owned(format!("{prefix}the middle of the {side} wall{tail}")),
+            None => Cow::Borrowed(sentence),
+        };
+    }
     // A corner neither ruled out nor referred to is the goal said outright ("the top right
     // corner, along the east wall"; "not the NE corner, the bottom right").
     if places.iter().any(|p| p.points.len() == 2 && !p.out && !p.referred) {
@@ -142,6 +157,35 @@ fn relates_a_corner(tokens: &[&str]) -> Option<usize> {
     None
 }
 
+/// Where the first ruling out is, when a [`COUNTING`] word (or "left" as what remains)
+/// after it says the goal is the corner left and the sentence names corners ("not down at
+/// the bottom, not the top-left, so the last corner").
+fn counts_corners(words: &[String]) -> Option<usize> {
+    let first = words.iter().position(|w| RULING_OUT.contains(&w.as_str()))?;
+    let counts = (first + 1..words.len())
+        .any(|k| COUNTING.contains(&words[k].as_str()) || is_left_over(words, k));
+    let corners = words.iter().any(|w| matches!(w.as_str(), "corner" | "corners"));
+    (counts && corners).then_some(first)
+}
+
+/// The one wall said as where the goal is (not ruled out, not a reference); `None` unless
+/// exactly one.
+fn the_one_wall(places: &[Place]) -> Option<&'static str> {
+    let mut walls: Vec<&str> = places
+        .iter()
+        .filter(|p| !p.out && !p.referred)
+        .filter_map(|p| match p.points.as_slice() {
+            [one] => Some(*one),
+            _ => None,
+        })
+        .collect();
+    walls.dedup();
+    match walls.as_slice() {
+        [one] => Some(one),
+        _ => None,
+    }
+}
+
 /// How many tokens the [`RELATING`] phrase (or ruling-out word) at `i` spans.
 fn relating_at(tokens: &[&str], i: usize) -> Option<usize> {
     let w = bare(tokens[i]);
@@ -170,10 +214,18 @@ fn places(words: &[String], relation: usize) -> Vec<Place> {
         let points = match w.as_str() {
             "up" | "upwards" | "upward" if at > relation => vec!["north"],
             "down" | "downwards" | "downward" if at > relation => vec!["south"],
+            _ if is_left_over(words, at) => Vec::new(),
             _ => compass(w),
         };
         if points.is_empty() {
             gap.push(w.as_str());
+            continue;
+        }
+        // "down at the bottom": one place said twice.
+        let repeats = found.last().is_some_and(|p| p.points == points)
+            && gap.iter().all(|g| WITHIN_PLACE.contains(g));
+        if repeats {
+            gap.clear();
             continue;
         }
         let joins = gap.is_empty()
@@ -285,12 +337,49 @@ mod tests {
     }
 
     #[test]
+    fn the_corner_counted_out_is_read() {
+        for (s, want) in [
+            (
+                "None of the eastern corners, and not the top-left either, the last corner.",
+                "the south west corner.",
+            ),
+            (
+                "Rule out both east corners and the bottom-left one, and go to what's left.",
+                "the north west corner.",
+            ),
+            (
+                "It's none of the top corners and it isn't the bottom-left one, so, the remaining one.",
+                "the south east corner.",
+            ),
+            (
+                "It's not down at the bottom, and it's not the top-left, so the last corner.",
+                "the north east corner.",
+            ),
+        ] {
+            assert_eq!(plain(s), want, "{s}");
+        }
+        // Two corners left, or no corner said: left to be asked about.
+        for s in ["not the top-left, so the last corner", "not the NE corner, the last one left"] {
+            assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
+        }
+    }
+
+    #[test]
+    fn a_middle_by_its_wall_is_read() {
+        for s in [
+            "the middle of the wall next to the NW corner along the west wall",
+            "Go to the mid-wall point that sits next to the north-west corner along the west wall",
+        ] {
+            assert_eq!(plain(s), "the middle of the west wall", "{s}");
+        }
+    }
+
+    #[test]
     fn what_leaves_no_one_corner_stays() {
         for s in [
             "the corner next to the NE corner",
             "go to the north wall, next to the NE corner",
-            "the middle of the wall next to the NW corner along the west wall",
-            "the mid-wall point that sits next to the north-west corner along the west wall",
+            "the middle of the wall next to the NE corner",
             "the north-east corner",
             "head along the north wall to the NE corner",
             "the south-west corner, not the north-west one",

@@ -82,6 +82,25 @@ fn across_from(tokens: &[String], r: usize) -> Option<usize> {
     (r + 1..tokens.len().min(r + 4)).find(|&k| bare(&tokens[k]) == "from")
 }
 
+/// Words that say a corner shares a wall, and what makes it share none.
+const SHARE: &[&str] = &["share", "shares", "sharing"];
+const NO_SHARE: &[&str] = &["no", "neither", "none"];
+const NOT_BEFORE_SHARE: &[&str] = &["doesn't", "doesnt", "don't", "dont", "not", "never"];
+
+/// "shares no wall with" / "doesn't share a wall with" at token `r`: the corner across the
+/// arena, as "opposite" says. The token the relation starts at and the "with".
+fn no_shared_wall(tokens: &[String], r: usize) -> Option<(usize, usize)> {
+    if !SHARE.contains(&bare(&tokens[r]).as_str()) {
+        return None;
+    }
+    let with = (r + 1..tokens.len().min(r + 5)).find(|&k| bare(&tokens[k]) == "with")?;
+    let negated_before =
+        r.checked_sub(1).filter(|&b| NOT_BEFORE_SHARE.contains(&bare(&tokens[b]).as_str()));
+    let none = tokens[r + 1..with].iter().any(|t| NO_SHARE.contains(&bare(t).as_str()));
+    let first = negated_before.or(none.then_some(r))?;
+    Some((first, with))
+}
+
 /// `sentence` with each relation to a place put as the place; unchanged (and not copied) when
 /// it has none this reads.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
@@ -118,7 +137,8 @@ type Rewrite = (usize, usize, String);
 /// the arena from the reference, named with the head's noun (else the reference's, else a
 /// corner for two axes and an edge for one).
 fn opposed_at(tokens: &[String], r: usize) -> Option<Rewrite> {
-    let mut start = match across_from(tokens, r) {
+    let shared = no_shared_wall(tokens, r);
+    let mut start = match across_from(tokens, r).or(shared.map(|(_, with)| with)) {
         Some(from) => from + 1,
         None if opposed_word_at(tokens, r) && !ends_clause(&tokens[r]) => r + 1,
         None => return None,
@@ -145,7 +165,8 @@ fn opposed_at(tokens: &[String], r: usize) -> Option<Rewrite> {
             if n >= 2 { "corner" } else { "edge" }.to_string()
         });
     let tail = punctuation(&tokens[end - 1]);
-    Some((head.unwrap_or(r), end, format!("{} {noun}{tail}", flipped.join(" "))))
+    let first = shared.map_or(r, |(first, _)| first);
+    Some((head.unwrap_or(first), end, format!("{} {noun}{tail}", flipped.join(" "))))
 }
 
 /// "(the corner) above / below / left of / south of (the) <corner>" at token `r`: the corner
@@ -347,6 +368,11 @@ mod tests {
                 "whichever corner is farthest from the north-east corner",
                 "whichever corner is south-west corner",
             ),
+            (
+                "Go to the corner that shares neither wall with the north-west corner.",
+                "Go to the corner that south-east corner.",
+            ),
+            ("the corner that doesn't share a wall with NE", "the corner that sw corner"),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -369,6 +395,7 @@ mod tests {
             "stay away",
             "the corner where the south wall meets the east wall",
             "where the north and south walls meet",
+            "the corner that shares the north wall with the NE corner",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }

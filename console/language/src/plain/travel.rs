@@ -9,7 +9,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{compass, is_wall_noun, opposite_point, same_axis};
+use super::directions::{compass, is_left_over, is_wall_noun, opposite_point, same_axis};
 use super::{bare, punctuation, PREFIX};
 
 /// Words that say the drive follows a wall.
@@ -42,7 +42,7 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let start = usize::from(tokens.first() == Some(&PREFIX));
     let words: Vec<String> = tokens[start..].iter().map(|t| bare(t)).collect();
-    match drive_end(&words) {
+    match from_centre(&words).or_else(|| drive_end(&words)) {
         Some(place) => {
             let tail = tokens.last().map_or(String::new(), |t| punctuation(t));
             let prefix = if start == 1 { "Agent, " } else { "" };
@@ -61,15 +61,11 @@ struct Group {
     wall: bool,
 }
 
-/// Words before "left" that make it "remaining" ("nowhere left to go", "what's left").
-const LEFT_OVER: &[&str] = &["nowhere", "nothing", "what's", "whats", "anything", "one", "is"];
-
 fn groups(words: &[String]) -> Vec<Group> {
     let mut found: Vec<Group> = Vec::new();
     for (at, w) in words.iter().enumerate() {
-        let remaining = w == "left" && at > 0 && LEFT_OVER.contains(&words[at - 1].as_str());
         let points = compass(w);
-        if points.is_empty() || remaining {
+        if points.is_empty() || is_left_over(words, at) {
             continue;
         }
         let wall = words[at + 1..].iter().take(2).any(|n| is_wall_noun(n));
@@ -142,6 +138,42 @@ fn drive_end(words: &[String]) -> Option<String> {
     Some(format!("the {ns} {ew} corner"))
 }
 
+/// Words that name the arena's centre after "from (the)".
+const CENTRE: &[&str] = &["centre", "center", "middle"];
+/// Words that say a drive from the centre goes on to a wall.
+const TO_WALL: &[&str] = &["hit", "hits", "until", "till", "reach", "wall", "edge", "side"];
+
+/// "From the centre, drive up until you hit the wall": the middle of the wall in the one
+/// direction of travel. Not when a corner is said, or the centre is a wall's ("from the middle
+/// of the north wall").
+fn from_centre(words: &[String]) -> Option<String> {
+    let from = words.windows(3).position(|w| {
+        w[0] == "from"
+            && (CENTRE.contains(&w[1].as_str()) || w[1] == "the" && CENTRE.contains(&w[2].as_str()))
+    })?;
+    let centre = from + 1 + usize::from(words[from + 1] == "the");
+    let of_a_wall = words.get(centre + 1).is_some_and(|w| w == "of")
+        && words[centre + 2..].iter().take(3).any(|w| !compass(w).is_empty());
+    if of_a_wall || !words.iter().any(|w| TO_WALL.contains(&w.as_str())) {
+        return None;
+    }
+    let groups = groups(words);
+    if groups.iter().any(|g| g.points.len() > 1) {
+        return None;
+    }
+    let mut heading: Vec<&str> = groups
+        .iter()
+        .map(|g| g.points[0])
+        .chain(words.iter().filter_map(|w| MOTION.iter().find(|(m, _)| m == w).map(|(_, p)| *p)))
+        .collect();
+    heading.sort_unstable();
+    heading.dedup();
+    match heading.as_slice() {
+        [side] => Some(format!("the middle of the {side} wall")),
+        _ => None,
+    }
+}
+
 /// "down / up (along) the ... wall": a drive along it.
 fn down_the_wall(words: &[String]) -> Option<usize> {
     (0..words.len()).find(|&i| {
@@ -172,6 +204,8 @@ mod tests {
             ("Agent, follow the north wall east from the NW corner and stop at the halfway point", "Agent, the middle of the north wall"),
             ("go the whole length of the west wall from the SW corner", "the north west corner"),
             ("follow the top wall left from its middle until you hit the corner", "the north west corner"),
+            ("Drive straight up from the centre of the arena until you hit the wall.", "the middle of the north wall."),
+            ("from the middle, head left till you reach the edge", "the middle of the west wall"),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -185,6 +219,10 @@ mod tests {
             "along the north wall",
             "follow the east wall",
             "the corner next to the NW one along the north wall",
+            "from the centre go up and left until you hit the corner",
+            "from the middle of the north wall, go down until you hit the wall",
+            "from the centre go up to the NE corner",
+            "from the centre, drive up",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }

@@ -1,0 +1,105 @@
+//! Direction words in forms the catalogue never uses: superlatives ("the northernmost and
+//! westernmost corner", "the rightmost wall") and "up" / "down" said as a place, not a motion
+//! ("the middle of the wall which is down", "the corner of up side and right side"). The
+//! stage reads "north and west" and "the bottom wall" well and these forms poorly, so each
+//! becomes the plain word: "northern", "right", "top", "bottom".
+
+use std::borrow::Cow;
+
+use super::directions::is_wall_noun;
+use super::{bare, punctuation};
+
+/// Superlatives and the word the catalogue would say.
+const SUPERLATIVES: &[(&str, &str)] = &[
+    ("northernmost", "northern"),
+    ("southernmost", "southern"),
+    ("easternmost", "eastern"),
+    ("westernmost", "western"),
+    ("topmost", "top"),
+    ("uppermost", "upper"),
+    ("bottommost", "bottom"),
+    ("lowermost", "lower"),
+    ("leftmost", "left"),
+    ("rightmost", "right"),
+];
+/// "up" / "down" as a place, and the catalogue's word for it.
+const UP_DOWN: &[(&str, &str)] = &[("up", "top"), ("down", "bottom")];
+/// Words before "up" / "down" that make it a place after a wall or corner ("the wall which
+/// is down", "the side that's up").
+const IS: &[&str] = &["is", "that's", "thats", "which's", "it's"];
+
+/// `sentence` with its direction words in the catalogue's forms; unchanged (and not copied)
+/// when it has none of these.
+pub fn plain(sentence: &str) -> Cow<'_, str> {
+    let tokens: Vec<&str> = sentence.split_whitespace().collect();
+    let mut changed = false;
+    let out: Vec<String> = (0..tokens.len())
+        .map(|k| match plain_word(&tokens, k) {
+            Some(word) => {
+                changed = true;
+                format!("{word}{}", punctuation(tokens[k]))
+            }
+            None => tokens[k].to_string(),
+        })
+        .collect();
+    if changed {
+        Cow::Owned(out.join(" "))
+    } else {
+        Cow::Borrowed(sentence)
+    }
+}
+
+/// The plain word for token `k`, when it is one of these forms.
+fn plain_word(tokens: &[&str], k: usize) -> Option<&'static str> {
+    let word = bare(tokens[k]);
+    if let Some((_, plain)) = SUPERLATIVES.iter().find(|(w, _)| *w == word) {
+        return Some(plain);
+    }
+    let (_, place) = UP_DOWN.iter().find(|(w, _)| *w == word)?;
+    let before = |n: usize| k.checked_sub(n).map(|i| bare(tokens[i]));
+    // "up side", "down wall" (not "up, side ..."): the word names the wall.
+    let names_wall = !tokens[k].ends_with(',')
+        && tokens.get(k + 1).is_some_and(|t| is_wall_noun(&bare(t)) || bare(t) == "corner");
+    // "the wall which is down": a wall or corner said just before.
+    let said_of_wall = before(1).is_some_and(|w| IS.contains(&w.as_str()))
+        && (2..=4).filter_map(before).any(|w| is_wall_noun(&w) || w == "corner");
+    (names_wall || said_of_wall).then_some(*place)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forms_become_the_plain_words() {
+        for (s, want) in [
+            (
+                "whichever corner is both northernmost and westernmost, go",
+                "whichever corner is both northern and western, go",
+            ),
+            ("the middle of the rightmost wall", "the middle of the right wall"),
+            (
+                "to the middle of the wall which is down, you go",
+                "to the middle of the wall which is bottom, you go",
+            ),
+            ("the corner of up side and right side", "the corner of top side and right side"),
+            ("the down-side wall? no: the down wall.", "the down-side wall? no: the bottom wall."),
+        ] {
+            assert_eq!(plain(s), want, "{s}");
+        }
+    }
+
+    #[test]
+    fn motions_stay() {
+        for s in [
+            "go up to the north edge",
+            "head down the east wall",
+            "drive up and to the left",
+            "go down, side by side",
+            "the north wall, then come back down",
+            "up the side of the arena",
+        ] {
+            assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
+        }
+    }
+}
