@@ -24,7 +24,6 @@ const RELATIONS: &[&str] = &[
     "neighboring",
     "beyond",
     "except",
-    "instead",
     "relative",
     "mirror",
     "above",
@@ -67,7 +66,10 @@ const RELATION_PAIRS: &[(&str, &str)] = &[
     ("other", "corner"),
     ("isn't", "at"),
     ("isn't", "on"),
+    ("instead", "of"),
 ];
+/// Words one edit from a relation word that are words of their own ("either", "cross").
+const NOT_SLIPS: &[&str] = &["either", "cross"];
 
 /// Why `sentence` is doubtful for a reader of place words; `None` when it holds no relation
 /// left after its plain reading.
@@ -78,8 +80,14 @@ pub fn doubt(sentence: &str) -> Option<String> {
 /// [`doubt`] of a sentence already in the catalogue's words (a [`crate::Reading`]'s `plain`).
 pub fn doubt_plain(sentence: &str) -> Option<String> {
     let ws = words(sentence);
-    if let Some(w) = ws.iter().find(|w| RELATIONS.iter().any(|r| is_relation(w, r))) {
-        return Some(relation(w));
+    let relation_at = |i: usize| {
+        // "across the whole arena" is a path; "across the pen from the charger" a relation.
+        let from_follows = ws[i + 1..].iter().take(4).any(|w| w == "from");
+        let across_the_area = ws[i] == "across" && of_the_area(&ws[i + 1..]) && !from_follows;
+        RELATIONS.iter().any(|r| is_relation(&ws[i], r)) && !across_the_area
+    };
+    if let Some(i) = (0..ws.len()).find(|&i| relation_at(i)) {
+        return Some(relation(&ws[i]));
     }
     let pair_at = |i: usize| {
         let found = RELATION_PAIRS
@@ -106,7 +114,8 @@ fn of_the_area(after: &[String]) -> bool {
 /// Whether `word` is `relation` or a slip of it; a place word ("middle", "corner") is never
 /// a slip of a relation word one edit away.
 fn is_relation(word: &str, relation: &str) -> bool {
-    word == relation || !is_place_word(word) && is_or_slip_of(word, relation)
+    word == relation
+        || !is_place_word(word) && !NOT_SLIPS.contains(&word) && is_or_slip_of(word, relation)
 }
 
 /// "between" whose first corner-or-wall word after it is a corner ("between the two south
@@ -144,6 +153,8 @@ mod tests {
             assert!(doubt(s).is_some(), "{s}");
         }
         assert!(doubt("the spot opposite the door").unwrap().contains("\"opposite\""));
+        assert!(doubt("the west wall instead of the door").is_some());
+        assert!(doubt("the corner across the pen from the charger").is_some());
     }
 
     #[test]
@@ -184,6 +195,10 @@ mod tests {
             "alright, the NE corner",
             "go right up to the north-west corner",
             "sooner rather than later, the NE corner",
+            "the NE corner instead",
+            "not the east corners, either of them, just the middle of the east edge",
+            "cross over to the east wall",
+            "the north-west corner, across the whole arena",
         ] {
             assert_eq!(doubt(s), None, "{s}");
         }

@@ -29,6 +29,7 @@ const MARKERS: &[&[&str]] = &[
     &["my", "bad"],
     &["my", "mistake"],
     &["or", "rather"],
+    &["or", "no"],
     &["hang", "on"],
     &["hold", "on"],
     &["never", "mind"],
@@ -49,7 +50,8 @@ const SHORT_MARKERS: &[&str] =
 /// Words that negate what follows up to the end of their clause.
 const NEGATIONS: &[&str] = &["not", "don't", "dont", "never", "forget", "skip", "ignore"];
 /// Pairs that do the same ("the bottom left rather than the west edge").
-const NEGATION_PAIRS: &[(&str, &str)] = &[("rather", "than"), ("instead", "of")];
+const NEGATION_PAIRS: &[(&str, &str)] =
+    &[("rather", "than"), ("instead", "of"), ("neither", "of"), ("none", "of")];
 /// Words that make a later clause a next step, not a correction ("the north wall, then ...").
 const SEQUENCE: &[&str] = &["then", "after", "afterwards", "next", "and", "from"];
 
@@ -64,21 +66,25 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
         return Cow::Borrowed(sentence);
     }
     let carried = carried_over(&tokens[start..from], &kept);
-    let prefix = tokens[..start].iter().copied();
     let own = kept.iter().any(|t| names_where(&bare(t)));
-    let said: Vec<&str> = prefix.chain(carried).chain(kept).collect();
     // "the SW corner, scratch that, the corner directly above it": "it" is the place before
-    // (or the place ruled out: "not the north wall, the one opposite"). Only when the
-    // correction names no place of its own ("the right side, middle of it").
+    // (or the place ruled out: "not the north wall, the one opposite"; "its midpoint" the
+    // wall before), see `put_it`.
     let before = if from > start { &tokens[start..from] } else { &dropped[..] };
-    match super::last_place(before) {
-        Some(place) if !own => {
+    let kept: Vec<String> = match super::last_place(before) {
+        Some(place) => {
             let wall = super::last_wall(before);
-            let back = super::Said { place: &place, wall: wall.as_deref() };
-            Cow::Owned(super::put_it(&said, &back).join(" "))
+            super::put_it(&kept, &super::Said { place: &place, wall: wall.as_deref(), own })
         }
-        _ => Cow::Owned(said.join(" ")),
-    }
+        None => kept.iter().map(|t| t.to_string()).collect(),
+    };
+    let said: Vec<&str> = tokens[..start]
+        .iter()
+        .copied()
+        .chain(carried)
+        .chain(kept.iter().map(String::as_str))
+        .collect();
+    Cow::Owned(said.join(" "))
 }
 
 /// The compass point a correction of one axis keeps from the corner it corrects: "bottom
@@ -138,7 +144,6 @@ fn names_another_wall(before: &[&str], after: &[&str]) -> bool {
     let words: Vec<String> = after.iter().map(|t| bare(t)).collect();
     let first = words.iter().find(|w| !matches!(w.as_str(), "the" | "" | "to" | "at"));
     let leads = first.is_some_and(|w| axes(w) == 1);
-    let points_back = words.iter().any(|w| matches!(w.as_str(), "it" | "its" | "that" | "there"));
     let wall = |ws: &[&str]| {
         let mut points: Vec<&str> = ws.iter().flat_map(|t| compass(&bare(t))).collect();
         points.dedup();
@@ -149,6 +154,7 @@ fn names_another_wall(before: &[&str], after: &[&str]) -> bool {
         }
     };
     let (Some(a), Some(b)) = (wall(before), wall(after)) else { return false };
+    let points_back = words.iter().any(|w| matches!(w.as_str(), "it" | "its" | "that" | "there"));
     leads && !points_back && a != b
 }
 
@@ -166,7 +172,9 @@ fn negation_at(tokens: &[&str], k: usize) -> bool {
     let w = bare(tokens[k]);
     let next = tokens.get(k + 1).map(|t| bare(t)).unwrap_or_default();
     let pair = NEGATION_PAIRS.iter().any(|(a, b)| w == *a && next == *b);
-    pair || NEGATIONS.contains(&w.as_str()) && !(w == "never" && next == "mind")
+    // "no corner" (not "no, the south edge", a correction, nor "no rush").
+    let no_place = w == "no" && !ends_clause(tokens[k]) && is_place_word(&next);
+    pair || no_place || NEGATIONS.contains(&w.as_str()) && !(w == "never" && next == "mind")
 }
 
 /// The tokens without each negated clause ("not the corner") whose place words are not the
@@ -318,6 +326,24 @@ mod tests {
                 "West wall, the north end... er, never mind the end, its midpoint.",
                 "the end, the west wall's midpoint.",
             ),
+            (
+                "not the middle of the bottom edge, the opposite one, the top",
+                "the opposite the bottom edge, the top",
+            ),
+            (
+                "don't go to the top middle, I want the middle of the opposite wall, the bottom",
+                "I want the middle of the opposite the top wall, the bottom",
+            ),
+            (
+                "the middle of the north wall, or no, go on to its west end, the corner",
+                "north go on to the north wall's west end, the corner",
+            ),
+            ("the north wall, no, the east wall, its midpoint", "the east wall, its midpoint"),
+            ("the right-hand edge, halfway along, no corner", "the right-hand edge, halfway along,"),
+            (
+                "neither of the bottom corners, just the centre of the bottom edge",
+                "just the centre of the bottom edge",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -342,6 +368,8 @@ mod tests {
             "top left, the corner",
             "the north wall, east side of it",
             "the north wall, east end",
+            "no corner",
+            "the NE corner, no rush",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }

@@ -62,11 +62,13 @@ const OBJECT_START: &[&str] = &["the", "to", "of", "from", "a", "an", "that", "t
 
 /// A reference back to the place said before, and what it becomes.
 enum Back {
-    /// "it" after a relation word: the place.
+    /// "it" after a relation word, "that" ending a clause after one ("north of that"): the
+    /// place.
     It,
-    /// "opposite" with nothing after it ("the one opposite"): "opposite" and the place.
+    /// "opposite" with no place after it ("the one opposite", "the opposite wall"):
+    /// "opposite" and the place.
     Opposite,
-    /// "its midpoint": the wall's.
+    /// "its midpoint", "its west end": the wall's.
     Its,
 }
 
@@ -74,22 +76,44 @@ enum Back {
 pub(crate) struct Said<'a> {
     pub place: &'a str,
     pub wall: Option<&'a str>,
+    /// Whether the tokens name a place of their own: then an "it" after it is that place
+    /// ("the right side, the corner below it").
+    pub own: bool,
 }
 
-/// `tokens` with each reference back ([`Back`]) put as what it stands for.
+/// `tokens` with each reference back ([`Back`]) put as what it stands for: the nearest place
+/// said before it, in `tokens` first ("the right side, the corner below it"), else `said`.
 fn put_it(tokens: &[&str], said: &Said<'_>) -> Vec<String> {
-    (0..tokens.len())
-        .map(|k| {
-            let tail = punctuation(tokens[k]);
-            match back_at(tokens, k) {
-                Some(Back::It) => format!("{}{tail}", said.place),
-                Some(Back::Opposite) => format!("opposite {}{tail}", said.place),
-                Some(Back::Its) => format!("{}'s{tail}", said.wall.unwrap_or(said.place)),
-                None => tokens[k].to_string(),
+    let mut out = Vec::with_capacity(tokens.len());
+    let mut k = 0;
+    while k < tokens.len() {
+        let tail = punctuation(tokens[k]);
+        let place = || last_place(&tokens[..k]).unwrap_or_else(|| said.place.to_string());
+        match back_at(tokens, k) {
+            Some(Back::It) if !said.own || last_place(&tokens[..k]).is_none() => {
+                out.push(format!("{}{tail}", place()));
             }
-        })
-        .collect()
+            Some(Back::Opposite) => {
+                // "the opposite wall": the noun goes, the place says it.
+                let noun = !ends_clause(tokens[k])
+                    && tokens.get(k + 1).is_some_and(|t| HEAD_NOUNS.contains(&bare(t).as_str()));
+                let tail = if noun { punctuation(tokens[k + 1]) } else { tail };
+                out.push(format!("opposite {}{tail}", place()));
+                k += usize::from(noun);
+            }
+            // "its" after a wall of the correction's own is that wall's.
+            Some(Back::Its) if last_wall(&tokens[..k]).is_none() => {
+                out.push(format!("{}'s{tail}", said.wall.unwrap_or(said.place)));
+            }
+            _ => out.push(tokens[k].to_string()),
+        }
+        k += 1;
+    }
+    out
 }
+
+/// Nouns a bare "opposite" may come before ("the opposite one", "the opposite wall").
+const HEAD_NOUNS: &[&str] = &["one", "wall", "edge", "side", "corner", "end"];
 
 /// Whether `tokens` refer back to a place said before ([`Back`]).
 fn says_it(tokens: &[&str]) -> bool {
@@ -101,17 +125,28 @@ fn back_at(tokens: &[&str], k: usize) -> Option<Back> {
     let word = bare(tokens[k]);
     let next = tokens.get(k + 1).map(|t| bare(t));
     let before = k.checked_sub(1).map(|b| bare(tokens[b]));
-    if word == "it" && before.is_some_and(|b| IT_AFTER.contains(&b.as_str())) {
+    if word == "it" && before.as_ref().is_some_and(|b| IT_AFTER.contains(&b.as_str())) {
+        return Some(Back::It);
+    }
+    // "north of that, same side": "that" alone after a relation's "of".
+    let alone = ends_clause(tokens[k]) || k + 1 == tokens.len();
+    let after_relation = before.is_some_and(|b| b == "of" || IT_AFTER.contains(&b.as_str()));
+    if matches!(word.as_str(), "that" | "this") && alone && after_relation {
         return Some(Back::It);
     }
     let no_object = ends_clause(tokens[k])
-        || next
-            .as_ref()
-            .is_none_or(|n| !OBJECT_START.contains(&n.as_str()) && !directions::is_place_word(n));
+        || next.as_ref().is_none_or(|n| {
+            !OBJECT_START.contains(&n.as_str()) && directions::compass(n).is_empty()
+        });
     if word == "opposite" && no_object {
         return Some(Back::Opposite);
     }
-    let part = next.is_some_and(|n| WALL_PARTS.contains(&n.as_str()));
+    let after_next = tokens.get(k + 2).map(|t| bare(t));
+    let part = next.as_ref().is_some_and(|n| {
+        WALL_PARTS.contains(&n.as_str())
+            || !directions::compass(n).is_empty()
+                && after_next.is_some_and(|a| matches!(a.as_str(), "end" | "corner" | "half"))
+    });
     (word == "its" && !ends_clause(tokens[k]) && part).then_some(Back::Its)
 }
 
@@ -119,7 +154,10 @@ fn back_at(tokens: &[&str], k: usize) -> Option<Back> {
 /// `None` when they name none by direction.
 fn last_place(tokens: &[&str]) -> Option<String> {
     let (words, noun) = direction_runs(tokens).pop()?;
-    Some(format!("the {words} {}", noun.unwrap_or_else(|| "corner".into())))
+    // No noun said: two axes are a corner ("the top left"), one a wall ("the top middle").
+    let axes: usize = words.split(' ').map(directions::axes).sum();
+    let noun = noun.unwrap_or_else(|| if axes == 1 { "wall" } else { "corner" }.into());
+    Some(format!("the {words} {noun}"))
 }
 
 /// The last wall `tokens` name by one direction and a wall noun ("the west wall").

@@ -23,10 +23,10 @@ const RELATION_BEFORE: &[&str] = &[
     "furthest",
     "equidistant",
     "apart",
-    "down",
-    "up",
-    "along",
 ];
+/// Motions before "from" that make it a relation ("the corner straight down from the NE
+/// one") unless a "to" follows ("come down from it to the middle of the west edge").
+const MOTION_BEFORE: &[&str] = &["down", "up", "along"];
 /// Words before "from" that make "from X to Y" the extent of a wall ("the wall that runs
 /// from the SE corner to the NE corner"): read as "between X and Y".
 const EXTENT_BEFORE: &[&str] = &[
@@ -80,18 +80,20 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     // "from the NW corner, go to ...": the goal's clause starts after the start's.
     let goal = (from..to).find(|&k| ends_clause(tokens[k])).map_or(to, |k| k + 1);
     let kept: Vec<&str> = tokens[..from].iter().chain(&tokens[goal..]).copied().collect();
-    Cow::Owned(super::put_it(&kept, &super::Said { place, wall: None }).join(" "))
+    Cow::Owned(super::put_it(&kept, &super::Said { place, wall: None, own: false }).join(" "))
 }
 
 /// The "from" that starts a path and the "to" that ends its start, when place words are on
 /// both sides; a "to" before the "from" when the goal comes first ("to the SE corner from the
 /// west wall").
 fn path_start(tokens: &[&str], start: usize) -> Option<(usize, usize)> {
+    let is_to = |k: &usize| TO.contains(&bare(tokens[*k]).as_str());
     let from = (start..tokens.len()).find(|&i| {
+        let before = i.checked_sub(1).map(|b| bare(tokens[b])).unwrap_or_default();
+        let to_follows = (i + 1..tokens.len()).any(|k| is_to(&k));
         bare(tokens[i]) == "from"
-            && !i
-                .checked_sub(1)
-                .is_some_and(|b| RELATION_BEFORE.contains(&bare(tokens[b]).as_str()))
+            && !RELATION_BEFORE.contains(&before.as_str())
+            && !(MOTION_BEFORE.contains(&before.as_str()) && !to_follows)
     })?;
     let is_to = |k: &usize| TO.contains(&bare(tokens[*k]).as_str());
     let places = |ts: &[&str]| ts.iter().any(|t| is_place_word(&bare(t)));
@@ -124,6 +126,7 @@ mod tests {
             ("from the NW corner, go to the SE corner", "go to the SE corner"),
             ("Agent, drive from the west wall into the NE corner", "Agent, drive into the NE corner"),
             ("go to the SE corner from the west wall, please", "go to the SE corner please"),
+            ("come down from the NW corner to the middle of the west edge", "come down to the middle of the west edge"),
             (
                 "start from the north-east corner and come halfway down the east side, stop there",
                 "start and come halfway down the east side, stop there",

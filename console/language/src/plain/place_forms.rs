@@ -34,12 +34,18 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let mut changed = false;
     let out: Vec<String> = (0..tokens.len())
-        .map(|k| match plain_word(&tokens, k) {
-            Some(word) => {
+        .filter_map(|k| {
+            if up_top(&tokens, k) {
                 changed = true;
-                format!("{word}{}", punctuation(tokens[k]))
+                return None;
             }
-            None => tokens[k].to_string(),
+            Some(match plain_word(&tokens, k) {
+                Some(word) => {
+                    changed = true;
+                    format!("{word}{}", punctuation(tokens[k]))
+                }
+                None => tokens[k].to_string(),
+            })
         })
         .collect();
     if changed {
@@ -47,6 +53,14 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     } else {
         Cow::Borrowed(sentence)
     }
+}
+
+/// Whether token `k` is the "up" of "up top" ("I want it up top"), which says no more than
+/// "top".
+fn up_top(tokens: &[&str], k: usize) -> bool {
+    bare(tokens[k]) == "up"
+        && !tokens[k].ends_with(',')
+        && tokens.get(k + 1).is_some_and(|t| bare(t) == "top")
 }
 
 /// The plain word for token `k`, when it is one of these forms.
@@ -84,6 +98,7 @@ mod tests {
             ),
             ("the corner of up side and right side", "the corner of top side and right side"),
             ("the down-side wall? no: the down wall.", "the down-side wall? no: the bottom wall."),
+            ("I want it up top, and to the right", "I want it top, and to the right"),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }

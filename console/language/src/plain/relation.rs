@@ -67,11 +67,13 @@ fn is_opposed(word: &str) -> bool {
     OPPOSED.iter().any(|o| is_or_slip_of(word, o))
 }
 
-/// [`is_opposed`] at token `r`, where "away" counts only as "away from".
+/// [`is_opposed`] at token `r`, where "away" counts only as "away from"; and "far" of "the
+/// far end / side from ...".
 fn opposed_word_at(tokens: &[String], r: usize) -> bool {
     let word = bare(&tokens[r]);
-    let from_follows = tokens.get(r + 1).is_some_and(|t| bare(t) == "from");
-    is_opposed(&word) && (word != "away" || from_follows)
+    let next = |k: usize| tokens.get(r + k).map(|t| bare(t)).unwrap_or_default();
+    let far_from = word == "far" && matches!(next(1).as_str(), "end" | "side") && next(2) == "from";
+    far_from || is_opposed(&word) && (word != "away" || next(1) == "from")
 }
 
 /// The "from" of "across from" or "across the <room> from" after token `r`.
@@ -112,7 +114,8 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
         let rewrite = opposed_at(&tokens, i)
             .or_else(|| between_at(&tokens, i))
             .or_else(|| shifted_at(&tokens, i))
-            .or_else(|| meeting_at(&tokens, i));
+            .or_else(|| meeting_at(&tokens, i))
+            .or_else(|| shared_by_at(&tokens, i));
         match rewrite {
             Some((from, to, text)) => {
                 let put: Vec<String> = text.split(' ').map(str::to_string).collect();
@@ -145,19 +148,23 @@ fn opposed_at(tokens: &[String], r: usize) -> Option<Rewrite> {
     };
     while tokens.get(start).is_some_and(|t| {
         let w = bare(t);
-        LINKS.contains(&w.as_str()) || is_opposed(&w) || across_from(tokens, start).is_some()
+        let far_side = bare(&tokens[r]) == "far" && matches!(w.as_str(), "end" | "side");
+        LINKS.contains(&w.as_str())
+            || is_opposed(&w)
+            || far_side
+            || across_from(tokens, start).is_some()
     }) {
         start = across_from(tokens, start).map_or(start + 1, |from| from + 1);
     }
     let end = reference_end(tokens, start);
-    let reference = &tokens[start..end];
+    let reference = reference_words(tokens, start, end, r);
     let flipped: Vec<String> = reference.iter().filter_map(|t| opposite(&bare(t))).collect();
     if flipped.is_empty() {
         return None;
     }
-    let head = r.checked_sub(1).filter(|&h| HEADS.contains(&bare(&tokens[h]).as_str()));
+    let head = head_before(tokens, r);
     let noun = head
-        .map(|h| bare(&tokens[h]))
+        .map(|(h, _)| bare(&tokens[h]))
         .filter(|w| NOUNS.contains(&w.as_str()))
         .or_else(|| reference.iter().map(|t| bare(t)).find(|w| NOUNS.contains(&w.as_str())))
         .unwrap_or_else(|| {
@@ -166,7 +173,42 @@ fn opposed_at(tokens: &[String], r: usize) -> Option<Rewrite> {
         });
     let tail = punctuation(&tokens[end - 1]);
     let first = shared.map_or(r, |(first, _)| first);
-    Some((head.unwrap_or(first), end, format!("{} {noun}{tail}", flipped.join(" "))))
+    let (from, the) = head.unwrap_or((first, ""));
+    Some((from, end, format!("{the}{} {noun}{tail}", flipped.join(" "))))
+}
+
+/// Words between a place's noun and its relation ("the wall that is opposite ...").
+const COPULA: &[&str] = &["is", "that", "which", "that's", "lies", "sits"];
+
+/// The noun the relation at `r` describes ("the corner opposite", "whichever wall is
+/// opposite"): where the rewrite starts, and the article it needs there ("whichever wall is
+/// opposite the south wall" is "the north wall").
+fn head_before(tokens: &[String], r: usize) -> Option<(usize, &'static str)> {
+    let mut h = r.checked_sub(1)?;
+    while COPULA.contains(&bare(&tokens[h]).as_str()) && r - h <= 3 {
+        h = h.checked_sub(1)?;
+    }
+    if !HEADS.contains(&bare(&tokens[h]).as_str()) {
+        return None;
+    }
+    match h.checked_sub(1) {
+        Some(d) if matches!(bare(&tokens[d]).as_str(), "whichever" | "which") => Some((d, "the ")),
+        _ => Some((h, "")),
+    }
+}
+
+/// The reference's words: `tokens[start..end]`, or for a pronoun ("north of that", "the one
+/// opposite it") the last place said before the relation at `r`.
+fn reference_words(tokens: &[String], start: usize, end: usize, r: usize) -> Vec<String> {
+    let said = &tokens[start..end];
+    let pronoun = said.first().is_some_and(|t| matches!(bare(t).as_str(), "it" | "that" | "this"));
+    if pronoun && said.iter().all(|t| compass(&bare(t)).is_empty()) {
+        let before: Vec<&str> = tokens[..r].iter().map(String::as_str).collect();
+        if let Some(place) = super::last_place(&before) {
+            return place.split(' ').map(str::to_string).collect();
+        }
+    }
+    said.to_vec()
 }
 
 /// "(the corner) above / below / left of / south of (the) <corner>" at token `r`: the corner
@@ -187,7 +229,8 @@ fn shifted_at(tokens: &[String], r: usize) -> Option<Rewrite> {
     }
     let start = skip(tokens, start, &["the", "a"]);
     let end = reference_end(tokens, start);
-    let points: Vec<&str> = tokens[start..end].iter().flat_map(|t| compass(&bare(t))).collect();
+    let reference = reference_words(tokens, start, end, r);
+    let points: Vec<&str> = reference.iter().flat_map(|t| compass(&bare(t))).collect();
     let from = opposite(step)?;
     let ns_axis = |p: &str| matches!(p, "north" | "south");
     let kept = match points.as_slice() {
@@ -220,14 +263,18 @@ const MEET: &[&[&str]] = &[
     &["touch"],
     &["touches"],
     &["join"],
+    &["meeting", "point"],
+    &["junction"],
+    &["intersection"],
     &["come", "together"],
     &["comes", "together"],
     &["coming", "together"],
 ];
 
-/// "(where) the top edge and the left edge come together" at token `m` (the meeting word):
+/// "(where) the top edge and the left edge come together", "where the west edge meets the
+/// north edge", "the junction of the south and east walls" at token `m` (the meeting word):
 /// the corner of two walls on different axes, from its clause's start (or "where") to the
-/// meeting. Not where the clause says "corner" itself: the stage reads those already.
+/// meeting, or to the clause's end when the second wall comes after it.
 fn meeting_at(tokens: &[String], m: usize) -> Option<Rewrite> {
     let len = MEET
         .iter()
@@ -237,20 +284,33 @@ fn meeting_at(tokens: &[String], m: usize) -> Option<Rewrite> {
         .len();
     let from = (0..m).rev().find(|&k| ends_clause(&tokens[k])).map_or(0, |k| k + 1);
     let from = (from..m).find(|&k| bare(&tokens[k]) == "where").unwrap_or(from);
-    let words: Vec<String> = tokens[from..m].iter().map(|t| bare(t)).collect();
-    let walls = words.iter().any(|w| is_wall_noun(w));
-    if !walls || words.iter().any(|w| w.starts_with("corner")) {
-        return None;
+    // The walls said before the meeting ("the top edge and the left edge come together"),
+    // else after it too ("where the west edge meets the north edge", "the meeting point of
+    // the south edge and the east edge").
+    let walls_at = |a: usize, b: usize| -> Vec<&'static str> {
+        let mut points: Vec<&str> = tokens[a..b].iter().flat_map(|t| compass(&bare(t))).collect();
+        points.sort_unstable();
+        points.dedup();
+        points
+    };
+    // Not where the meeting says "corner" itself: the stage reads those already.
+    let said = |a: usize, b: usize| {
+        let corner = tokens[a..b].iter().any(|t| bare(t).starts_with("corner"));
+        let walls = tokens[a..b].iter().any(|t| is_wall_noun(&bare(t)));
+        (walls && !corner).then(|| walls_at(a, b))
+    };
+    let met = m + len;
+    let mut end = met;
+    let mut points = said(from, m).unwrap_or_default();
+    if points.len() < 2 && !ends_clause(&tokens[met - 1]) {
+        end = reference_end_at_clause(tokens, met);
+        points = said(from, end)?;
     }
-    let mut points: Vec<&str> = words.iter().flat_map(|w| compass(w)).collect();
-    points.sort_unstable();
-    points.dedup();
     let ns = points.iter().find(|p| matches!(**p, "north" | "south"))?;
     let ew = points.iter().find(|p| matches!(**p, "east" | "west"))?;
     if points.len() != 2 {
         return None;
     }
-    let end = m + len;
     let tail = punctuation(&tokens[end - 1]);
     Some((from, end, format!("the {ns} {ew} corner{tail}")))
 }
@@ -266,6 +326,33 @@ fn skip(tokens: &[String], mut k: usize, words: &[&str]) -> usize {
         k += 1;
     }
     k
+}
+
+/// "the edge that the SE corner and the NE corner share" at token `s` (the "share"): the wall
+/// both corners are on, from the wall's noun on.
+fn shared_by_at(tokens: &[String], s: usize) -> Option<Rewrite> {
+    let closes = ends_clause(&tokens[s])
+        || tokens.get(s + 1).is_none_or(|t| STOPS.contains(&bare(t).as_str()));
+    if !SHARE.contains(&bare(&tokens[s]).as_str()) || !closes {
+        return None;
+    }
+    let that = (s.saturating_sub(12)..s)
+        .rev()
+        .find(|&k| matches!(bare(&tokens[k]).as_str(), "that" | "which"))?;
+    let head = that.checked_sub(1).filter(|&h| is_wall_noun(&bare(&tokens[h])))?;
+    let named: Vec<Vec<&str>> = tokens[that + 1..s]
+        .split(|t| matches!(bare(t).as_str(), "and" | "&"))
+        .map(|part| part.iter().flat_map(|t| compass(&bare(t))).collect::<Vec<_>>())
+        .filter(|c| !c.is_empty())
+        .collect();
+    if named.len() < 2 || named.iter().any(|c| c.len() != 2) {
+        return None;
+    }
+    let shared: Vec<&str> =
+        named[0].iter().copied().filter(|d| named.iter().all(|c| c.contains(d))).collect();
+    let [side] = shared.as_slice() else { return None };
+    let tail = punctuation(&tokens[s]);
+    Some((head, s + 1, format!("{side} edge{tail}")))
 }
 
 /// "(halfway) between <corner> and <corner>", "between the two south corners", "equidistant
@@ -366,13 +453,32 @@ mod tests {
             ),
             (
                 "whichever corner is farthest from the north-east corner",
-                "whichever corner is south-west corner",
+                "the south-west corner",
             ),
             (
                 "Go to the corner that shares neither wall with the north-west corner.",
-                "Go to the corner that south-east corner.",
+                "Go to the south-east corner.",
             ),
             ("the corner that doesn't share a wall with NE", "the corner that sw corner"),
+            ("Park right where the west edge meets the north edge.", "Park right the north west corner."),
+            ("the corner where the south wall meets the east wall", "the corner the south east corner"),
+            (
+                "The meeting point of the south edge and the east edge, get there.",
+                "the south east corner, get there.",
+            ),
+            (
+                "go stand in the middle of whichever wall is opposite the south wall",
+                "go stand in the middle of the north wall",
+            ),
+            (
+                "you see the south-east corner? go to the corner straight north of that, same side",
+                "you see the south-east corner? go to the corner straight north east corner, same side",
+            ),
+            ("the corner at the west end, the far end from the top", "the corner at the west end, the bottom edge"),
+            (
+                "The middle of the edge that the south-east corner and the north-east corner share.",
+                "The middle of the east edge.",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -393,7 +499,6 @@ mod tests {
             "the spot just below the middle of the west wall",
             "go over to the NE corner",
             "stay away",
-            "the corner where the south wall meets the east wall",
             "where the north and south walls meet",
             "the corner that shares the north wall with the NE corner",
         ] {

@@ -11,7 +11,7 @@ use super::directions::axes;
 use super::{bare, PREFIX};
 
 /// After "right" and before the place part, a preposition makes it "exactly".
-const AT: &[&str] = &["in", "at", "on", "into", "onto", "against"];
+const AT: &[&str] = &["in", "at", "on", "into", "onto", "against", "where"];
 /// Relations "right" makes exact ("right below the top left one", "right next to it").
 const RELATIONS: &[&str] = &[
     "below",
