@@ -81,9 +81,12 @@ pub fn doubt(sentence: &str) -> Option<String> {
 pub fn doubt_plain(sentence: &str) -> Option<String> {
     let ws = words(sentence);
     let relation_at = |i: usize| {
-        // "across the whole arena" is a path; "across the pen from the charger" a relation.
+        // "across to the east wall" and "across the whole arena" are paths; "across the pen
+        // from the charger" a relation.
         let from_follows = ws[i + 1..].iter().take(4).any(|w| w == "from");
-        let across_the_area = ws[i] == "across" && of_the_area(&ws[i + 1..]) && !from_follows;
+        let path =
+            ws.get(i + 1).is_some_and(|w| w == "to") || of_the_area(&ws[i + 1..]) && !from_follows;
+        let across_the_area = ws[i] == "across" && path;
         RELATIONS.iter().any(|r| is_relation(&ws[i], r)) && !across_the_area
     };
     if let Some(i) = (0..ws.len()).find(|&i| relation_at(i)) {
@@ -198,6 +201,7 @@ mod tests {
             "the NE corner instead",
             "not the east corners, either of them, just the middle of the east edge",
             "cross over to the east wall",
+            "make your way across to the centre of the right-hand wall",
             "the north-west corner, across the whole arena",
         ] {
             assert_eq!(doubt(s), None, "{s}");

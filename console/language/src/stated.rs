@@ -66,9 +66,10 @@ pub const FORMS: &str = "\"go to 0.5, -0.3\" (north, east in metres), \"move 0.5
                          \"go 30 cm left\", \"come back\", \"go to robot 2\", \"follow robot 2\"";
 
 /// Words that may lead a stated goal and mean nothing more ("please go over to").
-const LEAD: [&str; 16] = [
+const LEAD: [&str; 17] = [
     "please",
     "go",
+    "goto",
     "move",
     "drive",
     "head",
@@ -220,6 +221,7 @@ mod tests {
             "move to 0.5 m, -0.3 m",
             "please drive over to the point 0.5 -0.3",
             "head to 0.5,-0.3",
+            "goto (0.5, -0.3)",
         ] {
             assert_eq!(ok(s), StatedGoal::At([0.5, -0.3]), "{s}");
         }

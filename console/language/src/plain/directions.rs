@@ -100,6 +100,12 @@ pub fn is_place_word(word: &str) -> bool {
         || lower.chars().any(|c| c.is_ascii_digit())
 }
 
+/// Whether a word (lowercase) is a place word as spelled: a direction or a place's part, no
+/// slip forgiven ("power" is not "lower").
+pub fn is_place_word_as_spelled(word: &str) -> bool {
+    PARTS.contains(&word) || word.split('-').any(|p| COMPASS.iter().any(|(w, _)| *w == p))
+}
+
 /// The compass point across from `point` ("north" -> "south").
 pub fn opposite_point(point: &str) -> &'static str {
     match point {

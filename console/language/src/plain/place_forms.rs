@@ -6,7 +6,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::is_wall_noun;
+use super::directions::{is_place_word_as_spelled, is_wall_noun};
 use super::{bare, punctuation};
 
 /// Superlatives and the word the catalogue would say.
@@ -21,6 +21,23 @@ const SUPERLATIVES: &[(&str, &str)] = &[
     ("lowermost", "lower"),
     ("leftmost", "left"),
     ("rightmost", "right"),
+];
+/// Slips in short direction words the one-slip rule does not forgive (it forgives words of
+/// five letters or more): swapped letters and sound-alikes. Read only next to a place word
+/// ("eats wall", "top rite corner").
+const SLIPS: &[(&str, &str)] = &[
+    ("eats", "east"),
+    ("esat", "east"),
+    ("aest", "east"),
+    ("wset", "west"),
+    ("ewst", "west"),
+    ("wets", "west"),
+    ("rite", "right"),
+    ("write", "right"),
+    ("rigt", "right"),
+    ("lfet", "left"),
+    ("letf", "left"),
+    ("tpo", "top"),
 ];
 /// "up" / "down" as a place, and the catalogue's word for it.
 const UP_DOWN: &[(&str, &str)] = &[("up", "top"), ("down", "bottom")];
@@ -69,6 +86,14 @@ fn plain_word(tokens: &[&str], k: usize) -> Option<&'static str> {
     if let Some((_, plain)) = SUPERLATIVES.iter().find(|(w, _)| *w == word) {
         return Some(plain);
     }
+    let near_place = [k.checked_sub(1), Some(k + 1)]
+        .into_iter()
+        .flatten()
+        .filter_map(|i| tokens.get(i))
+        .any(|t| is_place_word_as_spelled(&bare(t)));
+    if let Some((_, plain)) = SLIPS.iter().find(|(w, _)| *w == word).filter(|_| near_place) {
+        return Some(plain);
+    }
     let (_, place) = UP_DOWN.iter().find(|(w, _)| *w == word)?;
     let before = |n: usize| k.checked_sub(n).map(|i| bare(tokens[i]));
     // "up side", "down wall" (not "up, side ..."): the word names the wall.
@@ -99,6 +124,8 @@ mod tests {
             ("the corner of up side and right side", "the corner of top side and right side"),
             ("the down-side wall? no: the down wall.", "the down-side wall? no: the bottom wall."),
             ("I want it up top, and to the right", "I want it top, and to the right"),
+            ("eats wall centre, thanks", "east wall centre, thanks"),
+            ("top rite corner thx", "top right corner thx"),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -113,6 +140,8 @@ mod tests {
             "go down, side by side",
             "the north wall, then come back down",
             "up the side of the arena",
+            "write it down, then go",
+            "the robot eats power",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }

@@ -9,7 +9,9 @@
 
 use std::borrow::Cow;
 
-use super::directions::{axes, compass, corner_before_wall, is_wall_noun, opposite, NOUNS};
+use super::directions::{
+    axes, compass, corner_before_wall, is_wall_noun, opposite, opposite_point, same_axis, NOUNS,
+};
 use super::{bare, ends_clause, punctuation};
 use crate::spelling::is_or_slip_of;
 
@@ -372,23 +374,50 @@ fn between_at(tokens: &[String], b: usize) -> Option<Rewrite> {
     }
     let end = reference_end_at_clause(tokens, first);
     let reference: Vec<String> = tokens[first..end].iter().map(|t| bare(t)).collect();
-    // The walls a corner lies between ("the corner between the north and west walls") are
-    // not this.
-    if !corner_before_wall(&reference) {
-        return None;
-    }
     let named: Vec<Vec<&str>> = reference
         .split(|w| w == "and" || w == "&" || w == "to" || w == "with")
         .map(|part| part.iter().flat_map(|w| compass(w)).collect::<Vec<_>>())
         .filter(|c| !c.is_empty())
         .collect();
+    let from = b.checked_sub(1).filter(|&k| BETWEEN_BEFORE.contains(&bare(&tokens[k]).as_str()));
+    let from = from.unwrap_or(b);
+    let tail = punctuation(&tokens[end - 1]);
+    // Not corners: the walls a corner lies between ("the corner between the top edge and
+    // the right edge"), or a wall's middle ("halfway between its corners", "midway between
+    // top and bottom").
+    if !corner_before_wall(&reference) || named.is_empty() {
+        return between_walls(tokens, b, &reference, &named).map(|text| (from, end, text + &tail));
+    }
     let first = named.first()?;
     let shared: Vec<&str> =
         first.iter().copied().filter(|d| named.iter().all(|c| c.contains(d))).collect();
     let [side] = shared.as_slice() else { return None };
-    let from = b.checked_sub(1).filter(|&k| BETWEEN_BEFORE.contains(&bare(&tokens[k]).as_str()));
-    let tail = punctuation(&tokens[end - 1]);
-    Some((from.unwrap_or(b), end, format!("the {side} edge{tail}")))
+    Some((from, end, format!("the {side} edge{tail}")))
+}
+
+/// What "between" the walls or ends in `reference` names: the corner of two walls on
+/// different axes, said of a corner ("the corner between the top edge and the right edge");
+/// a wall's middle between two opposite walls ("the right edge, midway between top and
+/// bottom") or between a wall's own ends ("halfway between its corners").
+fn between_walls(
+    tokens: &[String],
+    b: usize,
+    reference: &[String],
+    named: &[Vec<&str>],
+) -> Option<String> {
+    let ends = reference.iter().any(|w| matches!(w.as_str(), "corners" | "ends"));
+    let walls: Option<Vec<&str>> =
+        named.iter().map(|c| if let [p] = c.as_slice() { Some(*p) } else { None }).collect();
+    let corner = corner_head(tokens, b);
+    match walls.as_deref() {
+        Some([]) if ends && !corner => Some("middle".into()),
+        Some([a, c]) if !corner && *c == opposite_point(a) => Some("middle".into()),
+        Some([a, c]) if corner && !same_axis(a, c) => {
+            let (ns, ew) = if same_axis(a, "north") { (a, c) } else { (c, a) };
+            Some(format!("the {ns} {ew} corner"))
+        }
+        _ => None,
+    }
 }
 
 /// The end of a reference starting at `start`: its clause's end or a [`STOPS`] word.
@@ -462,6 +491,19 @@ mod tests {
             ("the corner that doesn't share a wall with NE", "the corner that sw corner"),
             ("Park right where the west edge meets the north edge.", "Park right the north west corner."),
             ("the corner where the south wall meets the east wall", "the corner the south east corner"),
+            ("the corner between the north and west walls", "the corner the north west corner"),
+            (
+                "move to the corner between the top edge and the right edge",
+                "move to the corner the north east corner",
+            ),
+            (
+                "drive over to the right edge, midway between top and bottom",
+                "drive over to the right edge, middle",
+            ),
+            (
+                "go straight left until you reach the west wall, halfway between its corners.",
+                "go straight left until you reach the west wall, middle.",
+            ),
             (
                 "The meeting point of the south edge and the east edge, get there.",
                 "the south east corner, get there.",
@@ -487,7 +529,6 @@ mod tests {
     #[test]
     fn what_it_cannot_place_stays() {
         for s in [
-            "the corner between the north and west walls",
             "Agent, go to the north east corner",
             "take it across the pen",
             "make your way across to the centre of the right-hand wall",
