@@ -52,6 +52,46 @@ pub fn is_left_over(words: &[String], at: usize) -> bool {
     words[at] == "left" && at > 0 && LEFT_OVER.contains(&words[at - 1].as_str()) && !of_follows
 }
 
+/// A run of direction words ("top left", "the right-hand bottom"): its compass points, its
+/// first and last word, and the place noun within two words after it ("the north side").
+pub struct Run {
+    pub points: Vec<&'static str>,
+    pub first: usize,
+    pub last: usize,
+    pub noun: Option<String>,
+}
+
+/// The runs of direction words in `words` (lowercase): consecutive words join while they name
+/// distinct axes. `points_of(k)` is what word `k` names; [`compass_at`] unless a reader reads
+/// more ("up" after a relation).
+pub fn runs(words: &[String], points_of: impl Fn(usize) -> Vec<&'static str>) -> Vec<Run> {
+    let mut found: Vec<Run> = Vec::new();
+    for at in 0..words.len() {
+        let points = points_of(at);
+        let Some(&point) = points.first() else { continue };
+        match found.last_mut() {
+            Some(r) if r.last + 1 == at && !r.points.iter().any(|p| same_axis(p, point)) => {
+                r.points.extend(points);
+                r.last = at;
+            }
+            _ => found.push(Run { points, first: at, last: at, noun: None }),
+        }
+    }
+    for r in &mut found {
+        r.noun = words[r.last + 1..].iter().take(2).find(|w| NOUNS.contains(&w.as_str())).cloned();
+    }
+    found
+}
+
+/// The compass points word `at` of `words` names, a "left" that means "remaining" none.
+pub fn compass_at(words: &[String], at: usize) -> Vec<&'static str> {
+    if is_left_over(words, at) {
+        Vec::new()
+    } else {
+        compass(&words[at])
+    }
+}
+
 /// Words that name part of a place without a direction.
 const PARTS: &[&str] =
     &["corner", "corners", "wall", "walls", "edge", "edges", "side", "sides", "middle", "centre"];

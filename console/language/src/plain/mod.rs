@@ -153,45 +153,25 @@ fn back_at(tokens: &[&str], k: usize) -> Option<Back> {
 /// The last place `tokens` name, as "the <direction words> <noun>" ("the south-west corner");
 /// `None` when they name none by direction.
 fn last_place(tokens: &[&str]) -> Option<String> {
-    let (words, noun) = direction_runs(tokens).pop()?;
+    let words: Vec<String> = tokens.iter().map(|t| bare(t)).collect();
+    let run = directions::runs(&words, |k| directions::compass_at(&words, k)).pop()?;
     // No noun said: two axes are a corner ("the top left"), one a wall ("the top middle").
-    let axes: usize = words.split(' ').map(directions::axes).sum();
-    let noun = noun.unwrap_or_else(|| if axes == 1 { "wall" } else { "corner" }.into());
-    Some(format!("the {words} {noun}"))
+    let noun = run
+        .noun
+        .clone()
+        .unwrap_or_else(|| if run.points.len() == 1 { "wall" } else { "corner" }.into());
+    Some(format!("the {} {noun}", words[run.first..=run.last].join(" ")))
 }
 
 /// The last wall `tokens` name by one direction and a wall noun ("the west wall").
 fn last_wall(tokens: &[&str]) -> Option<String> {
-    let mut runs = direction_runs(tokens).into_iter().rev();
-    let (words, noun) = runs.find(|(w, n)| {
-        n.as_deref().is_some_and(directions::is_wall_noun) && directions::axes(w) == 1
-    })?;
-    Some(format!("the {words} {}", noun.unwrap_or_default()))
-}
-
-/// Each run of direction words in `tokens` with the place noun within two words after it.
-fn direction_runs(tokens: &[&str]) -> Vec<(String, Option<String>)> {
-    let has = |t: &str| !directions::compass(&bare(t)).is_empty();
-    let mut runs = Vec::new();
-    let mut k = 0;
-    while k < tokens.len() {
-        if !has(tokens[k]) {
-            k += 1;
-            continue;
-        }
-        let first = k;
-        while k < tokens.len() && has(tokens[k]) {
-            k += 1;
-        }
-        let noun = tokens[k..]
-            .iter()
-            .take(2)
-            .map(|t| bare(t))
-            .find(|w| directions::NOUNS.contains(&w.as_str()));
-        let words: Vec<String> = tokens[first..k].iter().map(|t| bare(t)).collect();
-        runs.push((words.join(" "), noun));
-    }
-    runs
+    let words: Vec<String> = tokens.iter().map(|t| bare(t)).collect();
+    let runs = directions::runs(&words, |k| directions::compass_at(&words, k));
+    let wall = |r: &&directions::Run| {
+        r.points.len() == 1 && r.noun.as_deref().is_some_and(directions::is_wall_noun)
+    };
+    let run = runs.iter().rev().find(wall)?;
+    Some(format!("the {} {}", words[run.first], run.noun.as_deref().unwrap_or_default()))
 }
 
 /// How many tokens the longest of `phrases` that starts at token `k` spans (words compared

@@ -11,7 +11,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{compass, is_left_over, same_axis};
+use super::directions::{compass, compass_at, is_left_over, runs};
 use super::{bare, ends_clause, PREFIX};
 
 /// Words and phrases that relate the corner meant to other places.
@@ -208,34 +208,23 @@ struct Place {
 /// are one place while they name distinct axes. After the relating word at `relation`, "up"
 /// and "down" say a direction too ("follow the right wall up from its midpoint").
 fn places(words: &[String], relation: usize) -> Vec<Place> {
+    let points_of = |at: usize| match words[at].as_str() {
+        "up" | "upwards" | "upward" if at > relation => vec!["north"],
+        "down" | "downwards" | "downward" if at > relation => vec!["south"],
+        _ => compass_at(words, at),
+    };
     let mut found: Vec<Place> = Vec::new();
-    let mut gap: Vec<&str> = Vec::new();
-    for (at, w) in words.iter().enumerate() {
-        let points = match w.as_str() {
-            "up" | "upwards" | "upward" if at > relation => vec!["north"],
-            "down" | "downwards" | "downward" if at > relation => vec!["south"],
-            _ if is_left_over(words, at) => Vec::new(),
-            _ => compass(w),
-        };
-        if points.is_empty() {
-            gap.push(w.as_str());
-            continue;
-        }
-        // "down at the bottom": one place said twice.
-        let repeats = found.last().is_some_and(|p| p.points == points)
-            && gap.iter().all(|g| WITHIN_PLACE.contains(g));
-        if repeats {
-            gap.clear();
-            continue;
-        }
-        let joins = gap.is_empty()
-            && found
-                .last()
-                .is_some_and(|p| p.points.len() == 1 && !shares_axis(&p.points, &points));
-        if joins {
-            if let Some(last) = found.last_mut() {
-                last.points.extend(points);
-            }
+    let mut gap_from = 0;
+    for run in runs(words, points_of) {
+        let gap: Vec<&str> = words[gap_from..run.first].iter().map(String::as_str).collect();
+        gap_from = run.last + 1;
+        // "down at the bottom (left)": one place said again, or said more closely.
+        let again = found.last_mut().filter(|p| {
+            p.points.iter().all(|q| run.points.contains(q))
+                && gap.iter().all(|g| WITHIN_PLACE.contains(g))
+        });
+        if let Some(place) = again {
+            place.points = run.points;
             continue;
         }
         let ruled = gap.iter().any(|g| RULING_OUT.contains(g));
@@ -243,14 +232,9 @@ fn places(words: &[String], relation: usize) -> Vec<Place> {
         let listed = (gap.is_empty() || gap.iter().any(|g| LIST.contains(g)))
             && found.last().is_some_and(|p| p.out);
         let referred = gap.iter().any(|g| REFERRING.contains(g));
-        found.push(Place { points, out: ruled || listed, referred });
-        gap.clear();
+        found.push(Place { points: run.points, out: ruled || listed, referred });
     }
     found
-}
-
-fn shares_axis(a: &[&str], b: &[&str]) -> bool {
-    a.iter().any(|p| b.iter().any(|q| same_axis(p, q)))
 }
 
 /// The one corner on every wall said, on no wall ruled out, and none of the corners said

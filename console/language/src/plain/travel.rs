@@ -9,7 +9,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{compass, is_left_over, is_wall_noun, opposite_point, same_axis};
+use super::directions::{compass, compass_at, is_wall_noun, opposite_point, runs, same_axis};
 use super::{bare, punctuation, PREFIX};
 
 /// Words that say the drive follows a wall.
@@ -52,33 +52,23 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     }
 }
 
-/// A run of direction words: its compass points, where it starts, and whether a wall noun
-/// follows it (within two words: "the right-hand wall", "the north side").
+/// A run of direction words ([`runs`]): its compass points, where it starts and ends, and
+/// whether a wall noun follows it ("the right-hand wall", "the north side").
 struct Group {
     points: Vec<&'static str>,
     at: usize,
-    last: usize,
     wall: bool,
 }
 
 fn groups(words: &[String]) -> Vec<Group> {
-    let mut found: Vec<Group> = Vec::new();
-    for (at, w) in words.iter().enumerate() {
-        let points = compass(w);
-        if points.is_empty() || is_left_over(words, at) {
-            continue;
-        }
-        let wall = words[at + 1..].iter().take(2).any(|n| is_wall_noun(n));
-        match found.last_mut() {
-            Some(g) if g.last + 1 == at && !g.points.iter().any(|p| same_axis(p, points[0])) => {
-                g.points.extend(points);
-                g.last = at;
-                g.wall |= wall;
-            }
-            _ => found.push(Group { points, at, last: at, wall }),
-        }
-    }
-    found
+    runs(words, |k| compass_at(words, k))
+        .into_iter()
+        .map(|r| Group {
+            wall: r.noun.as_deref().is_some_and(is_wall_noun),
+            points: r.points,
+            at: r.first,
+        })
+        .collect()
 }
 
 /// Where the drive in `words` ends, in the catalogue's words.
