@@ -8,6 +8,7 @@
 //! between the north and west walls").
 
 use crate::plain::directions::is_place_word;
+use crate::plain::relation::heading;
 use crate::spelling::{is_or_slip_of, words};
 
 /// Words that place the goal relative to another place.
@@ -87,7 +88,7 @@ pub fn doubt_plain(sentence: &str) -> Option<String> {
         let path =
             ws.get(i + 1).is_some_and(|w| w == "to") || of_the_area(&ws[i + 1..]) && !from_follows;
         let across_the_area = ws[i] == "across" && path;
-        RELATIONS.iter().any(|r| is_relation(&ws[i], r)) && !across_the_area
+        RELATIONS.iter().any(|r| is_relation(&ws[i], r)) && !across_the_area && !heading(&ws, i)
     };
     if let Some(i) = (0..ws.len()).find(|&i| relation_at(i)) {
         return Some(relation(&ws[i]));
@@ -202,6 +203,7 @@ mod tests {
             "not the east corners, either of them, just the middle of the east edge",
             "cross over to the east wall",
             "make your way across to the centre of the right-hand wall",
+            "the middle of the west wall, facing west",
             "the north-west corner, across the whole arena",
         ] {
             assert_eq!(doubt(s), None, "{s}");

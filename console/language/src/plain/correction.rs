@@ -111,7 +111,9 @@ fn carried_over(before: &[&str], kept: &[&str]) -> Option<&'static str> {
 /// Where the place meant starts: after the last correction with place words before it and a
 /// place named after it (a direction or a number: "the north-east, er, corner" is not one).
 fn last_correction(tokens: &[&str], start: usize) -> Option<usize> {
-    let starts = |&i: &usize| clause_starts(tokens, i) || phrase_at(tokens, i).is_some();
+    let starts = |&i: &usize| {
+        clause_starts(tokens, i) || phrase_at(tokens, i).is_some() || no_then_direction(tokens, i)
+    };
     (start + 1..tokens.len()).rev().filter(starts).find_map(|i| {
         let after = after_markers(tokens, i)?;
         let named = tokens[after..].iter().any(|t| names_where(&bare(t)))
@@ -172,8 +174,9 @@ fn negation_at(tokens: &[&str], k: usize) -> bool {
     let w = bare(tokens[k]);
     let next = tokens.get(k + 1).map(|t| bare(t)).unwrap_or_default();
     let pair = NEGATION_PAIRS.iter().any(|(a, b)| w == *a && next == *b);
-    // "no corner" (not "no, the south edge", a correction, nor "no rush").
-    let no_place = w == "no" && !ends_clause(tokens[k]) && is_place_word(&next);
+    // "no corner" (not "no, the south edge" or "bottom right no top right", corrections, nor
+    // "no rush").
+    let no_place = w == "no" && !ends_clause(tokens[k]) && is_place_word(&next) && axes(&next) == 0;
     pair || no_place || NEGATIONS.contains(&w.as_str()) && !(w == "never" && next == "mind")
 }
 
@@ -221,6 +224,13 @@ fn after_markers(tokens: &[&str], i: usize) -> Option<usize> {
     any.then_some(k)
 }
 
+/// Whether token `k` is a "no" before a direction, unpunctuated ("go bottom right no top
+/// right corner"): a correction even mid-clause.
+fn no_then_direction(tokens: &[&str], k: usize) -> bool {
+    let next = tokens.get(k + 1).map(|t| bare(t)).unwrap_or_default();
+    bare(tokens[k]) == "no" && !ends_clause(tokens[k]) && axes(&next) > 0
+}
+
 /// How many tokens the marker at `k` spans.
 fn marker_at(tokens: &[&str], k: usize) -> Option<usize> {
     if negation_at(tokens, k) {
@@ -228,6 +238,9 @@ fn marker_at(tokens: &[&str], k: usize) -> Option<usize> {
     }
     if let Some(n) = phrase_at(tokens, k) {
         return Some(n);
+    }
+    if no_then_direction(tokens, k) {
+        return Some(1);
     }
     let word = bare(tokens[k]);
     let closes = ends_clause(tokens[k]) || marker_after(tokens, k);
@@ -286,6 +299,7 @@ mod tests {
             ("the NW corner - my mistake, the SW corner", "the SW corner"),
             ("don't go to the NE corner -- the east edge instead", "the east edge instead"),
             ("the NE corner, hang on, the north wall", "the north wall"),
+            ("go bottom right no top right corner", "top right corner"),
             ("top left, ugh, wrong way, top right", "top right"),
             ("the north wall, never mind, the south wall", "the south wall"),
             ("go to the NE corner sorry the NW corner", "the NW corner"),

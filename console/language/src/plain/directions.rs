@@ -49,7 +49,12 @@ const LEFT_OVER: &[&str] =
 /// left", "the one left"), not "west" ("the one left of the NE corner" is west of it).
 pub fn is_left_over(words: &[String], at: usize) -> bool {
     let of_follows = words.get(at + 1).is_some_and(|w| w == "of");
-    words[at] == "left" && at > 0 && LEFT_OVER.contains(&words[at - 1].as_str()) && !of_follows
+    let before = at.checked_sub(1).map(|b| words[b].as_str());
+    // "the last corner left" at the end; "the corner left of ..." is west of it.
+    let last_noun = at + 1 == words.len() && matches!(before, Some("corner" | "spot" | "place"));
+    words[at] == "left"
+        && (before.is_some_and(|b| LEFT_OVER.contains(&b)) || last_noun)
+        && !of_follows
 }
 
 /// A run of direction words ("top left", "the right-hand bottom"): its compass points, its

@@ -2,6 +2,7 @@
 //! sentence, in place words, each word in one sense; operators also correct themselves, name a
 //! place through another, and use words in other senses. In order: "right" that means "exactly"
 //! or is a discourse word is left out ([`right`], first, so no later reader takes it for east);
+//! a place chosen from several by a comparison becomes the one chosen ([`choice`]);
 //! superlatives and "up" / "down" said as a place become the plain direction words
 //! ([`place_forms`]);
 //! a drive along a wall becomes where it ends ([`travel`]);
@@ -14,6 +15,7 @@
 
 use std::borrow::Cow;
 
+pub mod choice;
 pub mod correction;
 pub mod directions;
 pub mod motion;
@@ -29,8 +31,9 @@ const PREFIX: &str = "Agent,";
 
 /// `sentence` in the catalogue's words; unchanged (and not copied) when nothing applies.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
-    let steps: [fn(&str) -> Cow<'_, str>; 8] = [
+    let steps: [fn(&str) -> Cow<'_, str>; 9] = [
         right::plain,
+        choice::plain,
         place_forms::plain,
         travel::plain,
         place_constraints::plain,

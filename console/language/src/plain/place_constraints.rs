@@ -114,7 +114,11 @@ fn the_one_middle(words: &[String]) -> Option<&'static str> {
         matches!(words[i].as_str(), "not" | "no" | "none" | "isn't" | "never")
             && words[i + 1..].iter().take(3).any(|w| matches!(w.as_str(), "corner" | "corners"))
     });
-    if !no_corner || !words.iter().any(|w| w.starts_with("middle") || w.starts_with("midpoint")) {
+    // Or no corner said at all: "the wall middle that's not the south one, not the east one
+    // and not the west one".
+    let no_corner = no_corner || !words.iter().any(|w| w.starts_with("corner"));
+    let middle = words.iter().any(|w| MIDPOINT.iter().any(|m| w.starts_with(m)) && w != "mid");
+    if !no_corner || !middle {
         return None;
     }
     // Every side said after the first ruling out is ruled out: one said as the goal leaves
@@ -311,6 +315,14 @@ mod tests {
             (
                 "Not any corner, not the north, east or west middles, so you know which",
                 "the middle of the south wall",
+            ),
+            (
+                "The wall middle that's not the south one, not the east one and not the west one.",
+                "the middle of the north wall.",
+            ),
+            (
+                "Not the north or south wall middle, and not the west one either.",
+                "the middle of the east wall.",
             ),
         ] {
             assert_eq!(plain(s), want, "{s}");

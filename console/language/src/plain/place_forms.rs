@@ -7,7 +7,7 @@
 use std::borrow::Cow;
 
 use super::directions::{is_place_word_as_spelled, is_wall_noun};
-use super::{bare, punctuation};
+use super::{bare, ends_clause, punctuation};
 
 /// Superlatives and the word the catalogue would say.
 const SUPERLATIVES: &[(&str, &str)] = &[
@@ -38,7 +38,15 @@ const SLIPS: &[(&str, &str)] = &[
     ("lfet", "left"),
     ("letf", "left"),
     ("tpo", "top"),
+    ("easy", "east"),
+    ("crnr", "corner"),
+    ("cnr", "corner"),
 ];
+/// Words after "up" / "down" that make it a motion.
+const MOTION_AFTER: &[&str] = &["to", "and", "the", "along", "towards", "toward", "into", "onto"];
+/// Corners by their initials on the screen's axes ("TR corner", "BL crnr").
+const INITIALS: &[(&str, &str)] =
+    &[("tr", "top right"), ("tl", "top left"), ("br", "bottom right"), ("bl", "bottom left")];
 /// "up" / "down" as a place, and the catalogue's word for it.
 const UP_DOWN: &[(&str, &str)] = &[("up", "top"), ("down", "bottom")];
 /// Words before "up" / "down" that make it a place after a wall or corner ("the wall which
@@ -86,15 +94,31 @@ fn plain_word(tokens: &[&str], k: usize) -> Option<&'static str> {
     if let Some((_, plain)) = SUPERLATIVES.iter().find(|(w, _)| *w == word) {
         return Some(plain);
     }
-    let near_place = [k.checked_sub(1), Some(k + 1)]
-        .into_iter()
-        .flatten()
-        .filter_map(|i| tokens.get(i))
-        .any(|t| is_place_word_as_spelled(&bare(t)));
+    let near_place =
+        [k.checked_sub(1), Some(k + 1)].into_iter().flatten().filter_map(|i| tokens.get(i)).any(
+            |t| {
+                let w = bare(t);
+                is_place_word_as_spelled(&w)
+                    || SLIPS.iter().chain(INITIALS).any(|(short, _)| *short == w)
+            },
+        );
     if let Some((_, plain)) = SLIPS.iter().find(|(w, _)| *w == word).filter(|_| near_place) {
         return Some(plain);
     }
+    if let Some((_, corner)) = INITIALS.iter().find(|(w, _)| *w == word).filter(|_| near_place) {
+        return Some(corner);
+    }
     let (_, place) = UP_DOWN.iter().find(|(w, _)| *w == word)?;
+    // "the corner up right", "down left": a side beside it makes it a place.
+    let side = |i: Option<usize>| {
+        i.and_then(|i| tokens.get(i)).is_some_and(|t| matches!(bare(t).as_str(), "left" | "right"))
+    };
+    let after_side = k.checked_sub(1).filter(|&b| !ends_clause(tokens[b]));
+    // "right up to the north wall" is a motion.
+    let motion = tokens.get(k + 1).is_some_and(|t| MOTION_AFTER.contains(&bare(t).as_str()));
+    if !tokens[k].ends_with(',') && !motion && (side(Some(k + 1)) || side(after_side)) {
+        return Some(place);
+    }
     let before = |n: usize| k.checked_sub(n).map(|i| bare(tokens[i]));
     // "up side", "down wall" (not "up, side ..."): the word names the wall.
     let names_wall = !tokens[k].ends_with(',')
@@ -126,6 +150,11 @@ mod tests {
             ("I want it up top, and to the right", "I want it top, and to the right"),
             ("eats wall centre, thanks", "east wall centre, thanks"),
             ("top rite corner thx", "top right corner thx"),
+            ("the corner up right, go there", "the corner top right, go there"),
+            ("corner down left please go", "corner bottom left please go"),
+            ("TR corner quick", "top right corner quick"),
+            ("BL crnr", "bottom left corner"),
+            ("mddle of easy wall", "mddle of east wall"),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -141,6 +170,8 @@ mod tests {
             "the north wall, then come back down",
             "up the side of the arena",
             "write it down, then go",
+            "turn left, up the wall",
+            "go right up to the north wall",
             "the robot eats power",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));

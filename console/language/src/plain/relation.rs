@@ -75,7 +75,17 @@ fn opposed_word_at(tokens: &[String], r: usize) -> bool {
     let word = bare(&tokens[r]);
     let next = |k: usize| tokens.get(r + k).map(|t| bare(t)).unwrap_or_default();
     let far_from = word == "far" && matches!(next(1).as_str(), "end" | "side") && next(2) == "from";
-    far_from || is_opposed(&word) && (word != "away" || next(1) == "from")
+    far_from || is_opposed(&word) && (word != "away" || next(1) == "from") && !heading(tokens, r)
+}
+
+/// Whether the "facing" at `r` says which way the robot faces ("stop there, facing west"):
+/// a bare direction after it, no place noun.
+pub(crate) fn heading(tokens: &[String], r: usize) -> bool {
+    let word = |k: usize| tokens.get(k).map(|t| bare(t)).unwrap_or_default();
+    matches!(word(r).as_str(), "facing" | "faces" | "face")
+        && !ends_clause(&tokens[r])
+        && axes(&word(r + 1)) > 0
+        && !NOUNS.contains(&word(r + 2).as_str())
 }
 
 /// The "from" of "across from" or "across the <room> from" after token `r`.
@@ -117,7 +127,8 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
             .or_else(|| between_at(&tokens, i))
             .or_else(|| shifted_at(&tokens, i))
             .or_else(|| meeting_at(&tokens, i))
-            .or_else(|| shared_by_at(&tokens, i));
+            .or_else(|| shared_by_at(&tokens, i))
+            .or_else(|| its_at(&tokens, i));
         match rewrite {
             Some((from, to, text)) => {
                 let put: Vec<String> = text.split(' ').map(str::to_string).collect();
@@ -330,6 +341,17 @@ fn skip(tokens: &[String], mut k: usize, words: &[&str]) -> usize {
     k
 }
 
+/// "its centre" after a wall at token `i` ("touching the west wall at its centre"): that
+/// wall's.
+fn its_at(tokens: &[String], i: usize) -> Option<Rewrite> {
+    let refs: Vec<&str> = tokens.iter().map(String::as_str).collect();
+    if !matches!(super::back_at(&refs, i), Some(super::Back::Its)) {
+        return None;
+    }
+    let wall = super::last_wall(&refs[..i])?;
+    Some((i, i + 1, format!("{wall}'s{}", punctuation(&tokens[i]))))
+}
+
 /// "the edge that the SE corner and the NE corner share" at token `s` (the "share"): the wall
 /// both corners are on, from the wall's noun on.
 fn shared_by_at(tokens: &[String], s: usize) -> Option<Rewrite> {
@@ -492,6 +514,10 @@ mod tests {
             ("Park right where the west edge meets the north edge.", "Park right the north west corner."),
             ("the corner where the south wall meets the east wall", "the corner the south east corner"),
             ("the corner between the north and west walls", "the corner the north west corner"),
+            (
+                "Stop touching the west wall at its centre, facing west.",
+                "Stop touching the west wall at the west wall's centre, facing west.",
+            ),
             (
                 "move to the corner between the top edge and the right edge",
                 "move to the corner the north east corner",

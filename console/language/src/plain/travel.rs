@@ -17,7 +17,10 @@ const ALONG: &[&str] = &["along", "follow", "following", "followed", "length", "
 /// Words that say the drive stops at the wall's middle.
 const HALF: &[&str] = &["halfway", "half", "midpoint", "middle", "midway", "centre", "center"];
 /// Words that say the drive goes on to the wall's end.
-const END: &[&str] = &["corner", "end", "nowhere", "far", "full", "whole", "hit", "stops"];
+const END: &[&str] =
+    &["corner", "end", "ends", "nowhere", "far", "full", "whole", "hit", "stops", "out"];
+/// Words that say where the drive starts ("start at the SW corner", "from the NE corner").
+const START: &[&str] = &["from", "start", "starting", "begin", "beginning", "leave", "leaving"];
 /// Travel words that are directions only here.
 const MOTION: &[(&str, &str)] = &[
     ("up", "north"),
@@ -73,11 +76,15 @@ fn groups(words: &[String]) -> Vec<Group> {
 
 /// Where the drive in `words` ends, in the catalogue's words.
 fn drive_end(words: &[String]) -> Option<String> {
-    let along =
-        words.iter().position(|w| ALONG.contains(&w.as_str())).or_else(|| down_the_wall(words))?;
+    let along = words
+        .iter()
+        .position(|w| ALONG.contains(&w.as_str()))
+        .or_else(|| down_the_wall(words))
+        .or_else(|| from_a_middle(words))?;
     let groups = groups(words);
-    let is_start =
-        |g: &Group| g.at > 0 && words[g.at - 1] == "from" || g.at > 1 && words[g.at - 2] == "from";
+    let started =
+        |at: usize| words[at.saturating_sub(3)..at].iter().any(|w| START.contains(&w.as_str()));
+    let is_start = |g: &Group| started(g.at);
     // The wall driven along: the first wall said after the travel word, else (for "along
     // it") the last wall said before it.
     let wall =
@@ -93,19 +100,19 @@ fn drive_end(words: &[String]) -> Option<String> {
     let starts_from_it = words
         .windows(2)
         .any(|p| p[0] == "from" && matches!(p[1].as_str(), "it" | "there" | "here"));
+    // From the word before the travel word: "the full length of ...".
+    let first = along.saturating_sub(1);
+    let after = &words[first..];
+    // "from its midpoint" is where the drive starts, not where it stops; a drive that stops
+    // halfway does so whatever corner it heads for ("stop halfway to the SE corner").
+    let stops_half =
+        (0..after.len()).any(|k| HALF.contains(&after[k].as_str()) && !started(first + k));
+    if stops_half {
+        return Some(format!("the middle of the {side} wall"));
+    }
     let corners: Vec<&Group> = groups.iter().filter(|g| g.points.len() == 2).collect();
     if corners.iter().any(|g| !is_start(g) && !starts_from_it) || corners.len() > 1 {
         return None;
-    }
-    // From the word before the travel word: "the full length of ...".
-    let after = &words[along.saturating_sub(1)..];
-    // "from its midpoint" is where the drive starts, not where it stops.
-    let stops_half = (0..after.len()).any(|k| {
-        let from = after[k.saturating_sub(3)..k].iter().any(|w| w == "from");
-        HALF.contains(&after[k].as_str()) && !from
-    });
-    if stops_half {
-        return Some(format!("the middle of the {side} wall"));
     }
     if !after.iter().any(|w| END.contains(&w.as_str())) {
         return None;
@@ -164,6 +171,22 @@ fn from_centre(words: &[String]) -> Option<String> {
     }
 }
 
+/// A start at a wall's middle ("from the middle of the east wall", "start at the centre of
+/// the south wall"): the drive follows that wall.
+fn from_a_middle(words: &[String]) -> Option<usize> {
+    (0..words.len()).find(|&i| {
+        let wall = (i + 1..words.len().min(i + 7)).find(|&k| is_wall_noun(&words[k]));
+        // One that ends at a middle goes across, not along ("from the middle of the north
+        // wall to the middle of the wall facing it").
+        let across =
+            wall.is_some_and(|w| words[w + 1..].iter().any(|x| HALF.contains(&x.as_str())));
+        START.contains(&words[i].as_str())
+            && words[i + 1..].iter().take(3).any(|w| HALF.contains(&w.as_str()))
+            && wall.is_some()
+            && !across
+    })
+}
+
 /// "down / up (along) the ... wall": a drive along it.
 fn down_the_wall(words: &[String]) -> Option<usize> {
     (0..words.len()).find(|&i| {
@@ -196,6 +219,11 @@ mod tests {
             ("follow the top wall left from its middle until you hit the corner", "the north west corner"),
             ("Drive straight up from the centre of the arena until you hit the wall.", "the middle of the north wall."),
             ("from the middle, head left till you reach the edge", "the middle of the west wall"),
+            ("Start at the south-west corner and go east along the south wall until it ends.", "the south east corner."),
+            ("Start at the north-east corner, go south along the east wall, and stop halfway to the south-east corner.", "the middle of the east wall."),
+            ("Drive from the middle of the east wall toward the south until you hit the corner.", "the south east corner."),
+            ("From the middle of the south wall drive west to the end of the wall.", "the south west corner."),
+            ("Start in the south-east corner, drive straight up along the east wall, and stop where it ends.", "the north east corner."),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -213,6 +241,9 @@ mod tests {
             "from the middle of the north wall, go down until you hit the wall",
             "from the centre go up to the NE corner",
             "from the centre, drive up",
+            "from the middle of the north wall, go to the south wall",
+            "from the middle of the north wall go to the NE corner",
+            "cross straight over from the middle of the north wall to the middle of the wall facing it",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }
