@@ -206,6 +206,22 @@ fn the_log_keeps_its_newest_notes_in_view_when_the_oldest_wraps() {
 }
 
 #[test]
+fn a_tall_window_shows_more_of_the_log() {
+    let mut a = app(false, true);
+    for i in 1..=14 {
+        a.push_notes(vec![Note { level: Level::Info, text: format!("note {i:02}") }]);
+    }
+    let shown = |w, h| {
+        let t = text(&draw(&a, w, h));
+        (1..=14).filter(|i| t.contains(&format!("note {i:02}"))).count()
+    };
+    assert_eq!(shown(80, 24), 6, "six lines at 80x24");
+    assert_eq!(shown(120, 40), 14, "fourteen at 120x40");
+    let t = text(&draw(&a, 120, 40));
+    assert!(t.contains("note 14") && t.contains("robots"), "{t}");
+}
+
+#[test]
 fn no_color_leaves_no_colour_anywhere() {
     let buf = draw(&app(true, false), 80, 24);
     for cell in buf.content() {

@@ -24,7 +24,7 @@ pub fn render(f: &mut Frame, app: &App) {
     let [status, middle, log, input, hint] = Layout::vertical([
         Constraint::Length(1),
         Constraint::Min(8),
-        Constraint::Length(7),
+        Constraint::Length(log_height(area.height)),
         Constraint::Length(1),
         Constraint::Length(1),
     ])
@@ -45,6 +45,12 @@ pub fn render(f: &mut Frame, app: &App) {
     if app.help {
         help(f, app);
     }
+}
+
+/// The log's rows: 7 up to 24 rows of terminal, then half of each row more, up to 16, so a
+/// tall window shows more of what was said and asked.
+fn log_height(rows: u16) -> u16 {
+    (7 + rows.saturating_sub(24) / 2).min(16)
 }
 
 fn paint(app: &App, color: Color) -> Style {
