@@ -68,6 +68,8 @@ const RELATION_PAIRS: &[(&str, &str)] = &[
     ("isn't", "at"),
     ("isn't", "on"),
     ("instead", "of"),
+    ("same", "wall"),
+    ("that", "wall"),
 ];
 /// Words one edit from a relation word that are words of their own ("either", "cross").
 const NOT_SLIPS: &[&str] = &["either", "cross"];
@@ -158,6 +160,7 @@ mod tests {
         }
         assert!(doubt("the spot opposite the door").unwrap().contains("\"opposite\""));
         assert!(doubt("the west wall instead of the door").is_some());
+        assert!(doubt("the south-east corner, hmm, no, the middle of that same wall").is_some());
         assert!(doubt("the corner across the pen from the charger").is_some());
     }
 

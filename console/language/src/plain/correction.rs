@@ -319,7 +319,7 @@ mod tests {
             ),
             (
                 "west wall middle, eh, make it the lower corner on that wall",
-                "west the lower corner on that wall",
+                "west the lower corner on the west wall",
             ),
             ("the NE corner, no, west", "north west"),
             ("the left side -- no, the right side, middle of it", "the right side, middle of it"),
@@ -352,7 +352,16 @@ mod tests {
                 "the middle of the north wall, or no, go on to its west end, the corner",
                 "north go on to the north wall's west end, the corner",
             ),
-            ("the north wall, no, the east wall, its midpoint", "the east wall, its midpoint"),
+            ("the north wall, no, the east wall, its midpoint", "the east wall, the east wall's midpoint"),
+            ("the south-west corner, no, go up that wall to its middle", "go up the west wall to the west wall's middle"),
+            (
+                "go to the middle of the south wall, wait, no, the west end of the same wall, the corner",
+                "south the west end of the south wall, the corner",
+            ),
+            (
+                "over on the left of the map, uh, at the middle of that edge",
+                "at the middle of the west wall",
+            ),
             ("the right-hand edge, halfway along, no corner", "the right-hand edge, halfway along,"),
             (
                 "neither of the bottom corners, just the centre of the bottom edge",

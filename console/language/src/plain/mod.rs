@@ -2,7 +2,8 @@
 //! sentence, in place words, each word in one sense; operators also correct themselves, name a
 //! place through another, and use words in other senses. In order: "right" that means "exactly"
 //! or is a discourse word is left out ([`right`], first, so no later reader takes it for east);
-//! a place chosen from several by a comparison becomes the one chosen ([`choice`]);
+//! a clock position becomes compass words ([`clock`]); a place chosen from several by a
+//! comparison becomes the one chosen ([`choice`]);
 //! superlatives and "up" / "down" said as a place become the plain direction words
 //! ([`place_forms`]);
 //! a drive along a wall becomes where it ends ([`travel`]);
@@ -16,6 +17,7 @@
 use std::borrow::Cow;
 
 pub mod choice;
+pub mod clock;
 pub mod correction;
 pub mod directions;
 pub mod motion;
@@ -31,8 +33,9 @@ const PREFIX: &str = "Agent,";
 
 /// `sentence` in the catalogue's words; unchanged (and not copied) when nothing applies.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
-    let steps: [fn(&str) -> Cow<'_, str>; 9] = [
+    let steps: [fn(&str) -> Cow<'_, str>; 10] = [
         right::plain,
+        clock::plain,
         choice::plain,
         place_forms::plain,
         travel::plain,
@@ -73,6 +76,8 @@ enum Back {
     Opposite,
     /// "its midpoint", "its west end": the wall's.
     Its,
+    /// "that wall", "the same wall" (this many tokens): the wall.
+    ThatWall(usize),
 }
 
 /// The places a reference back stands for: the last place said, and the last wall.
@@ -87,32 +92,62 @@ pub(crate) struct Said<'a> {
 /// `tokens` with each reference back ([`Back`]) put as what it stands for: the nearest place
 /// said before it, in `tokens` first ("the right side, the corner below it"), else `said`.
 fn put_it(tokens: &[&str], said: &Said<'_>) -> Vec<String> {
-    let mut out = Vec::with_capacity(tokens.len());
+    let mut out: Vec<String> = Vec::with_capacity(tokens.len());
     let mut k = 0;
     while k < tokens.len() {
         let tail = punctuation(tokens[k]);
-        let place = || last_place(&tokens[..k]).unwrap_or_else(|| said.place.to_string());
+        let so_far: Vec<&str> = out.iter().flat_map(|t| t.split(' ')).collect();
+        let own_place = last_place(&so_far);
+        let own_wall = last_wall(&so_far);
+        let place = own_place.clone().unwrap_or_else(|| said.place.to_string());
+        let wall = own_wall.or_else(|| said.wall.map(str::to_string));
         match back_at(tokens, k) {
-            Some(Back::It) if !said.own || last_place(&tokens[..k]).is_none() => {
-                out.push(format!("{}{tail}", place()));
+            Some(Back::It) if !said.own || own_place.is_none() => {
+                out.push(format!("{place}{tail}"))
             }
             Some(Back::Opposite) => {
                 // "the opposite wall": the noun goes, the place says it.
                 let noun = !ends_clause(tokens[k])
                     && tokens.get(k + 1).is_some_and(|t| HEAD_NOUNS.contains(&bare(t).as_str()));
                 let tail = if noun { punctuation(tokens[k + 1]) } else { tail };
-                out.push(format!("opposite {}{tail}", place()));
+                out.push(format!("opposite {place}{tail}"));
                 k += usize::from(noun);
             }
-            // "its" after a wall of the correction's own is that wall's.
-            Some(Back::Its) if last_wall(&tokens[..k]).is_none() => {
-                out.push(format!("{}'s{tail}", said.wall.unwrap_or(said.place)));
+            Some(Back::Its) => out.push(format!("{}'s{tail}", wall.unwrap_or(place))),
+            Some(Back::ThatWall(n)) => {
+                let said_side = || last_side(&place.split(' ').collect::<Vec<_>>());
+                let side = || {
+                    last_side(&so_far)
+                        .or_else(said_side)
+                        .or_else(|| wall_driven_from(&place, tokens))
+                };
+                match wall.or_else(side) {
+                    Some(w) => out.push(format!("{w}{}", punctuation(tokens[k + n - 1]))),
+                    None => out.extend(tokens[k..k + n].iter().map(|t| t.to_string())),
+                }
+                k += n - 1;
             }
             _ => out.push(tokens[k].to_string()),
         }
         k += 1;
     }
-    out
+    // One token per word, so what follows reads what was put ("its" after "that wall").
+    out.iter().flat_map(|t| t.split(' ')).map(str::to_string).collect()
+}
+
+/// The wall of corner `place` that a drive up or down (or left or right) follows: "the SW
+/// corner, no, go up that wall to its middle" is the west wall.
+fn wall_driven_from(place: &str, tokens: &[&str]) -> Option<String> {
+    let points: Vec<&str> = place.split(' ').flat_map(directions::compass).collect();
+    let [ns, ew] = points.as_slice() else { return None };
+    let moves = |ws: &[&str]| tokens.iter().any(|t| ws.contains(&bare(t).as_str()));
+    let vertical = moves(&["up", "down", "upwards", "downwards"]);
+    let across = moves(&["left", "right", "leftwards", "rightwards", "across"]);
+    match (vertical, across) {
+        (true, false) => Some(format!("the {ew} wall")),
+        (false, true) => Some(format!("the {ns} wall")),
+        _ => None,
+    }
 }
 
 /// Nouns a bare "opposite" may come before ("the opposite one", "the opposite wall").
@@ -144,6 +179,9 @@ fn back_at(tokens: &[&str], k: usize) -> Option<Back> {
     if word == "opposite" && no_object {
         return Some(Back::Opposite);
     }
+    if let Some(n) = that_wall_at(tokens, k) {
+        return Some(Back::ThatWall(n));
+    }
     let after_next = tokens.get(k + 2).map(|t| bare(t));
     let part = next.as_ref().is_some_and(|n| {
         WALL_PARTS.contains(&n.as_str())
@@ -151,6 +189,20 @@ fn back_at(tokens: &[&str], k: usize) -> Option<Back> {
                 && after_next.is_some_and(|a| matches!(a.as_str(), "end" | "corner" | "half"))
     });
     (word == "its" && !ends_clause(tokens[k]) && part).then_some(Back::Its)
+}
+
+/// How many tokens "that wall", "the same wall", "that same side" at `k` span.
+fn that_wall_at(tokens: &[&str], k: usize) -> Option<usize> {
+    let word = |i: usize| tokens.get(i).map(|t| bare(t)).unwrap_or_default();
+    let pointing = matches!(word(k).as_str(), "that" | "this");
+    let same = matches!(word(k).as_str(), "that" | "this" | "the") && word(k + 1) == "same";
+    if same && !ends_clause(tokens[k + 1]) && directions::is_wall_noun(&word(k + 2)) {
+        Some(3)
+    } else if pointing && !ends_clause(tokens[k]) && directions::is_wall_noun(&word(k + 1)) {
+        Some(2)
+    } else {
+        None
+    }
 }
 
 /// The last place `tokens` name, as "the <direction words> <noun>" ("the south-west corner");
@@ -164,6 +216,15 @@ fn last_place(tokens: &[&str]) -> Option<String> {
         .clone()
         .unwrap_or_else(|| if run.points.len() == 1 { "wall" } else { "corner" }.into());
     Some(format!("the {} {noun}", words[run.first..=run.last].join(" ")))
+}
+
+/// The wall on the last side `tokens` name by one direction, with or without a wall noun
+/// ("over to the left" is the west wall).
+fn last_side(tokens: &[&str]) -> Option<String> {
+    let words: Vec<String> = tokens.iter().map(|t| bare(t)).collect();
+    let runs = directions::runs(&words, |k| directions::compass_at(&words, k));
+    let run = runs.last().filter(|r| r.points.len() == 1)?;
+    Some(format!("the {} wall", run.points[0]))
 }
 
 /// The last wall `tokens` name by one direction and a wall noun ("the west wall").

@@ -341,15 +341,19 @@ fn skip(tokens: &[String], mut k: usize, words: &[&str]) -> usize {
     k
 }
 
-/// "its centre" after a wall at token `i` ("touching the west wall at its centre"): that
-/// wall's.
+/// "its centre" or "that wall" after a wall at token `i` ("touching the west wall at its
+/// centre"): that wall.
 fn its_at(tokens: &[String], i: usize) -> Option<Rewrite> {
     let refs: Vec<&str> = tokens.iter().map(String::as_str).collect();
-    if !matches!(super::back_at(&refs, i), Some(super::Back::Its)) {
-        return None;
+    let wall = || super::last_wall(&refs[..i]);
+    match super::back_at(&refs, i)? {
+        super::Back::Its => Some((i, i + 1, format!("{}'s{}", wall()?, punctuation(&tokens[i])))),
+        super::Back::ThatWall(n) => {
+            let wall = wall().or_else(|| super::last_side(&refs[..i]))?;
+            Some((i, i + n, format!("{wall}{}", punctuation(&tokens[i + n - 1]))))
+        }
+        _ => None,
     }
-    let wall = super::last_wall(&refs[..i])?;
-    Some((i, i + 1, format!("{wall}'s{}", punctuation(&tokens[i]))))
 }
 
 /// "the edge that the SE corner and the NE corner share" at token `s` (the "share"): the wall

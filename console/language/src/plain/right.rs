@@ -59,11 +59,15 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     Cow::Owned(kept.join(" "))
 }
 
-/// A leading "right," or "right then"; "right away" / "right now" anywhere.
+/// A leading "right," or "right then"; "right away" / "right now" anywhere; a question's
+/// "right?" ("that's the one, right?", "is that right?").
 fn discourse(tokens: &[&str], i: usize, start: usize) -> bool {
     let next = |list: &[&str]| tokens.get(i + 1).is_some_and(|t| list.contains(&bare(t).as_str()));
     let leading = i == start && (tokens[i].ends_with(',') || next(DISCOURSE_AFTER));
-    leading || !tokens[i].ends_with(',') && next(AT_ONCE)
+    let before = i.checked_sub(1).map(|b| bare(tokens[b])).unwrap_or_default();
+    let asked = tokens[i].ends_with('?') && !DIRECTION_BEFORE.contains(&before.as_str())
+        || matches!(before.as_str(), "that" | "that's" | "thats");
+    leading || asked || !tokens[i].ends_with(',') && next(AT_ONCE)
 }
 
 /// "right" + (a [`MOTIONS`] word) + [`AT`] + (article) + a [`PLACE_PARTS`] or direction
@@ -125,6 +129,11 @@ mod tests {
             ("the corner right below the top left one", "the corner below the top left one"),
             ("Agent, right away, the west edge please", "Agent, away, the west edge please"),
             ("the NE corner right now", "the NE corner now"),
+            ("the far diagonal, right? go there", "the far diagonal, go there"),
+            (
+                "the corner where the walls meet, is that right? ok",
+                "the corner where the walls meet, is that ok",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -143,6 +152,8 @@ mod tests {
             "go right, up to the top",
             "turn right down the middle",
             "Agent, drive right to the edge",
+            "is it the bottom right?",
+            "the corner on the right?",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }
