@@ -31,23 +31,29 @@ pub mod travel;
 /// The catalogue's addressing prefix, kept as it is.
 const PREFIX: &str = "Agent,";
 
+/// A reader: its name and what it makes of a sentence (unchanged, not copied, when it reads
+/// nothing there).
+pub type Reader = (&'static str, fn(&str) -> Cow<'_, str>);
+
+/// The readers, in the order they are applied.
+pub const READERS: [Reader; 10] = [
+    ("right", right::plain),
+    ("clock", clock::plain),
+    ("choice", choice::plain),
+    ("place_forms", place_forms::plain),
+    ("travel", travel::plain),
+    ("place_constraints", place_constraints::plain),
+    ("correction", correction::plain),
+    ("path", path::plain),
+    ("relation", relation::plain),
+    ("motion", motion::plain),
+];
+
 /// `sentence` in the catalogue's words; unchanged (and not copied) when nothing applies.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
-    let steps: [fn(&str) -> Cow<'_, str>; 10] = [
-        right::plain,
-        clock::plain,
-        choice::plain,
-        place_forms::plain,
-        travel::plain,
-        place_constraints::plain,
-        correction::plain,
-        path::plain,
-        relation::plain,
-        motion::plain,
-    ];
     let mut out = Cow::Borrowed(sentence);
-    for step in steps {
-        let changed = match step(&out) {
+    for (_, read) in READERS {
+        let changed = match read(&out) {
             Cow::Owned(s) => Some(s),
             Cow::Borrowed(_) => None,
         };
@@ -223,7 +229,10 @@ fn last_place(tokens: &[&str]) -> Option<String> {
 fn last_side(tokens: &[&str]) -> Option<String> {
     let words: Vec<String> = tokens.iter().map(|t| bare(t)).collect();
     let runs = directions::runs(&words, |k| directions::compass_at(&words, k));
-    let run = runs.last().filter(|r| r.points.len() == 1)?;
+    // "the west end of ..." says where on a wall, not which.
+    let end =
+        |r: &&directions::Run| words.get(r.last + 1).is_some_and(|w| w == "end" || w == "half");
+    let run = runs.iter().rev().find(|r| !end(r)).filter(|r| r.points.len() == 1)?;
     Some(format!("the {} wall", run.points[0]))
 }
 

@@ -172,12 +172,12 @@ fn counts_corners(words: &[String]) -> Option<usize> {
     (counts && corners).then_some(first)
 }
 
-/// The one wall said as where the goal is (not ruled out, not a reference); `None` unless
-/// exactly one.
+/// The one wall said as where the goal is (not ruled out; "go to the middle of" is no
+/// reference); `None` unless exactly one.
 fn the_one_wall(places: &[Place]) -> Option<&'static str> {
     let mut walls: Vec<&str> = places
         .iter()
-        .filter(|p| !p.out && !p.referred)
+        .filter(|p| !p.out)
         .filter_map(|p| match p.points.as_slice() {
             [one] => Some(*one),
             _ => None,
@@ -362,6 +362,9 @@ mod tests {
 
     #[test]
     fn a_middle_by_its_wall_is_read() {
+        let corrected =
+            "go to the middle of the south wall, wait, no, the west end of the same wall";
+        assert!(matches!(plain(corrected), Cow::Borrowed(_)), "{}", plain(corrected));
         for s in [
             "the middle of the wall next to the NW corner along the west wall",
             "Go to the mid-wall point that sits next to the north-west corner along the west wall",

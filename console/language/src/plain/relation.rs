@@ -128,7 +128,8 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
             .or_else(|| shifted_at(&tokens, i))
             .or_else(|| meeting_at(&tokens, i))
             .or_else(|| shared_by_at(&tokens, i))
-            .or_else(|| its_at(&tokens, i));
+            .or_else(|| its_at(&tokens, i))
+            .or_else(|| end_of_a_wall_at(&tokens, i));
         match rewrite {
             Some((from, to, text)) => {
                 let put: Vec<String> = text.split(' ').map(str::to_string).collect();
@@ -341,6 +342,22 @@ fn skip(tokens: &[String], mut k: usize, words: &[&str]) -> usize {
     k
 }
 
+/// "the west end of the south wall" at token `i` (the end's direction): the corner there.
+fn end_of_a_wall_at(tokens: &[String], i: usize) -> Option<Rewrite> {
+    let word = |k: usize| tokens.get(k).map(|t| bare(t)).unwrap_or_default();
+    let [end] = compass(&word(i))[..] else { return None };
+    if !matches!(word(i + 1).as_str(), "end" | "side") || word(i + 2) != "of" {
+        return None;
+    }
+    let w = skip(tokens, i + 3, &["the"]);
+    let [wall] = compass(&word(w))[..] else { return None };
+    if same_axis(end, wall) || !is_wall_noun(&word(w + 1)) || ends_clause(&tokens[i + 1]) {
+        return None;
+    }
+    let (ns, ew) = if same_axis(wall, "north") { (wall, end) } else { (end, wall) };
+    Some((i, w + 2, format!("{ns} {ew} corner{}", punctuation(&tokens[w + 1]))))
+}
+
 /// "its centre" or "that wall" after a wall at token `i` ("touching the west wall at its
 /// centre"): that wall.
 fn its_at(tokens: &[String], i: usize) -> Option<Rewrite> {
@@ -518,6 +535,8 @@ mod tests {
             ("Park right where the west edge meets the north edge.", "Park right the north west corner."),
             ("the corner where the south wall meets the east wall", "the corner the south east corner"),
             ("the corner between the north and west walls", "the corner the north west corner"),
+            ("the west end of the south wall, the corner", "the south west corner, the corner"),
+            ("over to the left, the middle of that wall", "over to the left, the middle of the west wall"),
             (
                 "Stop touching the west wall at its centre, facing west.",
                 "Stop touching the west wall at the west wall's centre, facing west.",
@@ -572,6 +591,7 @@ mod tests {
             "stay away",
             "where the north and south walls meet",
             "the corner that shares the north wall with the NE corner",
+            "the west end of the same wall",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }
