@@ -72,7 +72,7 @@ const RELATION_PAIRS: &[(&str, &str)] = &[
     ("that", "wall"),
 ];
 /// Words one edit from a relation word that are words of their own ("either", "cross").
-const NOT_SLIPS: &[&str] = &["either", "cross"];
+const NOT_SLIPS: &[&str] = &["either", "cross", "leave"];
 
 /// Why `sentence` is doubtful for a reader of place words; `None` when it holds no relation
 /// left after its plain reading.
@@ -90,7 +90,10 @@ pub fn doubt_plain(sentence: &str) -> Option<String> {
         let path =
             ws.get(i + 1).is_some_and(|w| w == "to") || of_the_area(&ws[i + 1..]) && !from_follows;
         let across_the_area = ws[i] == "across" && path;
-        RELATIONS.iter().any(|r| is_relation(&ws[i], r)) && !across_the_area && !heading(&ws, i)
+        RELATIONS.iter().any(|r| is_relation(&ws[i], r))
+            && !across_the_area
+            && !heading(&ws, i)
+            && !a_bare_diagonal(&ws, i)
     };
     if let Some(i) = (0..ws.len()).find(|&i| relation_at(i)) {
         return Some(relation(&ws[i]));
@@ -105,6 +108,15 @@ pub fn doubt_plain(sentence: &str) -> Option<String> {
         return Some(relation(&format!("{a} {b}")));
     }
     between_corners(&ws).then(|| relation("between"))
+}
+
+/// Whether word `i` is "diagonal(ly)" with no place after it ("the SE corner, diagonally",
+/// "the far diagonal", "straight across the diagonal"): how the place lies, said of a place
+/// already named.
+fn a_bare_diagonal(ws: &[String], i: usize) -> bool {
+    const OBJECT: &[&str] = &["from", "to", "opposite", "across", "of", "away"];
+    matches!(ws[i].as_str(), "diagonal" | "diagonally")
+        && ws.get(i + 1).is_none_or(|n| !OBJECT.contains(&n.as_str()) && !is_place_word(n))
 }
 
 /// Whether the words after a pair's "of" are the whole area ("the upper right of the map"):
@@ -161,6 +173,7 @@ mod tests {
         assert!(doubt("the spot opposite the door").unwrap().contains("\"opposite\""));
         assert!(doubt("the west wall instead of the door").is_some());
         assert!(doubt("the south-east corner, hmm, no, the middle of that same wall").is_some());
+        assert!(doubt("the corner diagonally from the door").is_some());
         assert!(doubt("the corner across the pen from the charger").is_some());
     }
 
@@ -207,6 +220,9 @@ mod tests {
             "cross over to the east wall",
             "make your way across to the centre of the right-hand wall",
             "the middle of the west wall, facing west",
+            "the south-east corner, diagonally, I think",
+            "uh, the north east corner, the far diagonal, go there",
+            "Leave the centre heading to the lower right and stop at the corner.",
             "the north-west corner, across the whole arena",
         ] {
             assert_eq!(doubt(s), None, "{s}");

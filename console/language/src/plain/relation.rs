@@ -410,6 +410,7 @@ fn between_at(tokens: &[String], b: usize) -> Option<Rewrite> {
         "between" => b + 1,
         w if JOINS.contains(&w) => b + 1,
         "equidistant" if from && !ends_clause(&tokens[b + 1]) => b + 2,
+        "equally" if equally_far(tokens, b) => b + 3,
         _ => return None,
     };
     if ends_clause(&tokens[b]) {
@@ -436,6 +437,14 @@ fn between_at(tokens: &[String], b: usize) -> Option<Rewrite> {
         first.iter().copied().filter(|d| named.iter().all(|c| c.contains(d))).collect();
     let [side] = shared.as_slice() else { return None };
     Some((from, end, format!("the {side} edge{tail}")))
+}
+
+/// "equally far from" at token `b`.
+fn equally_far(tokens: &[String], b: usize) -> bool {
+    let word = |k: usize| tokens.get(k).map(|t| bare(t)).unwrap_or_default();
+    matches!(word(b + 1).as_str(), "far" | "distant")
+        && word(b + 2) == "from"
+        && !ends_clause(&tokens[b + 2])
 }
 
 /// What "between" the walls or ends in `reference` names: the corner of two walls on
@@ -536,6 +545,10 @@ mod tests {
             ("the corner where the south wall meets the east wall", "the corner the south east corner"),
             ("the corner between the north and west walls", "the corner the north west corner"),
             ("the west end of the south wall, the corner", "the south west corner, the corner"),
+            (
+                "The spot on the south wall equally far from both of its ends.",
+                "The spot on the south wall middle.",
+            ),
             ("over to the left, the middle of that wall", "over to the left, the middle of the west wall"),
             (
                 "Stop touching the west wall at its centre, facing west.",
