@@ -6,7 +6,7 @@
 
 use std::borrow::Cow;
 
-use super::{bare, punctuation};
+use super::bare;
 
 /// The hours in words.
 const HOURS: &[&str] = &[
@@ -17,28 +17,9 @@ const HOURS: &[&str] = &[
 /// `sentence` with each clock position as compass words; unchanged (and not copied) when it
 /// says none.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
-    let tokens: Vec<&str> = sentence.split_whitespace().collect();
-    let mut out: Vec<String> = Vec::with_capacity(tokens.len());
-    let mut changed = false;
-    let mut i = 0;
-    while i < tokens.len() {
-        match position_at(&tokens, i) {
-            Some((words, end)) => {
-                out.push(format!("{words}{}", punctuation(tokens[end - 1])));
-                changed = true;
-                i = end;
-            }
-            None => {
-                out.push(tokens[i].to_string());
-                i += 1;
-            }
-        }
-    }
-    if changed {
-        Cow::Owned(out.join(" "))
-    } else {
-        Cow::Borrowed(sentence)
-    }
+    super::rewrite_spans(sentence, |tokens, i| {
+        position_at(tokens, i).map(|(words, end)| (words.to_string(), end))
+    })
 }
 
 /// The clock position starting at token `i`: its compass words and the token after it.

@@ -64,6 +64,37 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     out
 }
 
+/// `sentence` with each span that `at` reads put as its words, keeping the punctuation the
+/// span ended with; unchanged (and not copied) when `at` reads none. `at(tokens, i)` is the
+/// words for the span starting at token `i` and the token after it.
+fn rewrite_spans(
+    sentence: &str,
+    at: impl Fn(&[&str], usize) -> Option<(String, usize)>,
+) -> Cow<'_, str> {
+    let tokens: Vec<&str> = sentence.split_whitespace().collect();
+    let mut out: Vec<String> = Vec::with_capacity(tokens.len());
+    let mut changed = false;
+    let mut i = 0;
+    while i < tokens.len() {
+        match at(&tokens, i) {
+            Some((words, end)) => {
+                out.push(format!("{words}{}", punctuation(tokens[end - 1])));
+                changed = true;
+                i = end;
+            }
+            None => {
+                out.push(tokens[i].to_string());
+                i += 1;
+            }
+        }
+    }
+    if changed {
+        Cow::Owned(out.join(" "))
+    } else {
+        Cow::Borrowed(sentence)
+    }
+}
+
 /// Relation words after which "it" is a place ("the wall facing it", "the corner above it").
 const IT_AFTER: &[&str] =
     &["facing", "opposite", "from", "across", "below", "above", "under", "beneath", "beside"];

@@ -6,7 +6,7 @@
 
 use std::borrow::Cow;
 
-use super::{bare, punctuation};
+use super::bare;
 
 /// The vertical word and what the catalogue calls it.
 const VERTICAL: &[(&str, &str)] = &[("up", "upper"), ("down", "lower")];
@@ -15,29 +15,11 @@ const HORIZONTAL: &[&str] = &["left", "right"];
 
 /// `sentence` with each "up/down and (to the) left/right" as "upper/lower left/right".
 pub fn plain(sentence: &str) -> Cow<'_, str> {
-    let tokens: Vec<&str> = sentence.split_whitespace().collect();
-    let mut out: Vec<String> = Vec::with_capacity(tokens.len());
-    let mut changed = false;
-    let mut i = 0;
-    while i < tokens.len() {
-        match motion_at(&tokens, i) {
-            Some((vertical, horizontal, end)) => {
-                // Keep the punctuation the motion ended with ("... left, into the corner").
-                out.push(format!("{vertical} {horizontal}{}", punctuation(tokens[end - 1])));
-                changed = true;
-                i = end;
-            }
-            None => {
-                out.push(tokens[i].to_string());
-                i += 1;
-            }
-        }
-    }
-    if changed {
-        Cow::Owned(out.join(" "))
-    } else {
-        Cow::Borrowed(sentence)
-    }
+    // Keeps the punctuation the motion ended with ("... left, into the corner").
+    super::rewrite_spans(sentence, |tokens, i| {
+        motion_at(tokens, i)
+            .map(|(vertical, horizontal, end)| (format!("{vertical} {horizontal}"), end))
+    })
 }
 
 /// The motion starting at token `i`: its catalogue words and the token after it.
