@@ -46,6 +46,9 @@ const RELATIONS: &[&str] = &[
     "cater-corner",
     "catercorner",
     "remaining",
+    "clockwise",
+    "anticlockwise",
+    "counterclockwise",
     "leaves",
     "none",
 ];

@@ -52,8 +52,13 @@ type Point = [i8; 2];
 
 /// A comparison: by distance to a point (nearer is better, or farther), or along a direction.
 enum Comparison {
-    Distance { to: Point, nearer: bool, reference: (usize, usize) },
-    Direction(&'static str),
+    Distance {
+        to: Point,
+        nearer: bool,
+        reference: (usize, usize),
+    },
+    /// Furthest along each of these directions ("furthest south and furthest east").
+    Direction(Vec<&'static str>),
 }
 
 /// `sentence` as the one place its comparison chooses; unchanged (and not copied) when it
@@ -78,13 +83,16 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
 
 /// The comparison `words` make, with the reference's extent for one by distance.
 fn comparison(tokens: &[&str], words: &[String]) -> Option<Comparison> {
+    let mut directions: Vec<&'static str> = Vec::new();
     for (i, w) in words.iter().enumerate() {
         if let Some((_, d)) = BY_DIRECTION.iter().find(|(b, _)| b == w) {
-            return Some(Comparison::Direction(d));
+            directions.push(d);
+            continue;
         }
         let next_direction = words.get(i + 1).map(|n| compass(n)).unwrap_or_default();
         if MOST.contains(&w.as_str()) && next_direction.len() == 1 {
-            return Some(Comparison::Direction(next_direction[0]));
+            directions.push(next_direction[0]);
+            continue;
         }
         if let Some((_, nearer)) = BY_DISTANCE.iter().find(|(b, _)| b == w) {
             let from = (i + 1..words.len())
@@ -96,7 +104,7 @@ fn comparison(tokens: &[&str], words: &[String]) -> Option<Comparison> {
             return Some(Comparison::Distance { to, nearer: *nearer, reference: (from, end) });
         }
     }
-    None
+    (!directions.is_empty()).then_some(Comparison::Direction(directions))
 }
 
 /// The point a place said by direction is at: a corner for two axes, a wall's middle for one.
@@ -207,10 +215,13 @@ fn best(candidates: &[Point], comparison: &Comparison) -> Option<Point> {
                     d
                 }
             }
-            Comparison::Direction(d) => {
-                let (axis, sign) = axis_of(d);
-                i32::from(p[axis] * sign)
-            }
+            Comparison::Direction(ds) => ds
+                .iter()
+                .map(|d| {
+                    let (axis, sign) = axis_of(d);
+                    i32::from(p[axis] * sign)
+                })
+                .sum(),
         }
     };
     let top = candidates.iter().map(score).max()?;
@@ -256,6 +267,10 @@ mod tests {
             ("Of all the wall midpoints, the one highest up.", "the middle of the north wall."),
             ("Agent, of the two south corners, the one nearest the east wall", "Agent, the south east corner"),
             ("whichever corner is farthest from the north-east corner", "the south west corner"),
+            (
+                "docking in the corner that lies furthest south and furthest east, please",
+                "the south east corner",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }

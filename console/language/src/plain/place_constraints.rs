@@ -11,7 +11,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{compass, compass_at, is_left_over, runs};
+use super::directions::{compass, compass_at, is_left_over, is_place_word, runs};
 use super::{bare, ends_clause, PREFIX};
 
 /// Words and phrases that relate the corner meant to other places.
@@ -40,6 +40,7 @@ const RELATING: &[&[&str]] = &[
 const RULING_OUT: &[&str] = &[
     "neither",
     "nor",
+    "no",
     "none",
     "not",
     "isn't",
@@ -78,7 +79,9 @@ const CORNER: &[&str] = &["corner", "corners", "end", "ends"];
 pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let start = usize::from(tokens.first() == Some(&PREFIX));
-    let words: Vec<String> = tokens[start..].iter().map(|t| bare(t)).collect();
+    // "no bottom corner" rules out; "no," and "no wait" are a correction's markers.
+    let word = |k: usize| if a_marker_no(&tokens, k) { ",".into() } else { bare(tokens[k]) };
+    let words: Vec<String> = (start..tokens.len()).map(word).collect();
     let tail = tokens.last().map_or(String::new(), |t| super::punctuation(t));
     let prefix = if start == 1 { "Agent, " } else { "" };
     if let Some(side) = the_one_middle(&words) {
@@ -149,7 +152,7 @@ fn relates_a_corner(tokens: &[&str]) -> Option<usize> {
         let w = bare(tokens[i]);
         if let Some(n) = relating_at(tokens, i) {
             let names_one = tokens[i..i + n].iter().any(|t| CORNER.contains(&bare(t).as_str()));
-            if corner_in_clause || names_one {
+            if corner_in_clause || names_one || rules_out_a_corner(tokens, i) {
                 return Some(i);
             }
         }
@@ -190,13 +193,36 @@ fn the_one_wall(places: &[Place]) -> Option<&'static str> {
     }
 }
 
+/// Whether token `i` is a ruling out of a corner in its clause ("not the left corner at the
+/// top, the other top one").
+fn rules_out_a_corner(tokens: &[&str], i: usize) -> bool {
+    // A goal said as a middle is not counted ("not the NW corner, the middle of the west
+    // edge").
+    let middle = tokens.iter().any(|t| {
+        let w = bare(t);
+        MIDPOINT.contains(&w.as_str()) || w.starts_with("mid")
+    });
+    if middle || !RULING_OUT.contains(&bare(tokens[i]).as_str()) {
+        return false;
+    }
+    let end = (i..tokens.len()).find(|&k| ends_clause(tokens[k])).map_or(tokens.len(), |k| k + 1);
+    tokens[i + 1..end].iter().any(|t| matches!(bare(t).as_str(), "corner" | "corners"))
+}
+
 /// How many tokens the [`RELATING`] phrase (or ruling-out word) at `i` spans.
 fn relating_at(tokens: &[&str], i: usize) -> Option<usize> {
     let w = bare(tokens[i]);
-    if RULING_OUT.contains(&w.as_str()) {
+    if RULING_OUT.contains(&w.as_str()) && !a_marker_no(tokens, i) {
         return Some(1);
     }
     super::phrase_at(tokens, i, RELATING)
+}
+
+/// Whether token `k` is a "no" that marks a correction ("no,", "no wait"), not a ruling out
+/// ("no bottom corner").
+fn a_marker_no(tokens: &[&str], k: usize) -> bool {
+    let next = tokens.get(k + 1).map(|t| bare(t)).unwrap_or_default();
+    bare(tokens[k]) == "no" && (ends_clause(tokens[k]) || !is_place_word(&next))
 }
 
 /// A place said: its compass points (one: a wall or side, two: a corner) and whether it is
@@ -231,7 +257,9 @@ fn places(words: &[String], relation: usize) -> Vec<Place> {
             place.points = run.points;
             continue;
         }
-        let ruled = gap.iter().any(|g| RULING_OUT.contains(g));
+        // Two rulings out undo each other ("don't go to any corner that isn't both top and
+        // left").
+        let ruled = gap.iter().filter(|g| RULING_OUT.contains(g)).count() % 2 == 1;
         // A list goes on after a comma too ("not the north, south or east middles").
         let listed = (gap.is_empty() || gap.iter().any(|g| LIST.contains(g)))
             && found.last().is_some_and(|p| p.out);
@@ -351,6 +379,12 @@ mod tests {
                 "It's not down at the bottom, and it's not the top-left, so the last corner.",
                 "the north east corner.",
             ),
+            ("don't go to any corner that isn't both top and left", "the north west corner"),
+            ("not the left corner at the top, the other top one", "the north east corner"),
+            (
+                "no bottom corner, and not the upper left either, the remaining corner",
+                "the north east corner",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -385,6 +419,12 @@ mod tests {
             "the other corner",
             "the top right corner, along the east wall",
             "the NE corner, not the NW one",
+            "don't go to the sw corner -- the center of the west edge instead",
+            "go to the south wall middle, actually no make it the southeast corner",
+            "not the north-west corner, come down from it to the middle of the west edge",
+            "take it to the south-east corner... no wait, sorry, north-east, the top one",
+            "to the north-west corner.. actually no, middle of the west wall",
+            "go to north east corner, no wait just the middle of the east wall",
             "Not the top right corner and not the bottom left one; the bottom right.",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));

@@ -2,7 +2,10 @@
 //! westernmost corner", "the rightmost wall") and "up" / "down" said as a place, not a motion
 //! ("the middle of the wall which is down", "the corner of up side and right side"). The
 //! stage reads "north and west" and "the bottom wall" well and these forms poorly, so each
-//! becomes the plain word: "northern", "right", "top", "bottom".
+//! becomes the plain word: "northern", "right", "top", "bottom"; "up top" is "top", "up
+//! right" "top right". So do corner initials ("TR corner"), slips in short direction words
+//! next to a place word ("eats wall", "top rite corner", "BL crnr"), and rarer words for the
+//! directions and the places ("austral", "westerly", "the rim", "the vertex").
 
 use std::borrow::Cow;
 
@@ -38,6 +41,7 @@ const SLIPS: &[(&str, &str)] = &[
     ("lfet", "left"),
     ("letf", "left"),
     ("tpo", "top"),
+    ("est", "east"),
     ("easy", "east"),
     ("crnr", "corner"),
     ("cnr", "corner"),
@@ -47,6 +51,28 @@ const MOTION_AFTER: &[&str] = &["to", "and", "the", "along", "towards", "toward"
 /// Corners by their initials on the screen's axes ("TR corner", "BL crnr").
 const INITIALS: &[(&str, &str)] =
     &[("tr", "top right"), ("tl", "top left"), ("br", "bottom right"), ("bl", "bottom left")];
+/// Other words for the directions and the places' nouns, and the catalogue's words.
+const SYNONYMS: &[(&str, &str)] = &[
+    ("boreal", "northern"),
+    ("septentrional", "northern"),
+    ("austral", "southern"),
+    ("meridional", "southern"),
+    ("oriental", "eastern"),
+    ("occidental", "western"),
+    ("hesperian", "western"),
+    ("northerly", "northern"),
+    ("southerly", "southern"),
+    ("easterly", "eastern"),
+    ("westerly", "western"),
+    ("rim", "wall"),
+    ("flank", "wall"),
+    ("boundary", "wall"),
+    ("perimeter", "wall"),
+    ("fence", "wall"),
+    ("vertex", "corner"),
+    ("nook", "corner"),
+    ("extremity", "corner"),
+];
 /// "up" / "down" as a place, and the catalogue's word for it.
 const UP_DOWN: &[(&str, &str)] = &[("up", "top"), ("down", "bottom")];
 /// Words before "up" / "down" that make it a place after a wall or corner ("the wall which
@@ -91,7 +117,7 @@ fn up_top(tokens: &[&str], k: usize) -> bool {
 /// The plain word for token `k`, when it is one of these forms.
 fn plain_word(tokens: &[&str], k: usize) -> Option<&'static str> {
     let word = bare(tokens[k]);
-    if let Some((_, plain)) = SUPERLATIVES.iter().find(|(w, _)| *w == word) {
+    if let Some((_, plain)) = SUPERLATIVES.iter().chain(SYNONYMS).find(|(w, _)| *w == word) {
         return Some(plain);
     }
     let near_place =
@@ -155,6 +181,10 @@ mod tests {
             ("TR corner quick", "top right corner quick"),
             ("BL crnr", "bottom left corner"),
             ("mddle of easy wall", "mddle of east wall"),
+            (
+                "the junction of the oriental flank and the northern flank",
+                "the junction of the eastern wall and the northern wall",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }

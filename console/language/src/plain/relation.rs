@@ -129,7 +129,8 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
             .or_else(|| meeting_at(&tokens, i))
             .or_else(|| shared_by_at(&tokens, i))
             .or_else(|| its_at(&tokens, i))
-            .or_else(|| end_of_a_wall_at(&tokens, i));
+            .or_else(|| end_of_a_wall_at(&tokens, i))
+            .or_else(|| turned_at(&tokens, i));
         match rewrite {
             Some((from, to, text)) => {
                 let put: Vec<String> = text.split(' ').map(str::to_string).collect();
@@ -342,6 +343,44 @@ fn skip(tokens: &[String], mut k: usize, words: &[&str]) -> usize {
     k
 }
 
+/// Words that say a turn round the arena seen from above, and whether it is clockwise.
+const TURNS: &[(&str, bool)] = &[
+    ("clockwise", true),
+    ("anticlockwise", false),
+    ("anti-clockwise", false),
+    ("counterclockwise", false),
+    ("counter-clockwise", false),
+];
+/// The corners and the walls in clockwise order, seen from above with north at the top.
+const CORNERS_ROUND: [(&str, &str); 4] =
+    [("north", "west"), ("north", "east"), ("south", "east"), ("south", "west")];
+const WALLS_ROUND: [&str; 4] = ["north", "east", "south", "west"];
+
+/// "(the corner) clockwise from the SW corner", "(one wall over) anticlockwise from the west
+/// wall" at token `r`: the next corner or wall round from the reference, that way.
+fn turned_at(tokens: &[String], r: usize) -> Option<Rewrite> {
+    let (_, clockwise) = TURNS.iter().find(|(w, _)| *w == bare(&tokens[r]))?;
+    if ends_clause(&tokens[r]) {
+        return None;
+    }
+    let start = skip(tokens, r + 1, &["from", "of", "to", "the", "round", "around"]);
+    let end = reference_end(tokens, start);
+    let reference = reference_words(tokens, start, end, r);
+    let points: Vec<&str> = reference.iter().flat_map(|t| compass(&bare(t))).collect();
+    let step = |i: usize| if *clockwise { (i + 1) % 4 } else { (i + 3) % 4 };
+    let text = match points.as_slice() {
+        [a, b] => {
+            let (ns, ew) = if same_axis(a, "north") { (*a, *b) } else { (*b, *a) };
+            let at = CORNERS_ROUND.iter().position(|c| *c == (ns, ew))?;
+            let (n, e) = CORNERS_ROUND[step(at)];
+            format!("{n} {e} corner")
+        }
+        [p] => format!("{} wall", WALLS_ROUND[step(WALLS_ROUND.iter().position(|w| w == p)?)]),
+        _ => return None,
+    };
+    Some((r, end, format!("{text}{}", punctuation(&tokens[end - 1]))))
+}
+
 /// "the west end of the south wall" at token `i` (the end's direction): the corner there.
 fn end_of_a_wall_at(tokens: &[String], i: usize) -> Option<Rewrite> {
     let word = |k: usize| tokens.get(k).map(|t| bare(t)).unwrap_or_default();
@@ -545,6 +584,19 @@ mod tests {
             ("the corner where the south wall meets the east wall", "the corner the south east corner"),
             ("the corner between the north and west walls", "the corner the north west corner"),
             ("the west end of the south wall, the corner", "the south west corner, the corner"),
+            ("the corner clockwise from the south-west corner", "the corner north west corner"),
+            (
+                "the next corner round anticlockwise from the north-east corner",
+                "the next corner round north west corner",
+            ),
+            (
+                "one wall over clockwise from the west wall, at its middle",
+                "one wall over north wall, at the north wall's middle",
+            ),
+            (
+                "the wall midpoint anticlockwise from the middle of the east wall",
+                "the wall midpoint north wall",
+            ),
             (
                 "The spot on the south wall equally far from both of its ends.",
                 "The spot on the south wall middle.",
@@ -605,6 +657,8 @@ mod tests {
             "where the north and south walls meet",
             "the corner that shares the north wall with the NE corner",
             "the west end of the same wall",
+            "go round clockwise",
+            "the corner clockwise from the door",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
         }

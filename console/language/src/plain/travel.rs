@@ -45,7 +45,7 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let start = usize::from(tokens.first() == Some(&PREFIX));
     let words: Vec<String> = tokens[start..].iter().map(|t| bare(t)).collect();
-    match from_centre(&words).or_else(|| drive_end(&words)) {
+    match from_centre(&words).or_else(|| all_the_way(&words)).or_else(|| drive_end(&words)) {
         Some(place) => {
             let tail = tokens.last().map_or(String::new(), |t| punctuation(t));
             let prefix = if start == 1 { "Agent, " } else { "" };
@@ -135,8 +135,9 @@ fn drive_end(words: &[String]) -> Option<String> {
     Some(format!("the {ns} {ew} corner"))
 }
 
-/// Words that name the arena's centre after "from (the)".
-const CENTRE: &[&str] = &["centre", "center", "middle"];
+/// Words that name the arena's centre after "from (the)" or "from your" (where the robot
+/// starts: "from your starting spot", "from where you start").
+const CENTRE: &[&str] = &["centre", "center", "middle", "start", "starting"];
 /// Words that say a drive from the centre goes on to a wall.
 const TO_WALL: &[&str] = &["hit", "hits", "until", "till", "reach", "wall", "edge", "side"];
 
@@ -146,9 +147,11 @@ const TO_WALL: &[&str] = &["hit", "hits", "until", "till", "reach", "wall", "edg
 fn from_centre(words: &[String]) -> Option<String> {
     let from = words.windows(3).position(|w| {
         w[0] == "from"
-            && (CENTRE.contains(&w[1].as_str()) || w[1] == "the" && CENTRE.contains(&w[2].as_str()))
+            && (CENTRE.contains(&w[1].as_str())
+                || matches!(w[1].as_str(), "the" | "your") && CENTRE.contains(&w[2].as_str())
+                || w[1] == "where" && matches!(w[2].as_str(), "you" | "it"))
     })?;
-    let centre = from + 1 + usize::from(words[from + 1] == "the");
+    let centre = from + 1 + usize::from(matches!(words[from + 1].as_str(), "the" | "your"));
     let of_a_wall = words.get(centre + 1).is_some_and(|w| w == "of")
         && words[centre + 2..].iter().take(3).any(|w| !compass(w).is_empty());
     if of_a_wall || !words.iter().any(|w| TO_WALL.contains(&w.as_str())) {
@@ -169,6 +172,32 @@ fn from_centre(words: &[String]) -> Option<String> {
         [side] => Some(format!("the middle of the {side} wall")),
         _ => None,
     }
+}
+
+/// "the right edge, all the way down": the corner at that end of the wall said.
+fn all_the_way(words: &[String]) -> Option<String> {
+    let at = words.windows(3).position(|w| w == ["all", "the", "way"])?;
+    let groups = groups(words);
+    let wall = groups.iter().rev().find(|g| g.at < at && g.wall && g.points.len() == 1)?;
+    if groups.iter().any(|g| g.points.len() > 1) {
+        return None;
+    }
+    let side = wall.points[0];
+    let heading: Vec<&str> = words[at + 3..]
+        .iter()
+        .take(2)
+        .filter_map(|w| {
+            let motion = MOTION.iter().find(|(m, _)| m == w).map(|(_, p)| *p);
+            motion.or_else(|| match compass(w).as_slice() {
+                [p] => Some(*p),
+                _ => None,
+            })
+        })
+        .filter(|p| !same_axis(p, side))
+        .collect();
+    let [towards] = heading.as_slice() else { return None };
+    let (ns, ew) = if same_axis(side, "north") { (side, *towards) } else { (*towards, side) };
+    Some(format!("the {ns} {ew} corner"))
 }
 
 /// A start at a wall's middle ("from the middle of the east wall", "start at the centre of
@@ -219,6 +248,9 @@ mod tests {
             ("follow the top wall left from its middle until you hit the corner", "the north west corner"),
             ("Drive straight up from the centre of the arena until you hit the wall.", "the middle of the north wall."),
             ("from the middle, head left till you reach the edge", "the middle of the west wall"),
+            ("the right edge, all the way down", "the south east corner"),
+            ("drive down the screen from your starting spot until you hit the wall", "the middle of the south wall"),
+            ("go up the screen from where you start and stop at the wall", "the middle of the north wall"),
             ("Start at the south-west corner and go east along the south wall until it ends.", "the south east corner."),
             ("Start at the north-east corner, go south along the east wall, and stop halfway to the south-east corner.", "the middle of the east wall."),
             ("Drive from the middle of the east wall toward the south until you hit the corner.", "the south east corner."),
@@ -241,6 +273,8 @@ mod tests {
             "from the middle of the north wall, go down until you hit the wall",
             "from the centre go up to the NE corner",
             "from the centre, drive up",
+            "go all the way to the north wall",
+            "the north wall, all the way",
             "from the middle of the north wall, go to the south wall",
             "from the middle of the north wall go to the NE corner",
             "cross straight over from the middle of the north wall to the middle of the wall facing it",
