@@ -1,21 +1,22 @@
 //! A sentence in the catalogue's own words before it is read. The catalogue names one place per
 //! sentence, in place words, each word in one sense; operators also correct themselves, name a
-//! place through another, and use words in other senses. In order: "right" that means "exactly"
-//! or is a discourse word is left out ([`right`], first, so no later reader takes it for east);
-//! a clock position becomes compass words ([`clock`]); a place chosen from several by a
-//! comparison becomes the one chosen ([`choice`]);
-//! superlatives and "up" / "down" said as a place become the plain direction words
-//! ([`place_forms`]);
-//! a drive along a wall becomes where it ends ([`travel`]);
-//! a corner said by the walls it is on and the places it is not becomes that corner
-//! ([`place_constraints`], before a ruled-out reference is dropped as a negation); a correction or a negated place keeps only the place meant ([`correction`]); a path's start is left out ([`path`]); a place said
-//! through another becomes the place it names ([`relation`]); a motion that names two axes ("up
-//! and to the left") becomes the corner's words ([`motion`]). No training sentence holds any of
-//! them, so a fitted stage reads its catalogue as before. The sentence shown and logged is the
-//! one typed.
+//! place through another, and use words in other senses. In order ([`READERS`]): "right" that
+//! means "exactly" or is a discourse word is left out ([`right`], first, so no later reader
+//! takes it for east); a clock position becomes compass words ([`clock`]); a place chosen from
+//! several by a comparison becomes the one chosen ([`choice`]); superlatives, rarer words and
+//! slips become the plain direction words ([`place_forms`]); a drive along a wall becomes where
+//! it ends ([`travel`]); a corner said by the walls it is on and the places it is not becomes
+//! that corner ([`place_constraints`], before a ruled-out reference is dropped as a
+//! negation); a correction or a negated place keeps only the place meant ([`correction`]); a
+//! path's start is left out ([`path`]); a place said through another becomes the place it
+//! names ([`relation`]); a motion that names two axes ("up and to the left") becomes the
+//! corner's words ([`motion`]); asides that say no place are left out ([`asides`]). No
+//! training sentence holds any of them, so a fitted stage reads its catalogue as before. The
+//! sentence shown and logged is the one typed.
 
 use std::borrow::Cow;
 
+pub mod asides;
 pub mod choice;
 pub mod clock;
 pub mod correction;
@@ -36,7 +37,7 @@ const PREFIX: &str = "Agent,";
 pub type Reader = (&'static str, fn(&str) -> Cow<'_, str>);
 
 /// The readers, in the order they are applied.
-pub const READERS: [Reader; 10] = [
+pub const READERS: [Reader; 11] = [
     ("right", right::plain),
     ("clock", clock::plain),
     ("choice", choice::plain),
@@ -47,6 +48,7 @@ pub const READERS: [Reader; 10] = [
     ("path", path::plain),
     ("relation", relation::plain),
     ("motion", motion::plain),
+    ("asides", asides::plain),
 ];
 
 /// `sentence` in the catalogue's words; unchanged (and not copied) when nothing applies.

@@ -81,7 +81,12 @@ fn exactly(tokens: &[&str], i: usize) -> bool {
     }
     let is =
         |k: usize, list: &[&str]| tokens.get(k).is_some_and(|t| list.contains(&bare(t).as_str()));
-    if is(i + 1, RELATIONS) {
+    // "right across from the NE corner" is exact; "head right across the screen" is east.
+    let from = tokens[i + 1..].iter().take(5).position(|t| bare(t) == "from").map(|p| i + 1 + p);
+    let from_a_place =
+        from.is_some_and(|f| tokens[f + 1..].iter().take(3).any(|t| axes(&bare(t)) > 0));
+    let across_path = tokens.get(i + 1).is_some_and(|t| bare(t) == "across") && !from_a_place;
+    if is(i + 1, RELATIONS) && !across_path {
         return true;
     }
     let mut k = i + 1;
@@ -153,6 +158,7 @@ mod tests {
             "turn right down the middle",
             "Agent, drive right to the edge",
             "is it the bottom right?",
+            "head right across the screen from the centre until the wall",
             "the corner on the right?",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));
