@@ -4,7 +4,8 @@
 //! means "exactly" or is a discourse word is left out ([`right`], first, so no later reader
 //! takes it for east); a clock position becomes compass words ([`clock`]); a place chosen from
 //! several by a comparison becomes the one chosen ([`choice`]); superlatives, rarer words and
-//! slips become the plain direction words ([`place_forms`]); a drive along a wall becomes where
+//! slips become the plain direction words ([`place_forms`]); a place said from where the robot
+//! faces becomes that place ([`facing`]); a drive along a wall becomes where
 //! it ends ([`travel`]); a corner said by the walls it is on and the places it is not becomes
 //! that corner ([`place_constraints`], before a ruled-out reference is dropped as a
 //! negation); a correction or a negated place keeps only the place meant ([`correction`]); a
@@ -21,6 +22,7 @@ pub mod choice;
 pub mod clock;
 pub mod correction;
 pub mod directions;
+pub mod facing;
 pub mod motion;
 pub mod path;
 pub mod place_constraints;
@@ -37,11 +39,12 @@ const PREFIX: &str = "Agent,";
 pub type Reader = (&'static str, fn(&str) -> Cow<'_, str>);
 
 /// The readers, in the order they are applied.
-pub const READERS: [Reader; 11] = [
+pub const READERS: [Reader; 12] = [
     ("right", right::plain),
     ("clock", clock::plain),
     ("choice", choice::plain),
     ("place_forms", place_forms::plain),
+    ("facing", facing::plain),
     ("travel", travel::plain),
     ("place_constraints", place_constraints::plain),
     ("correction", correction::plain),

@@ -11,7 +11,7 @@
 
 use std::borrow::Cow;
 
-use super::directions::{compass, compass_at, is_left_over, is_place_word, runs};
+use super::directions::{compass, compass_at, is_left_over, is_place_word, is_wall_noun, runs};
 use super::{bare, ends_clause, PREFIX};
 
 /// Words and phrases that relate the corner meant to other places.
@@ -81,10 +81,11 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let start = usize::from(tokens.first() == Some(&PREFIX));
     // "no bottom corner" rules out; "no," and "no wait" are a correction's markers.
     let word = |k: usize| if a_marker_no(&tokens, k) { ",".into() } else { bare(tokens[k]) };
-    let words: Vec<String> = (start..tokens.len()).map(word).collect();
+    let mut words: Vec<String> = (start..tokens.len()).map(word).collect();
+    rule_out_said_after(&tokens[start..], &mut words);
     let tail = tokens.last().map_or(String::new(), |t| super::punctuation(t));
     let prefix = if start == 1 { "Agent, " } else { "" };
-    if let Some(side) = the_one_middle(&words) {
+    if let Some(side) = the_one_middle(&words).or_else(|| same_wall_middle(&words)) {
         return Cow::Owned(format!("{prefix}the middle of the {side} wall{tail}"));
     }
     let Some(relation) = relates_a_corner(&tokens[start..]).or_else(|| counts_corners(&words))
@@ -110,6 +111,60 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     }
 }
 
+/// Words that rule out the places of their clause when said after a verb of being ("the NE,
+/// NW and SW corners are off-limits", "we've visited the north, east and west middles").
+const RULED_OUT_AFTER: &[&str] = &[
+    "off-limits",
+    "visited",
+    "checked",
+    "excluded",
+    "occupied",
+    "blocked",
+    "closed",
+    "taken",
+    "done",
+    "out",
+];
+const BEING: &[&str] = &["are", "is", "been", "were", "was", "we've", "i've", "have", "has"];
+
+/// Each clause of `tokens` that rules its places out after naming them ([`RULED_OUT_AFTER`])
+/// gets a "not" for its first word in `words`, so it is counted like "not the NE, NW or SW
+/// corners".
+fn rule_out_said_after(tokens: &[&str], words: &mut [String]) {
+    // A list's commas do not end the clause ("the NE, NW and SW corners are off-limits;").
+    let ends = |t: &str| t.ends_with(['.', ';', '!', '?', ':']);
+    let mut from = 0;
+    for k in 0..tokens.len() {
+        if !ends(tokens[k]) && k + 1 < tokens.len() {
+            continue;
+        }
+        let said_out = (from..=k).any(|i| {
+            RULED_OUT_AFTER.contains(&words[i].as_str())
+                && (i.saturating_sub(2)..i).any(|b| BEING.contains(&words[b].as_str()))
+        });
+        let places = (from..=k).any(|i| !compass(&words[i]).is_empty());
+        if said_out && places && compass(&words[from]).is_empty() {
+            words[from] = "not".into();
+        }
+        from = k + 1;
+    }
+}
+
+/// "same wall as the SE corner but the middle, the east wall": the middle of the one wall
+/// said, when the goal is no corner (its first noun is a wall or a middle).
+fn same_wall_middle(words: &[String]) -> Option<&'static str> {
+    let is_middle = |w: &str| MIDPOINT.contains(&w) || w.starts_with("midpoint");
+    let first_noun =
+        words.iter().find(|w| w.starts_with("corner") || is_wall_noun(w) || is_middle(w))?;
+    if first_noun.starts_with("corner") || !words.iter().any(|w| w == "same") {
+        return None;
+    }
+    if !words.iter().any(|w| is_middle(w)) {
+        return None;
+    }
+    the_one_wall(&places(words, 0))
+}
+
 /// The one wall's middle left when every corner and three walls' middles are ruled out ("not
 /// a corner, not the north, south or east middles"); `None` unless exactly one.
 fn the_one_middle(words: &[String]) -> Option<&'static str> {
@@ -127,9 +182,8 @@ fn the_one_middle(words: &[String]) -> Option<&'static str> {
     // Every side said after the first ruling out is ruled out: one said as the goal leaves
     // none.
     let first = words.iter().position(|w| RULING_OUT.contains(&w.as_str()))?;
-    let mut out: Vec<&str> = words[first..]
-        .iter()
-        .filter_map(|w| match compass(w).as_slice() {
+    let mut out: Vec<&str> = (first..words.len())
+        .filter_map(|k| match compass_at(words, k).as_slice() {
             [p] => Some(*p),
             _ => None,
         })
@@ -352,6 +406,15 @@ mod tests {
                 "Not the north or south wall middle, and not the west one either.",
                 "the middle of the east wall.",
             ),
+            (
+                "We've visited the north, east and west wall middles; go to the only one not yet visited.",
+                "the middle of the south wall.",
+            ),
+            (
+                "Of the wall middles, skip north, south and east, and go to what's left.",
+                "the middle of the west wall.",
+            ),
+            ("same wall as the SE corner but the middle, the east wall", "the middle of the east wall"),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
@@ -380,6 +443,10 @@ mod tests {
                 "the north east corner.",
             ),
             ("don't go to any corner that isn't both top and left", "the north west corner"),
+            (
+                "The north-east, north-west and south-west corners are off-limits; go to the one left over.",
+                "the south east corner.",
+            ),
             ("not the left corner at the top, the other top one", "the north east corner"),
             (
                 "no bottom corner, and not the upper left either, the remaining corner",
