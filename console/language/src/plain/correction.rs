@@ -178,7 +178,13 @@ fn negation_at(tokens: &[&str], k: usize) -> bool {
     // "no corner" (not "no, the south edge" or "bottom right no top right", corrections, nor
     // "no rush").
     let no_place = w == "no" && !ends_clause(tokens[k]) && is_place_word(&next) && axes(&next) == 0;
-    pair || no_place || NEGATIONS.contains(&w.as_str()) && !(w == "never" && next == "mind")
+    // "never mind, the south wall" marks a correction; "never mind the top, ..." negates.
+    let after = tokens.get(k + 2).map(|t| bare(t)).unwrap_or_default();
+    let dismissed = next == "mind"
+        && !tokens.get(k + 1).is_some_and(|t| ends_clause(t))
+        && (after == "the" || is_place_word(&after));
+    pair || no_place
+        || NEGATIONS.contains(&w.as_str()) && (w != "never" || next != "mind" || dismissed)
 }
 
 /// The tokens without each negated clause ("not the corner") whose place words are not the
@@ -302,6 +308,10 @@ mod tests {
             ("the NE corner, hang on, the north wall", "the north wall"),
             ("go bottom right no top right corner", "top right corner"),
             ("go SE corner. nvm, middle of the south wall instead", "middle of the south wall instead"),
+            (
+                "never mind the top, and not the left, the lower right corner it is",
+                "and the lower right corner it is",
+            ),
             ("top left, ugh, wrong way, top right", "top right"),
             ("the north wall, never mind, the south wall", "the south wall"),
             ("go to the NE corner sorry the NW corner", "the NW corner"),
@@ -340,7 +350,7 @@ mod tests {
             ("not the west wall, the one opposite", "the one opposite the west wall"),
             (
                 "West wall, the north end... er, never mind the end, its midpoint.",
-                "the end, the west wall's midpoint.",
+                "never mind the end, the west wall's midpoint.",
             ),
             (
                 "not the middle of the bottom edge, the opposite one, the top",

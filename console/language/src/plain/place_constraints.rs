@@ -188,6 +188,14 @@ fn the_one_middle(words: &[String]) -> Option<&'static str> {
             _ => None,
         })
         .collect();
+    // "not either side wall", "neither side": the walls at the screen's sides.
+    let sides = (first..words.len()).any(|k| {
+        matches!(words[k].as_str(), "either" | "both" | "neither")
+            && words.get(k + 1).is_some_and(|w| w.starts_with("side"))
+    });
+    if sides {
+        out.extend(["east", "west"]);
+    }
     out.sort_unstable();
     out.dedup();
     let left: Vec<&str> =
@@ -415,6 +423,10 @@ mod tests {
                 "the middle of the west wall.",
             ),
             ("same wall as the SE corner but the middle, the east wall", "the middle of the east wall"),
+            (
+                "not the top wall and not either side wall, the middle of the one that's left",
+                "the middle of the south wall",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
