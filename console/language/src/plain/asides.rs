@@ -54,14 +54,14 @@ fn may_say_where(word: &str) -> bool {
 fn clauses(tokens: &[&str], start: usize) -> Vec<(usize, usize)> {
     let mut found = Vec::new();
     let mut from = start;
-    for k in start..tokens.len() {
-        let dash = tokens[k].chars().all(|c| matches!(c, '-' | '\u{2013}' | '\u{2014}'));
-        let subordinate = k > from && SUBORDINATE.contains(&bare(tokens[k]).as_str());
+    for (k, token) in tokens.iter().enumerate().skip(start) {
+        let dash = token.chars().all(|c| matches!(c, '-' | '\u{2013}' | '\u{2014}'));
+        let subordinate = k > from && SUBORDINATE.contains(&bare(token).as_str());
         if subordinate || dash {
             found.push((from, k));
             from = k;
         }
-        if ends_clause(tokens[k]) || dash {
+        if ends_clause(token) || dash {
             found.push((from, k + 1));
             from = k + 1;
         }

@@ -93,7 +93,7 @@ fn path_start(tokens: &[&str], start: usize) -> Option<(usize, usize)> {
         let to_follows = (i + 1..tokens.len()).any(|k| is_to(&k));
         bare(tokens[i]) == "from"
             && !RELATION_BEFORE.contains(&before.as_str())
-            && !(MOTION_BEFORE.contains(&before.as_str()) && !to_follows)
+            && (to_follows || !MOTION_BEFORE.contains(&before.as_str()))
     })?;
     let is_to = |k: &usize| TO.contains(&bare(tokens[*k]).as_str());
     let places = |ts: &[&str]| ts.iter().any(|t| is_place_word(&bare(t)));
