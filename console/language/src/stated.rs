@@ -119,8 +119,13 @@ fn lead_stripped(words: &[String]) -> &[String] {
     &words[n..]
 }
 
+/// The words without "please", which says nothing of the goal.
+fn unpleased(words: &[String]) -> Vec<&str> {
+    words.iter().map(String::as_str).filter(|w| *w != "please").collect()
+}
+
 fn back(words: &[String]) -> Option<StatedGoal> {
-    let w: Vec<&str> = words.iter().map(String::as_str).filter(|w| *w != "please").collect();
+    let w = unpleased(words);
     let forms: [&[&str]; 6] = [
         &["come", "back"],
         &["go", "back"],
@@ -134,7 +139,7 @@ fn back(words: &[String]) -> Option<StatedGoal> {
 
 /// "go to robot 2", "meet robot 2", "follow robot 2", "follow r2".
 fn robot_goal(words: &[String]) -> Option<StatedGoal> {
-    let w: Vec<&str> = words.iter().map(String::as_str).filter(|w| *w != "please").collect();
+    let w = unpleased(words);
     let (verb, tail) = match w.as_slice() {
         ["follow", tail @ ..] => (true, tail),
         ["meet" | "join", tail @ ..] => (false, tail),
