@@ -5,7 +5,8 @@
 //! takes it for east); a clock position becomes compass words ([`clock`]); a place chosen from
 //! several by a comparison becomes the one chosen ([`choice`]); superlatives, rarer words and
 //! slips become the plain direction words ([`place_forms`]); a place said from where the robot
-//! faces becomes that place ([`facing`]); a drive along a wall becomes where
+//! faces becomes that place ([`facing`]); what else is on the floor becomes a start
+//! ([`scene`]); a drive along a wall becomes where
 //! it ends ([`travel`]); a corner said by the walls it is on and the places it is not becomes
 //! that corner ([`place_constraints`], before a ruled-out reference is dropped as a
 //! negation); a correction or a negated place keeps only the place meant ([`correction`]); a
@@ -29,6 +30,7 @@ pub mod place_constraints;
 pub mod place_forms;
 pub mod relation;
 pub mod right;
+pub mod scene;
 pub mod travel;
 
 /// The catalogue's addressing prefix, kept as it is.
@@ -39,12 +41,13 @@ const PREFIX: &str = "Agent,";
 pub type Reader = (&'static str, fn(&str) -> Cow<'_, str>);
 
 /// The readers, in the order they are applied.
-pub const READERS: [Reader; 12] = [
+pub const READERS: [Reader; 13] = [
     ("right", right::plain),
     ("clock", clock::plain),
     ("choice", choice::plain),
     ("place_forms", place_forms::plain),
     ("facing", facing::plain),
+    ("scene", scene::plain),
     ("travel", travel::plain),
     ("place_constraints", place_constraints::plain),
     ("correction", correction::plain),

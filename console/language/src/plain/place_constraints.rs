@@ -280,11 +280,15 @@ fn relating_at(tokens: &[&str], i: usize) -> Option<usize> {
     super::phrase_at(tokens, i, RELATING)
 }
 
-/// Whether token `k` is a "no" that marks a correction ("no,", "no wait"), not a ruling out
-/// ("no bottom corner").
+/// Whether token `k` rules nothing out: a "no" that marks a correction ("no,", "no wait"; "no
+/// bottom corner" does rule out), or a ruling out of a thing ("avoid it").
 fn a_marker_no(tokens: &[&str], k: usize) -> bool {
     let next = tokens.get(k + 1).map(|t| bare(t)).unwrap_or_default();
-    bare(tokens[k]) == "no" && (ends_clause(tokens[k]) || !is_place_word(&next))
+    let w = bare(tokens[k]);
+    // "avoid it": the thing said before, not a place.
+    let of_a_thing = RULING_OUT.contains(&w.as_str())
+        && matches!(next.as_str(), "it" | "them" | "that" | "this" | "those");
+    of_a_thing || w == "no" && (ends_clause(tokens[k]) || !is_place_word(&next))
 }
 
 /// A place said: its compass points (one: a wall or side, two: a corner) and whether it is
@@ -504,6 +508,7 @@ mod tests {
             "take it to the south-east corner... no wait, sorry, north-east, the top one",
             "to the north-west corner.. actually no, middle of the west wall",
             "go to north east corner, no wait just the middle of the east wall",
+            "oil near the centre; avoid it and park at the corner where the south and east walls meet",
             "Not the top right corner and not the bottom left one; the bottom right.",
         ] {
             assert!(matches!(plain(s), Cow::Borrowed(_)), "{s}: {}", plain(s));

@@ -63,7 +63,7 @@ const JOINS: &[&str] =
 /// Words before "between" that belong to it ("halfway between ...").
 const BETWEEN_BEFORE: &[&str] = &["halfway", "half-way", "midway", "mid-way"];
 /// Words that end a reference besides the end of its clause.
-const STOPS: &[&str] = &["and", "then", "but", "across", "go", "please", "pls"];
+const STOPS: &[&str] = &["and", "then", "but", "across", "go", "please", "pls", "along"];
 
 fn is_opposed(word: &str) -> bool {
     OPPOSED.iter().any(|o| is_or_slip_of(word, o))
@@ -585,6 +585,10 @@ mod tests {
             ("the corner between the north and west walls", "the corner the north west corner"),
             ("the west end of the south wall, the corner", "the south west corner, the corner"),
             ("the corner clockwise from the south-west corner", "the corner north west corner"),
+            (
+                "Go to the corner just south of the north-east corner along the east wall.",
+                "Go to the corner just south east corner along the east wall.",
+            ),
             (
                 "the next corner round anticlockwise from the north-east corner",
                 "the next corner round north west corner",

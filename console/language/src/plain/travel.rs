@@ -19,6 +19,8 @@ const HALF: &[&str] = &["halfway", "half", "midpoint", "middle", "midway", "cent
 /// Words that say the drive goes on to the wall's end.
 const END: &[&str] =
     &["corner", "end", "ends", "nowhere", "far", "full", "whole", "hit", "stops", "out"];
+/// Words before a middle that the drive goes on past ("past its middle").
+const PAST: &[&str] = &["past", "beyond", "through", "passing"];
 /// Words that say where the drive starts ("start at the SW corner", "from the NE corner").
 const START: &[&str] = &["from", "start", "starting", "begin", "beginning", "leave", "leaving"];
 /// Travel words that are directions only here.
@@ -105,8 +107,10 @@ fn drive_end(words: &[String]) -> Option<String> {
     let after = &words[first..];
     // "from its midpoint" is where the drive starts, not where it stops; a drive that stops
     // halfway does so whatever corner it heads for ("stop halfway to the SE corner").
-    let stops_half =
-        (0..after.len()).any(|k| HALF.contains(&after[k].as_str()) && !started(first + k));
+    let passed =
+        |k: usize| after[k.saturating_sub(2)..k].iter().any(|w| PAST.contains(&w.as_str()));
+    let stops_half = (0..after.len())
+        .any(|k| HALF.contains(&after[k].as_str()) && !started(first + k) && !passed(k));
     if stops_half {
         return Some(format!("the middle of the {side} wall"));
     }
@@ -249,6 +253,7 @@ mod tests {
             ("Drive straight up from the centre of the arena until you hit the wall.", "the middle of the north wall."),
             ("from the middle, head left till you reach the edge", "the middle of the west wall"),
             ("the right edge, all the way down", "the south east corner"),
+            ("Run along the east wall southward, past its middle, until you hit the corner.", "the south east corner."),
             ("drive down the screen from your starting spot until you hit the wall", "the middle of the south wall"),
             ("go up the screen from where you start and stop at the wall", "the middle of the north wall"),
             ("Start at the south-west corner and go east along the south wall until it ends.", "the south east corner."),
