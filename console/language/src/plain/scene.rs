@@ -34,6 +34,10 @@ const SCENE: &[&[&str]] = &[
     &["careful"],
     &["beware"],
 ];
+/// Verbs that start the goal after "and".
+const GOING: &[&str] = &[
+    "go", "head", "drive", "park", "stop", "get", "make", "move", "proceed", "roll", "end", "come",
+];
 /// Nouns a place phrase ends with.
 const MIDDLES: &[&str] = &["middle", "centre", "center", "midpoint"];
 
@@ -42,7 +46,11 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let start = usize::from(tokens.first() == Some(&PREFIX));
     let clauses = clauses(&tokens, start);
-    let says = |c: &(usize, usize)| tokens[c.0..c.1].iter().any(|t| is_place_word(&bare(t)));
+    // A place word, or a reference back to the scene's ("straight across from it").
+    let says = |c: &(usize, usize)| {
+        let part = &tokens[c.0..c.1];
+        part.iter().any(|t| is_place_word(&bare(t))) || super::says_it(part)
+    };
     let scene: Vec<bool> = clauses.iter().map(|c| is_scene(&tokens, c)).collect();
     let turn: Vec<bool> = clauses.iter().map(|c| is_turn_first(&tokens, c)).collect();
     let goal = clauses.iter().enumerate().any(|(i, c)| !scene[i] && !turn[i] && says(c));
@@ -73,7 +81,10 @@ fn clauses(tokens: &[&str], start: usize) -> Vec<(usize, usize)> {
     let mut found = Vec::new();
     let mut from = start;
     for k in start..tokens.len() {
-        let then = k > from && matches!(bare(tokens[k]).as_str(), "then" | "so");
+        let next = tokens.get(k + 1).map(|t| bare(t)).unwrap_or_default();
+        // "stay clear and go to ...": the goal starts a clause of its own.
+        let and_go = bare(tokens[k]) == "and" && GOING.contains(&next.as_str());
+        let then = k > from && (matches!(bare(tokens[k]).as_str(), "then" | "so") || and_go);
         if then {
             found.push((from, k));
             from = k;
@@ -139,6 +150,14 @@ mod tests {
                 "then head to the centre of the north wall and wait there.",
             ),
             ("you're doing great, the NE corner", "the NE corner"),
+            (
+                "The other robot is sweeping near the east wall; stay clear and go to the middle of the south wall.",
+                "from the east wall; and go to the middle of the south wall.",
+            ),
+            (
+                "The other robot is at the middle of the east wall; go to the spot straight across from it.",
+                "from the middle of the east wall; go to the spot straight across from it.",
+            ),
         ] {
             assert_eq!(plain(s), want, "{s}");
         }
