@@ -9,7 +9,7 @@
 use std::borrow::Cow;
 
 use super::directions::is_place_word;
-use super::{bare, ends_clause, PREFIX};
+use super::{bare, PREFIX};
 use crate::spelling::edits;
 
 /// Words that start a subordinate clause.
@@ -23,7 +23,9 @@ const SUBORDINATE: &[&str] = &[
 pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let start = usize::from(tokens.first() == Some(&PREFIX));
-    let clauses = clauses(&tokens, start);
+    // A subordinate clause starts at its word ("because ...").
+    let clauses =
+        super::clauses(&tokens, start, |k| SUBORDINATE.contains(&bare(tokens[k]).as_str()));
     let says_where = |c: &(usize, usize)| tokens[c.0..c.1].iter().any(|t| may_say_where(&bare(t)));
     let kept: Vec<&(usize, usize)> = clauses.iter().filter(|c| says_where(c)).collect();
     if kept.is_empty() || kept.len() == clauses.len() {
@@ -47,30 +49,6 @@ const NEAR: &[&str] = &[
 /// only left out when it surely says nothing of where).
 fn may_say_where(word: &str) -> bool {
     is_place_word(word) || word.len() >= 3 && NEAR.iter().any(|n| edits(word, n) <= 1)
-}
-
-/// The clauses of `tokens` from `start`, as token ranges: a clause ends with its punctuation
-/// or a dash, and a subordinate clause starts at its word.
-fn clauses(tokens: &[&str], start: usize) -> Vec<(usize, usize)> {
-    let mut found = Vec::new();
-    let mut from = start;
-    for (k, token) in tokens.iter().enumerate().skip(start) {
-        let dash = token.chars().all(|c| matches!(c, '-' | '\u{2013}' | '\u{2014}'));
-        let subordinate = k > from && SUBORDINATE.contains(&bare(token).as_str());
-        if subordinate || dash {
-            found.push((from, k));
-            from = k;
-        }
-        if ends_clause(token) || dash {
-            found.push((from, k + 1));
-            from = k + 1;
-        }
-    }
-    if from < tokens.len() {
-        found.push((from, tokens.len()));
-    }
-    found.retain(|(a, b)| a < b);
-    found
 }
 
 #[cfg(test)]

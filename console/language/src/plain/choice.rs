@@ -121,6 +121,14 @@ fn point(words: &[String]) -> Option<Point> {
     (at != [0, 0]).then_some(at)
 }
 
+/// The middle of the wall at compass point `p`.
+fn wall_point(p: &str) -> Point {
+    let (axis, sign) = axis_of(p);
+    let mut at = [0; 2];
+    at[axis] = sign;
+    at
+}
+
 /// A compass point's axis (0 north-south, 1 east-west) and sign.
 fn axis_of(point: &str) -> (usize, i8) {
     match point {
@@ -160,7 +168,7 @@ fn ends_of_a_wall(words: &[String], said: &[Run]) -> Option<Vec<Point>> {
     let wall = said.iter().find(|r| {
         r.first > end && r.points.len() == 1 && r.noun.as_deref().is_some_and(is_wall_noun)
     })?;
-    let side = point(&[wall.points[0].to_string()])?;
+    let side = wall_point(wall.points[0]);
     Some(CORNERS.iter().copied().filter(|c| on(c, side)).collect())
 }
 
@@ -193,7 +201,7 @@ fn a_set(words: &[String], said: &[Run], outside: &dyn Fn(usize) -> bool) -> Opt
     let narrowed = said.iter().find(|r| r.last + 3 >= noun && r.last < noun && r.points.len() == 1);
     Some(match narrowed {
         Some(r) => {
-            let side = point(&[r.points[0].to_string()])?;
+            let side = wall_point(r.points[0]);
             set.iter().copied().filter(|c| on(c, side)).collect()
         }
         None => set.to_vec(),

@@ -10,7 +10,7 @@
 use std::borrow::Cow;
 
 use super::directions::{axes, compass, is_place_word, is_wall_noun, opposite_point, same_axis};
-use super::{bare, ends_clause, PREFIX};
+use super::{bare, ends_clause, is_dash, PREFIX};
 
 /// Words and phrases that start a correction at the start of a clause.
 const MARKERS: &[&[&str]] = &[
@@ -273,10 +273,6 @@ fn marker_after(tokens: &[&str], k: usize) -> bool {
 /// Whether a clause starts at token `i`: after a clause's end or a dash.
 fn clause_starts(tokens: &[&str], i: usize) -> bool {
     ends_clause(tokens[i - 1]) || is_dash(tokens[i - 1]) || is_dash(tokens[i])
-}
-
-fn is_dash(token: &str) -> bool {
-    !token.is_empty() && token.chars().all(|c| matches!(c, '-' | '\u{2013}' | '\u{2014}'))
 }
 
 fn has_place(tokens: &[&str]) -> bool {

@@ -25,6 +25,9 @@ const OPPOSITES: &[(&str, &str)] = &[
     ("e", "w"),
 ];
 
+/// The words for a wall's middle.
+pub const MIDDLES: &[&str] = &["middle", "midpoint", "centre", "center"];
+
 /// The nouns of the arena's places.
 pub const NOUNS: &[&str] = &["corner", "wall", "edge", "side"];
 

@@ -107,7 +107,7 @@ fn rewrite_spans(
 const IT_AFTER: &[&str] =
     &["facing", "opposite", "from", "across", "below", "above", "under", "beneath", "beside"];
 /// Words after "its" that make it a wall's ("its midpoint").
-const WALL_PARTS: &[&str] = &["middle", "midpoint", "centre", "center"];
+const WALL_PARTS: &[&str] = directions::MIDDLES;
 /// Words that may follow "opposite" when it has an object ("opposite the NE corner").
 const OBJECT_START: &[&str] = &["the", "to", "of", "from", "a", "an", "that", "this", "it"];
 
@@ -141,16 +141,19 @@ fn put_it(tokens: &[&str], said: &Said<'_>) -> Vec<String> {
     let mut k = 0;
     while k < tokens.len() {
         let tail = punctuation(tokens[k]);
+        let Some(back) = back_at(tokens, k) else {
+            out.push(tokens[k].to_string());
+            k += 1;
+            continue;
+        };
+        // Read only at a reference: what was put so far, its last place and wall.
         let so_far: Vec<&str> = out.iter().flat_map(|t| t.split(' ')).collect();
         let own_place = last_place(&so_far);
-        let own_wall = last_wall(&so_far);
         let place = own_place.clone().unwrap_or_else(|| said.place.to_string());
-        let wall = own_wall.or_else(|| said.wall.map(str::to_string));
-        match back_at(tokens, k) {
-            Some(Back::It) if !said.own || own_place.is_none() => {
-                out.push(format!("{place}{tail}"))
-            }
-            Some(Back::Opposite) => {
+        let wall = last_wall(&so_far).or_else(|| said.wall.map(str::to_string));
+        match back {
+            Back::It if !said.own || own_place.is_none() => out.push(format!("{place}{tail}")),
+            Back::Opposite => {
                 // "the opposite wall": the noun goes, the place says it.
                 let noun = !ends_clause(tokens[k])
                     && tokens.get(k + 1).is_some_and(|t| HEAD_NOUNS.contains(&bare(t).as_str()));
@@ -158,8 +161,8 @@ fn put_it(tokens: &[&str], said: &Said<'_>) -> Vec<String> {
                 out.push(format!("opposite {place}{tail}"));
                 k += usize::from(noun);
             }
-            Some(Back::Its) => out.push(format!("{}'s{tail}", wall.unwrap_or(place))),
-            Some(Back::ThatWall(n)) => {
+            Back::Its => out.push(format!("{}'s{tail}", wall.unwrap_or(place))),
+            Back::ThatWall(n) => {
                 let said_side = || last_side(&place.split(' ').collect::<Vec<_>>());
                 let side = || {
                     last_side(&so_far)
@@ -296,6 +299,39 @@ fn phrase_at(tokens: &[&str], k: usize, phrases: &[&[&str]]) -> Option<usize> {
         })
         .map(|p| p.len())
         .max()
+}
+
+/// The clauses of `tokens` from `start`, as token ranges: a clause ends with its punctuation or
+/// a dash (a dash is a clause of its own), and one starts at each token `k` where
+/// `starts_one(k)` says so.
+fn clauses(
+    tokens: &[&str],
+    start: usize,
+    starts_one: impl Fn(usize) -> bool,
+) -> Vec<(usize, usize)> {
+    let mut found = Vec::new();
+    let mut from = start;
+    for (k, token) in tokens.iter().enumerate().skip(start) {
+        let dash = is_dash(token);
+        if dash || k > from && starts_one(k) {
+            found.push((from, k));
+            from = k;
+        }
+        if dash || ends_clause(token) {
+            found.push((from, k + 1));
+            from = k + 1;
+        }
+    }
+    if from < tokens.len() {
+        found.push((from, tokens.len()));
+    }
+    found.retain(|(a, b)| a < b);
+    found
+}
+
+/// Whether a token is a dash ("-", "--", an en or em dash).
+fn is_dash(token: &str) -> bool {
+    !token.is_empty() && token.chars().all(|c| matches!(c, '-' | '\u{2013}' | '\u{2014}'))
 }
 
 /// A token's letters, lowercased ("Right," -> "right").

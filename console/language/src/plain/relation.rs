@@ -400,6 +400,9 @@ fn end_of_a_wall_at(tokens: &[String], i: usize) -> Option<Rewrite> {
 /// "its centre" or "that wall" after a wall at token `i` ("touching the west wall at its
 /// centre"): that wall.
 fn its_at(tokens: &[String], i: usize) -> Option<Rewrite> {
+    if !matches!(bare(&tokens[i]).as_str(), "its" | "that" | "this" | "the") {
+        return None;
+    }
     let refs: Vec<&str> = tokens.iter().map(String::as_str).collect();
     let wall = || super::last_wall(&refs[..i]);
     match super::back_at(&refs, i)? {

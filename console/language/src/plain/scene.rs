@@ -10,8 +10,8 @@
 
 use std::borrow::Cow;
 
-use super::directions::{axes, is_place_word, is_wall_noun};
-use super::{bare, ends_clause, PREFIX};
+use super::directions::{axes, is_place_word, is_wall_noun, MIDDLES};
+use super::{bare, PREFIX};
 
 /// Phrases that start a clause saying where something is or what to keep clear of.
 const SCENE: &[&[&str]] = &[
@@ -38,14 +38,12 @@ const SCENE: &[&[&str]] = &[
 const GOING: &[&str] = &[
     "go", "head", "drive", "park", "stop", "get", "make", "move", "proceed", "roll", "end", "come",
 ];
-/// Nouns a place phrase ends with.
-const MIDDLES: &[&str] = &["middle", "centre", "center", "midpoint"];
 
 /// `sentence` with its scene clauses as starts; unchanged (and not copied) when it has none.
 pub fn plain(sentence: &str) -> Cow<'_, str> {
     let tokens: Vec<&str> = sentence.split_whitespace().collect();
     let start = usize::from(tokens.first() == Some(&PREFIX));
-    let clauses = clauses(&tokens, start);
+    let clauses = super::clauses(&tokens, start, |k| goal_starts(&tokens, k));
     // A place word, or a reference back to the scene's ("straight across from it").
     let says = |c: &(usize, usize)| {
         let part = &tokens[c.0..c.1];
@@ -76,28 +74,12 @@ pub fn plain(sentence: &str) -> Cow<'_, str> {
     Cow::Owned(out.join(" "))
 }
 
-/// The clauses of `tokens` from `start` (to a clause's punctuation, or before a "then").
-fn clauses(tokens: &[&str], start: usize) -> Vec<(usize, usize)> {
-    let mut found = Vec::new();
-    let mut from = start;
-    for k in start..tokens.len() {
-        let next = tokens.get(k + 1).map(|t| bare(t)).unwrap_or_default();
-        // "stay clear and go to ...": the goal starts a clause of its own.
-        let and_go = bare(tokens[k]) == "and" && GOING.contains(&next.as_str());
-        let then = k > from && (matches!(bare(tokens[k]).as_str(), "then" | "so") || and_go);
-        if then {
-            found.push((from, k));
-            from = k;
-        }
-        if ends_clause(tokens[k]) {
-            found.push((from, k + 1));
-            from = k + 1;
-        }
-    }
-    if from < tokens.len() {
-        found.push((from, tokens.len()));
-    }
-    found
+/// Whether a clause starts at token `k`: "then", "so", or "and" before a verb of going ("stay
+/// clear and go to ...": the goal is a clause of its own).
+fn goal_starts(tokens: &[&str], k: usize) -> bool {
+    let next = tokens.get(k + 1).map(|t| bare(t)).unwrap_or_default();
+    let word = bare(tokens[k]);
+    matches!(word.as_str(), "then" | "so") || word == "and" && GOING.contains(&next.as_str())
 }
 
 /// Whether the clause says where something is or what to keep clear of.
